@@ -1,0 +1,2 @@
+# simhuman::systems — the per-tick systems (functions over queries).
+simhuman_library(NAME systems SOURCES integrate.cpp DEPS simhuman::components simhuman::ecs)

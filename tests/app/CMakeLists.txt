@@ -1,0 +1,1 @@
+# Tests for app/ (see tests/CMakeLists.txt for simhuman_test).

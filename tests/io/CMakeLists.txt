@@ -1,0 +1,1 @@
+# Tests for io/ (see tests/CMakeLists.txt for simhuman_test).

@@ -1,0 +1,1 @@
+# Tests for systems/ (see tests/CMakeLists.txt for simhuman_test).
