@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "ecs/entity.hpp"
+#include "ecs/memory.hpp"
 
 namespace simhuman::ecs {
 
@@ -75,14 +76,17 @@ class SparseSet {
     const std::uint32_t page = index >> kPageBits;
     if (page >= pages_.size()) pages_.resize(page + 1);
     if (!pages_[page]) {
-      pages_[page] = std::make_unique<std::uint32_t[]>(kPageSize);
+      pages_[page].reset(StorageAllocator<std::uint32_t>{}.allocate(kPageSize));
       std::fill_n(pages_[page].get(), kPageSize, npos);
     }
     return pages_[page][index & (kPageSize - 1)];
   }
 
-  std::vector<Entity> dense_;
-  std::vector<std::unique_ptr<std::uint32_t[]>> pages_;
+  struct PageDeleter {
+    void operator()(std::uint32_t* p) const noexcept { StorageAllocator<std::uint32_t>{}.deallocate(p, kPageSize); }
+  };
+  std::vector<Entity, StorageAllocator<Entity>> dense_;
+  std::vector<std::unique_ptr<std::uint32_t[], PageDeleter>> pages_;
 };
 
 }  // namespace simhuman::ecs

@@ -133,7 +133,7 @@ class Storage final : public PoolBase {
   const T* values() const { return values_.data(); }
 
  private:
-  std::vector<T> values_;
+  std::vector<T, StorageAllocator<T>> values_;
 };
 
 }  // namespace simhuman::ecs

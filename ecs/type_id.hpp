@@ -28,6 +28,9 @@ constexpr std::string_view raw_type_name() {
   const auto end = p.find_first_of(";]", start);
   return p.substr(start, end - start);
 }
+// Evaluated once at compile time (a plain call would search the string at run time).
+template <typename T>
+inline constexpr std::string_view type_name_v = raw_type_name<T>();
 }  // namespace detail
 
 /// The id of a (cv-unqualified) type; the same for T and const T.
@@ -39,7 +42,7 @@ TypeId type_id() {
 /// Human-readable name of T, e.g. "simhuman::Position".
 template <typename T>
 constexpr std::string_view type_name() {
-  return detail::raw_type_name<std::remove_cv_t<std::remove_reference_t<T>>>();
+  return detail::type_name_v<std::remove_cv_t<std::remove_reference_t<T>>>;
 }
 
 }  // namespace simhuman::ecs

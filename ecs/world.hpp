@@ -25,6 +25,7 @@
 #include "ecs/entity.hpp"
 #include "ecs/error.hpp"
 #include "ecs/hash.hpp"
+#include "ecs/memory.hpp"
 #include "ecs/storage.hpp"
 #include "ecs/type_id.hpp"
 
@@ -58,8 +59,12 @@ class World {
   /// Creates an entity with the given components.
   template <typename... Ts>
   Entity create(Ts&&... components) {
+    static_assert(((!std::is_same_v<std::remove_cvref_t<Ts>, Parent> &&
+                    !std::is_same_v<std::remove_cvref_t<Ts>, Children>) && ...),
+                  "use World::set_parent to build hierarchies");
     const Entity e = create();
-    (add<std::remove_cvref_t<Ts>>(e, std::forward<Ts>(components)), ...);
+    // A new entity has no components yet: emplace without the checks add() makes.
+    (storage<std::remove_cvref_t<Ts>>().emplace(e, std::forward<Ts>(components)), ...);
     return e;
   }
   /// Destroys e and all its components; its children become roots. Throws on a stale handle.
@@ -241,13 +246,14 @@ class World {
   T& emplace_resource(Args&&... args) {
     const TypeId id = type_id<T>();
     if (id >= resources_.size()) resources_.resize(id + 1);
-    T* p;
+    std::shared_ptr<T> p;
     if constexpr (std::is_aggregate_v<T>)
-      p = new T{std::forward<Args>(args)...};
+      p = std::make_shared<T>(T{std::forward<Args>(args)...});
     else
-      p = new T(std::forward<Args>(args)...);
-    resources_[id] = ResourcePtr(p, [](void* q) { delete static_cast<T*>(q); });
-    return *p;
+      p = std::make_shared<T>(std::forward<Args>(args)...);
+    T& ref = *p;
+    resources_[id] = std::move(p);
+    return ref;
   }
   /// The resource T; throws if absent.
   template <typename T>
@@ -290,8 +296,6 @@ class World {
   std::string describe(Entity e) const;
 
  private:
-  using ResourcePtr = std::unique_ptr<void, void (*)(void*)>;
-
   struct IterationGuard {
     explicit IterationGuard(const World& w) : w_(w) { w_.iterating_.fetch_add(1, std::memory_order_relaxed); }
     ~IterationGuard() { w_.iterating_.fetch_sub(1, std::memory_order_relaxed); }
@@ -359,13 +363,13 @@ class World {
     }
   }
 
-  std::vector<std::uint32_t> generations_;
-  std::vector<std::uint8_t> live_;
+  std::vector<std::uint32_t, StorageAllocator<std::uint32_t>> generations_;
+  std::vector<std::uint8_t, StorageAllocator<std::uint8_t>> live_;
   std::vector<std::uint32_t> free_;
   std::vector<std::unique_ptr<PoolBase>> pools_;  // indexed by TypeId; null when unused
   std::vector<PoolBase*> active_pools_;           // the non-null pools, creation order
   std::vector<std::unique_ptr<Group>> groups_;
-  std::vector<ResourcePtr> resources_;
+  std::vector<std::shared_ptr<void>> resources_;  // indexed by TypeId
   mutable std::atomic<int> iterating_{0};
 
   mutable std::mutex hierarchy_mutex_;

@@ -1,1 +1,5 @@
-# Tests for systems/ (see tests/CMakeLists.txt for simhuman_test).
+# Tests for systems/: one executable over every *_test.cpp here.
+file(GLOB SIMHUMAN_SYSTEMS_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
+if(SIMHUMAN_SYSTEMS_TESTS)
+  simhuman_test(NAME simhuman_systems_tests SOURCES ${SIMHUMAN_SYSTEMS_TESTS} DEPS simhuman::systems)
+endif()

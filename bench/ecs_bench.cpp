@@ -1,0 +1,195 @@
+// ECS core benchmarks (Google Benchmark). Figures are ns per entity (the summary at
+// the end of the output); compare ECS against the plain-array floor measured in
+// the same run, since this 2-core machine is shared and noisy.
+//
+//   make bench                    # the five headline figures
+//   build/bench/simhuman-bench    # everything, including the reference variants
+#include <benchmark/benchmark.h>
+
+#include <vector>
+
+#include "components/motion.hpp"
+#include "ecs/memory.hpp"
+#include "ecs/world.hpp"
+
+using namespace simhuman;
+using namespace simhuman::ecs;
+
+namespace {
+
+constexpr float kDt = 1.0f / 60.0f;
+
+// The summary printed by bench/main.cpp divides CPU time by the argument (n).
+void per_entity(benchmark::State& st, std::int64_t n) { st.SetItemsProcessed(st.iterations() * n); }
+
+void fill(World& w, std::int64_t n, bool every_other_velocity = false) {
+  for (std::int64_t i = 0; i < n; ++i) {
+    const Entity e = w.create();
+    w.add<Position>(e, float(i), 0.f, 0.f);
+    if (!every_other_velocity || i % 2 == 0) w.add<Velocity>(e, 1.f, 2.f, 3.f);
+  }
+}
+
+// Position += Velocity * dt over a query backed by an owning group: the fast path.
+void BM_EcsIterate_PosVel(benchmark::State& st) {
+  const auto n = st.range(0);
+  World w;
+  w.group<Position, Velocity>();
+  fill(w, n);
+  for (auto _ : st) {
+    w.each<Position, const Velocity>([](Position& p, const Velocity& v) {
+      p.x += v.x * kDt;
+      p.y += v.y * kDt;
+      p.z += v.z * kDt;
+    });
+    benchmark::ClobberMemory();
+  }
+  per_entity(st, n);
+}
+BENCHMARK(BM_EcsIterate_PosVel)->Arg(1 << 20);
+
+// The same query without a group: walk one storage, look the other up per entity.
+void BM_EcsIterate_PosVel_NoGroup(benchmark::State& st) {
+  const auto n = st.range(0);
+  World w;
+  fill(w, n);
+  for (auto _ : st) {
+    w.each<Position, const Velocity>([](Position& p, const Velocity& v) {
+      p.x += v.x * kDt;
+      p.y += v.y * kDt;
+      p.z += v.z * kDt;
+    });
+    benchmark::ClobberMemory();
+  }
+  per_entity(st, n);
+}
+BENCHMARK(BM_EcsIterate_PosVel_NoGroup)->Arg(1 << 20);
+
+// Half the entities have a Velocity; ns_per_entity is per entity in the world.
+void BM_EcsIterate_PosVel_Half(benchmark::State& st) {
+  const auto n = st.range(0);
+  World w;
+  w.group<Position, Velocity>();
+  fill(w, n, true);
+  for (auto _ : st) {
+    w.each<Position, const Velocity>([](Position& p, const Velocity& v) {
+      p.x += v.x * kDt;
+      p.y += v.y * kDt;
+      p.z += v.z * kDt;
+    });
+    benchmark::ClobberMemory();
+  }
+  per_entity(st, n);
+}
+BENCHMARK(BM_EcsIterate_PosVel_Half)->Arg(1 << 20);
+
+void BM_EcsIterate_PosVel_Half_NoGroup(benchmark::State& st) {
+  const auto n = st.range(0);
+  World w;
+  fill(w, n, true);
+  for (auto _ : st) {
+    w.each<Position, const Velocity>([](Position& p, const Velocity& v) {
+      p.x += v.x * kDt;
+      p.y += v.y * kDt;
+      p.z += v.z * kDt;
+    });
+    benchmark::ClobberMemory();
+  }
+  per_entity(st, n);
+}
+BENCHMARK(BM_EcsIterate_PosVel_Half_NoGroup)->Arg(1 << 20);
+
+// The floor: two plain vectors.
+void BM_PlainArrays_PosVel(benchmark::State& st) {
+  const auto n = static_cast<std::size_t>(st.range(0));
+  std::vector<Position> pos(n);
+  std::vector<Velocity> vel(n, Velocity{1, 2, 3});
+  for (std::size_t i = 0; i < n; ++i) pos[i].x = float(i);
+  for (auto _ : st) {
+    Position* p = pos.data();
+    const Velocity* v = vel.data();
+    for (std::size_t i = 0; i < n; ++i) {
+      p[i].x += v[i].x * kDt;
+      p[i].y += v[i].y * kDt;
+      p[i].z += v[i].z * kDt;
+    }
+    benchmark::ClobberMemory();
+  }
+  per_entity(st, st.range(0));
+}
+BENCHMARK(BM_PlainArrays_PosVel)->Arg(1 << 20);
+
+// Creating entities with two components each, into a fresh world.
+void BM_EcsCreate_PosVel(benchmark::State& st) {
+  const auto n = st.range(0);
+  for (auto _ : st) {
+    st.PauseTiming();
+    auto w = std::make_unique<World>();
+    st.ResumeTiming();
+    for (std::int64_t i = 0; i < n; ++i) w->create(Position{float(i), 0, 0}, Velocity{1, 2, 3});
+    benchmark::DoNotOptimize(w->size());
+    st.PauseTiming();
+    w.reset();
+    st.ResumeTiming();
+  }
+  per_entity(st, n);
+}
+BENCHMARK(BM_EcsCreate_PosVel)->Arg(1 << 20)->Unit(benchmark::kMillisecond);
+
+// Creation into never-touched memory: the block cache is emptied before each round,
+// so every page is faulted in fresh (the cost a process pays once, at start-up).
+void BM_EcsCreate_PosVel_ColdMemory(benchmark::State& st) {
+  const auto n = st.range(0);
+  for (auto _ : st) {
+    st.PauseTiming();
+    memory::release_cached_blocks();
+    auto w = std::make_unique<World>();
+    st.ResumeTiming();
+    for (std::int64_t i = 0; i < n; ++i) w->create(Position{float(i), 0, 0}, Velocity{1, 2, 3});
+    benchmark::DoNotOptimize(w->size());
+    st.PauseTiming();
+    w.reset();
+    st.ResumeTiming();
+  }
+  per_entity(st, n);
+}
+BENCHMARK(BM_EcsCreate_PosVel_ColdMemory)->Arg(1 << 20)->Unit(benchmark::kMillisecond);
+
+// The same with the owning group declared first (creation pays for packing).
+void BM_EcsCreate_PosVel_Grouped(benchmark::State& st) {
+  const auto n = st.range(0);
+  for (auto _ : st) {
+    st.PauseTiming();
+    auto w = std::make_unique<World>();
+    w->group<Position, Velocity>();
+    st.ResumeTiming();
+    for (std::int64_t i = 0; i < n; ++i) w->create(Position{float(i), 0, 0}, Velocity{1, 2, 3});
+    benchmark::DoNotOptimize(w->size());
+    st.PauseTiming();
+    w.reset();
+    st.ResumeTiming();
+  }
+  per_entity(st, n);
+}
+BENCHMARK(BM_EcsCreate_PosVel_Grouped)->Arg(1 << 20)->Unit(benchmark::kMillisecond);
+
+// Destroying entities that have two components each.
+void BM_EcsDestroy(benchmark::State& st) {
+  const auto n = st.range(0);
+  std::vector<Entity> es(static_cast<std::size_t>(n));
+  for (auto _ : st) {
+    st.PauseTiming();
+    auto w = std::make_unique<World>();
+    for (std::int64_t i = 0; i < n; ++i) es[i] = w->create(Position{float(i), 0, 0}, Velocity{1, 2, 3});
+    st.ResumeTiming();
+    for (Entity e : es) w->destroy(e);
+    benchmark::DoNotOptimize(w->size());
+    st.PauseTiming();
+    w.reset();
+    st.ResumeTiming();
+  }
+  per_entity(st, n);
+}
+BENCHMARK(BM_EcsDestroy)->Arg(1 << 20)->Unit(benchmark::kMillisecond);
+
+}  // namespace
