@@ -290,39 +290,41 @@ void Scheduler::run_stage(World& w, Stage st) {
 }
 
 FrameReport Scheduler::frame(World& w, double real_dt) {
-  if (!std::isfinite(real_dt) || real_dt < 0)
-    throw Error("Scheduler::frame: frame time must be a finite, non-negative number of seconds");
+  if (!std::isfinite(real_dt) || real_dt < 0 || real_dt > 1e6)
+    throw Error("Scheduler::frame: frame time must be a finite number of seconds in [0, 1e6]");
   ensure_built();
   Time* t = w.try_resource<Time>();
   if (!t) t = &w.emplace_resource<Time>();
   t->fixed_dt = options_.fixed_dt;
   t->frame_dt = real_dt;
-  // Integer nanoseconds keep the accumulator exact: 120 frames of 1/120 s are
-  // exactly 60 steps of 1/60 s, with no drift.
-  const auto fixed_ns = static_cast<std::int64_t>(std::llround(options_.fixed_dt * 1e9));
-  const auto frame_ns = static_cast<std::int64_t>(std::llround(real_dt * 1e9));
+  // The accumulator counts flicks (1/705,600,000 s): every common frame and
+  // simulation rate (24, 25, 30, 48, 50, 60, 90, 100, 120, 144, 240 Hz) is a whole
+  // number of them, so 240 frames of 1/120 s are exactly 120 steps of 1/60 s.
+  constexpr double kFlicksPerSecond = 705'600'000.0;
+  const auto fixed_flicks = static_cast<std::int64_t>(std::llround(options_.fixed_dt * kFlicksPerSecond));
+  const auto frame_flicks = static_cast<std::int64_t>(std::llround(real_dt * kFlicksPerSecond));
 
   FrameReport rep;
   t->dt = real_dt;
   run_stage(w, Stage::Input);
 
-  accumulator_ns_ += frame_ns;
-  while (accumulator_ns_ >= fixed_ns) {
+  accumulator_flicks_ += frame_flicks;
+  while (accumulator_flicks_ >= fixed_flicks) {
     if (rep.fixed_steps == options_.max_fixed_steps) {
-      rep.dropped_steps = static_cast<int>(accumulator_ns_ / fixed_ns);
-      accumulator_ns_ %= fixed_ns;
+      rep.dropped_steps = static_cast<int>(accumulator_flicks_ / fixed_flicks);
+      accumulator_flicks_ %= fixed_flicks;
       break;
     }
     t = &w.resource<Time>();
     t->dt = options_.fixed_dt;
     run_stage(w, Stage::FixedUpdate);
     t = &w.resource<Time>();
-    accumulator_ns_ -= fixed_ns;
+    accumulator_flicks_ -= fixed_flicks;
     ++t->fixed_tick;
     t->sim_time = static_cast<double>(t->fixed_tick) * options_.fixed_dt;
     ++rep.fixed_steps;
   }
-  rep.alpha = static_cast<double>(accumulator_ns_) / static_cast<double>(fixed_ns);
+  rep.alpha = static_cast<double>(accumulator_flicks_) / static_cast<double>(fixed_flicks);
   t = &w.resource<Time>();
   t->alpha = rep.alpha;
   t->dt = real_dt;

@@ -149,7 +149,7 @@ class Scheduler {
   StageGraph graphs_[kStageCount];
   std::vector<Ambiguity> ambiguities_;
   bool built_ = false;
-  std::int64_t accumulator_ns_ = 0;
+  std::int64_t accumulator_flicks_ = 0;  // flicks, see frame()
 };
 
 }  // namespace simhuman::ecs
