@@ -1,6 +1,19 @@
-# The simhuman command-line program.
+# The simhuman command-line program: main.cpp plus one cmd_<name>.cpp per subcommand.
+# Each cmd_<name>.cpp registers itself (see command.hpp), so adding a subcommand is
+# adding a file; the glob picks it up at the next build.
 find_package(CLI11 REQUIRED)
-add_executable(simhuman main.cpp)
+include(GNUInstallDirs)
+file(GLOB SIMHUMAN_APP_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+add_executable(simhuman ${SIMHUMAN_APP_SOURCES})
 target_link_libraries(simhuman PRIVATE simhuman::systems simhuman::io CLI11::CLI11)
+# The app includes "app/command.hpp" like the libraries' "ecs/world.hpp".
+target_include_directories(simhuman PRIVATE ${PROJECT_SOURCE_DIR})
 simhuman_warnings(simhuman)
+
+# What `simhuman version` prints (only cmd_version.cpp sees these).
+set_property(SOURCE ${CMAKE_CURRENT_SOURCE_DIR}/cmd_version.cpp APPEND PROPERTY COMPILE_DEFINITIONS
+  SIMHUMAN_VERSION="${PROJECT_VERSION}"
+  SIMHUMAN_COMPILER="${CMAKE_CXX_COMPILER_ID} ${CMAKE_CXX_COMPILER_VERSION}"
+  SIMHUMAN_BUILD_TYPE="$<CONFIG>")
+
 install(TARGETS simhuman RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

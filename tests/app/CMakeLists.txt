@@ -1,1 +1,6 @@
-# Tests for app/ (see tests/CMakeLists.txt for simhuman_test).
+# Tests for app/: run the built simhuman executable and check its output and exit codes.
+simhuman_test(NAME simhuman_app_tests SOURCES cli_test.cpp)
+target_compile_definitions(simhuman_app_tests PRIVATE
+  SIMHUMAN_EXE="$<TARGET_FILE:simhuman>"
+  SIMHUMAN_VERSION="${PROJECT_VERSION}")
+add_dependencies(simhuman_app_tests simhuman)
