@@ -37,6 +37,7 @@ class Rng {
     next_u32();
     state_ += seed;
     next_u32();
+    has_spare_ = false;
   }
   std::uint32_t next_u32() {
     const std::uint64_t old = state_;
@@ -59,16 +60,16 @@ class Rng {
   }
   /// Standard normal (Box-Muller with the cached second value).
   double normal() {
-    if (spare_) {
-      const double s = *spare_;
-      spare_.reset();
-      return s;
+    if (has_spare_) {
+      has_spare_ = false;
+      return spare_;
     }
     double u1;
     do u1 = next_unit(); while (u1 <= 0.0);
     const double u2 = next_unit();
     const double r = std::sqrt(-2.0 * std::log(u1));
     spare_ = r * std::sin(6.283185307179586 * u2);
+    has_spare_ = true;
     return r * std::cos(6.283185307179586 * u2);
   }
   double normal(double mean, double sd) { return mean + sd * normal(); }
@@ -80,7 +81,8 @@ class Rng {
     return (static_cast<double>(hi) * 67108864.0 + static_cast<double>(lo)) * (1.0 / 9007199254740992.0);
   }
   std::uint64_t state_ = 0, inc_ = 1;
-  std::optional<double> spare_;
+  double spare_ = 0;  // the second Box-Muller value, valid when has_spare_
+  bool has_spare_ = false;
 };
 
 /// Named configuration values (strings, read as numbers on demand; a value that is

@@ -46,6 +46,9 @@ struct Children {
   std::vector<Entity> entities;
 };
 
+template <typename... Ts>
+class View;
+
 class World {
  public:
   World() = default;
@@ -190,6 +193,14 @@ class World {
     each_range<Ts...>(ex, f, 0, SIZE_MAX);
   }
 
+  /// The range-for form of each: `for (auto [e, p, v] : w.view<Position, const Velocity>())`.
+  /// Convenient, but every step looks each component up; each() is the fast path.
+  /// Structural changes are refused while the view object is alive.
+  template <typename... Ts>
+  View<Ts...> view() {
+    return View<Ts...>(*this);
+  }
+
   /// Number of positions a query over Ts walks (an upper bound on matches); with
   /// each_range this lets a caller split a query into chunks for several threads.
   template <typename... Ts>
@@ -296,6 +307,8 @@ class World {
   std::string describe(Entity e) const;
 
  private:
+  template <typename... Vs>
+  friend class View;
   struct IterationGuard {
     explicit IterationGuard(const World& w) : w_(w) { w_.iterating_.fetch_add(1, std::memory_order_relaxed); }
     ~IterationGuard() { w_.iterating_.fetch_sub(1, std::memory_order_relaxed); }
@@ -376,6 +389,63 @@ class World {
   mutable std::vector<Entity> hierarchy_order_;
   mutable std::atomic<std::uint64_t> hierarchy_built_{~0ull};  // version the cache was built at
   std::uint64_t hierarchy_version_ = 0;
+};
+
+template <typename... Ts>
+class View {
+ public:
+  using value_type = std::tuple<Entity, Ts&...>;
+  class iterator {
+   public:
+    using value_type = View::value_type;
+    using difference_type = std::ptrdiff_t;
+    iterator() = default;
+    value_type operator*() const {
+      return value_type(ents_[i_], *std::get<Storage<std::remove_const_t<Ts>>*>(pools_)->try_get(ents_[i_])...);
+    }
+    iterator& operator++() {
+      ++i_;
+      skip();
+      return *this;
+    }
+    iterator operator++(int) {
+      iterator t = *this;
+      ++*this;
+      return t;
+    }
+    friend bool operator==(const iterator& a, const iterator& b) { return a.i_ == b.i_; }
+
+   private:
+    friend class View;
+    using Pools = std::tuple<Storage<std::remove_const_t<Ts>>*...>;
+    iterator(const Entity* ents, std::size_t i, std::size_t n, Pools pools)
+        : ents_(ents), i_(i), n_(n), pools_(pools) {
+      skip();
+    }
+    void skip() {
+      while (i_ < n_ && !(std::get<Storage<std::remove_const_t<Ts>>*>(pools_)->contains(ents_[i_]) && ...)) ++i_;
+    }
+    const Entity* ents_ = nullptr;
+    std::size_t i_ = 0, n_ = 0;
+    Pools pools_{};
+  };
+
+  explicit View(World& w) : guard_(w) {
+    auto d = w.driver<Ts...>();
+    if (d.set) {
+      ents_ = d.set->data();
+      n_ = d.size;
+      pools_ = typename iterator::Pools(w.find_storage<std::remove_const_t<Ts>>()...);
+    }
+  }
+  iterator begin() const { return iterator(ents_, 0, n_, pools_); }
+  iterator end() const { return iterator(ents_, n_, n_, pools_); }
+
+ private:
+  World::IterationGuard guard_;
+  const Entity* ents_ = nullptr;
+  std::size_t n_ = 0;
+  typename iterator::Pools pools_{};
 };
 
 template <typename... Ts, typename... Us, typename F>

@@ -167,3 +167,29 @@ TEST(Group, RandomChurnMatchesAReferenceModel) {
   });
   EXPECT_EQ(got, expect);
 }
+
+TEST(View, RangeForVisitsTheSameEntitiesAsEach) {
+  Fixture f;
+  std::set<int> xs;
+  for (auto [e, p, v] : f.w.view<Position, const Velocity>()) {
+    EXPECT_TRUE(f.w.alive(e));
+    p.z = 7;  // writable through the view
+    xs.insert(int(p.x));
+    static_assert(std::is_same_v<decltype(v), const Velocity&>);
+  }
+  EXPECT_EQ(xs, f.xs_of_position_velocity(false));
+  EXPECT_EQ(f.w.get<Position>(f.all[2]).z, 7);
+  EXPECT_EQ(f.w.get<Position>(f.all[1]).z, 0);
+  {
+    auto v = f.w.view<Position>();
+    EXPECT_THROW(f.w.create(), Error) << "structural changes wait until the view is gone";
+  }
+  EXPECT_NO_THROW(f.w.create());
+  int n = 0;
+  for (auto [e, t] : f.w.view<Tag>()) {
+    (void)e;
+    (void)t;
+    ++n;
+  }
+  EXPECT_EQ(n, 0);
+}

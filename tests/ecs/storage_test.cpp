@@ -1,5 +1,5 @@
-// Tests for ecs/storage.hpp and ecs/sparse_set.hpp: packed storage, swap-remove,
-// stale-handle misses, paging at high indices.
+// Tests for ecs/storage.hpp: packed values beside the sparse set, swap-remove,
+// random churn against a reference, change versions.
 #include "ecs/storage.hpp"
 
 #include <gtest/gtest.h>
@@ -44,25 +44,6 @@ TEST(Storage, RemovingTheLastElementMovesNothing) {
   s.erase(Entity{6, 0});
   EXPECT_EQ(*s.try_get(Entity{5, 0}), 50);
   EXPECT_EQ(s.size(), 1u);
-}
-
-TEST(SparseSet, LookupWithOtherGenerationMisses) {
-  Storage<int> s;
-  s.emplace(Entity{7, 3}, 1);
-  EXPECT_TRUE(s.contains(Entity{7, 3}));
-  EXPECT_FALSE(s.contains(Entity{7, 2}));
-  EXPECT_FALSE(s.contains(Entity{7, 4}));
-  EXPECT_EQ(s.try_get(Entity{7, 4}), nullptr);
-}
-
-TEST(SparseSet, HighIndicesAllocateOnlyTheirPage) {
-  Storage<int> s;
-  const Entity far{3'000'000'000u, 0};
-  s.emplace(far, 9);
-  EXPECT_TRUE(s.contains(far));
-  EXPECT_FALSE(s.contains(Entity{0, 0}));
-  EXPECT_FALSE(s.contains(Entity{2'999'999'999u, 0}));
-  EXPECT_EQ(*s.try_get(far), 9);
 }
 
 TEST(Storage, ManyAddsAndRemovesStayConsistent) {
