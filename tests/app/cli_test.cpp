@@ -183,7 +183,7 @@ TEST(Cli, ExtraArgumentToSubcommandExitsTwo) {
 }
 
 // A copy of simhuman in a fresh app/ directory, so bench finds what we put beside it.
-class BenchTest : public ::testing::Test {
+class CliBench : public ::testing::Test {
  protected:
   void SetUp() override {
     fs::create_directories(dir_.path() / "app");
@@ -199,20 +199,20 @@ class BenchTest : public ::testing::Test {
   fs::path exe_;
 };
 
-TEST_F(BenchTest, MissingBinaryIsAFailure) {
+TEST_F(CliBench, MissingBinaryIsAFailure) {
   const Result r = run(exe_.string(), {"bench"});
   EXPECT_EQ(r.code, 1);
   EXPECT_EQ(r.err.rfind("simhuman: error: cannot find simhuman-bench", 0), 0u) << r.err;
 }
 
-TEST_F(BenchTest, PassesArgumentsAndExitStatusThrough) {
+TEST_F(CliBench, PassesArgumentsAndExitStatusThrough) {
   fake_bench(dir_.path() / "bench" / "simhuman-bench");  // the build-tree layout
   const Result r = run(exe_.string(), {"bench", "--benchmark_filter=BM_Ecs", "x y"});
   EXPECT_EQ(r.code, 7) << r.err;
   EXPECT_EQ(r.out, "arg:--benchmark_filter=BM_Ecs\narg:x y\n");
 }
 
-TEST_F(BenchTest, PrefersBinaryNextToExecutableAndPassesHelpThrough) {
+TEST_F(CliBench, PrefersBinaryNextToExecutableAndPassesHelpThrough) {
   fake_bench(dir_.path() / "app" / "simhuman-bench");
   fake_bench(dir_.path() / "bench" / "simhuman-bench");
   std::ofstream(dir_.path() / "bench" / "simhuman-bench") << "#!/bin/sh\nexit 9\n";

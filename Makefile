@@ -1,0 +1,82 @@
+# simhuman: a thin driver over CMake. Every target first installs any missing Debian
+# packages (scripts/deps.sh), then configures and builds in its own build directory.
+#
+#   make demo        Release build in build/, then runs build/app/simhuman demo
+#   make test        Release build of everything in build/, then the whole ctest suite
+#   make bench       Release build in build/, then the headline benchmarks
+#   make test-asan   AddressSanitizer + UBSan build in build-asan/, whole ctest suite
+#   make test-tsan   ThreadSanitizer build in build-tsan/, scheduler/thread pool tests
+#   make fuzz        clang libFuzzer build in build-fuzz/, each target FUZZ_SECONDS
+#   make build       Release build of everything in build/ (no tests run)
+#   make clean       removes the build directories above
+#
+# Variables: JOBS (parallel build jobs), CTEST_JOBS, FUZZ_SECONDS, BENCH_FILTER,
+# DEMO_ARGS, TSAN_TESTS (ctest -R regex), ASAN_BUILD_TYPE.
+
+CMAKE ?= cmake
+CTEST ?= ctest
+JOBS ?= $(shell nproc 2>/dev/null || echo 2)
+CTEST_JOBS ?= 2
+FUZZ_SECONDS ?= 60
+DEMO_ARGS ?=
+ASAN_BUILD_TYPE ?= Debug
+TSAN_TESTS ?= Scheduler|ThreadPool
+BENCH_FILTER ?= ^BM_(EcsIterate_PosVel|PlainArrays_PosVel|EcsCreate_PosVel|EcsDestroy|EcsIterate_PosVel_Half)/1048576$$
+
+BUILD := build
+BUILD_ASAN := build-asan
+BUILD_TSAN := build-tsan
+BUILD_FUZZ := build-fuzz
+
+.DEFAULT_GOAL := help
+.PHONY: help deps configure build demo test bench test-asan test-tsan fuzz clean
+
+help:
+	@sed -n 's/^#   make /  make /p' $(firstword $(MAKEFILE_LIST))
+
+deps:
+	@scripts/deps.sh
+
+configure: deps
+	$(CMAKE) -S . -B $(BUILD) -DCMAKE_BUILD_TYPE=Release
+
+build: configure
+	$(CMAKE) --build $(BUILD) -j $(JOBS)
+
+demo: configure
+	$(CMAKE) --build $(BUILD) -j $(JOBS) --target simhuman
+	$(BUILD)/app/simhuman demo $(DEMO_ARGS)
+
+test: build
+	$(CTEST) --test-dir $(BUILD) --output-on-failure -j $(CTEST_JOBS)
+
+bench: configure
+	$(CMAKE) --build $(BUILD) -j $(JOBS) --target simhuman-bench
+	$(BUILD)/bench/simhuman-bench --benchmark_filter='$(BENCH_FILTER)'
+
+test-asan: deps
+	$(CMAKE) -S . -B $(BUILD_ASAN) -DCMAKE_BUILD_TYPE=$(ASAN_BUILD_TYPE) -DSIMHUMAN_SANITIZE=ON \
+	  -DSIMHUMAN_BUILD_BENCH=OFF
+	$(CMAKE) --build $(BUILD_ASAN) -j $(JOBS)
+	ASAN_OPTIONS=strict_string_checks=1:detect_stack_use_after_return=1 \
+	UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+	  $(CTEST) --test-dir $(BUILD_ASAN) --output-on-failure -j $(CTEST_JOBS)
+
+test-tsan: deps
+	$(CMAKE) -S . -B $(BUILD_TSAN) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSIMHUMAN_TSAN=ON \
+	  -DSIMHUMAN_BUILD_BENCH=OFF
+	$(CMAKE) --build $(BUILD_TSAN) -j $(JOBS)
+	TSAN_OPTIONS=halt_on_error=1:second_deadlock_stack=1 \
+	  $(CTEST) --test-dir $(BUILD_TSAN) --output-on-failure -j $(CTEST_JOBS) \
+	  --no-tests=error -R '$(TSAN_TESTS)'
+
+fuzz:
+	@scripts/deps.sh fuzz
+	CC=clang CXX=clang++ $(CMAKE) -S . -B $(BUILD_FUZZ) -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+	  -DCMAKE_CXX_FLAGS_RELWITHDEBINFO='-O1 -g' -DSIMHUMAN_BUILD_FUZZ=ON \
+	  -DSIMHUMAN_BUILD_TESTS=OFF -DSIMHUMAN_BUILD_BENCH=OFF
+	$(CMAKE) --build $(BUILD_FUZZ) -j $(JOBS) --target simhuman_fuzz_targets
+	scripts/fuzz.sh $(BUILD_FUZZ) $(FUZZ_SECONDS)
+
+clean:
+	rm -rf $(BUILD) $(BUILD_ASAN) $(BUILD_TSAN) $(BUILD_FUZZ)

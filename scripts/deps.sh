@@ -1,0 +1,51 @@
+#!/usr/bin/env bash
+# Installs the Debian packages simhuman needs, but only those that are missing.
+#   scripts/deps.sh          the packages to build, test and benchmark
+#   scripts/deps.sh fuzz     those plus the clang toolchain for the libFuzzer targets
+# To add a dependency, add it to PACKAGES (or FUZZ_PACKAGES) below; nothing else.
+set -euo pipefail
+
+PACKAGES=(
+  build-essential
+  cmake
+  libgtest-dev
+  libgmock-dev
+  libbenchmark-dev
+  libcli11-dev
+  libglm-dev
+)
+FUZZ_PACKAGES=(
+  clang
+  libclang-rt-dev
+)
+
+wanted=("${PACKAGES[@]}")
+for group in "$@"; do
+  case "$group" in
+    fuzz) wanted+=("${FUZZ_PACKAGES[@]}") ;;
+    *) echo "deps.sh: unknown group '$group' (known: fuzz)" >&2; exit 2 ;;
+  esac
+done
+
+missing=()
+for pkg in "${wanted[@]}"; do
+  status=$(dpkg-query -W -f='${Status}' "$pkg" 2>/dev/null || true)
+  [[ "$status" == "install ok installed" ]] || missing+=("$pkg")
+done
+[[ ${#missing[@]} -eq 0 ]] && exit 0
+
+echo "deps.sh: installing missing packages: ${missing[*]}"
+if [[ $(id -u) -eq 0 ]]; then
+  as_root=()
+elif command -v sudo >/dev/null 2>&1; then
+  as_root=(sudo)
+else
+  echo "deps.sh: not root and no sudo; install these yourself: ${missing[*]}" >&2
+  exit 1
+fi
+export DEBIAN_FRONTEND=noninteractive
+# Try with the current package lists first; refresh them only if that fails.
+if ! "${as_root[@]}" apt-get install -y --no-install-recommends "${missing[@]}"; then
+  "${as_root[@]}" apt-get update
+  "${as_root[@]}" apt-get install -y --no-install-recommends "${missing[@]}"
+fi
