@@ -16,6 +16,7 @@
 #pragma once
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <new>
 #include <type_traits>
@@ -55,6 +56,9 @@ class CommandBuffer {
   }
   /// Records a hierarchy link (parent may be a placeholder too, or null to detach).
   void set_parent(Entity child, Entity parent);
+  /// Records an arbitrary structural edit, run with the world at apply time (for
+  /// compound spawns whose components refer to the entities they create).
+  void run(std::function<void(World&)> fn) { emplace_command<RunCommand>(std::move(fn)); }
 
   /// Applies every command in recording order, then clears the buffer. If a command
   /// throws, the commands before it stay applied, the rest are dropped, and the
@@ -102,6 +106,14 @@ class CommandBuffer {
       return true;
     }
     Entity target;
+  };
+  struct RunCommand final : Command {
+    explicit RunCommand(std::function<void(World&)> f) : fn(std::move(f)) {}
+    bool apply(World& w, std::vector<Entity>&) override {
+      fn(w);
+      return true;
+    }
+    std::function<void(World&)> fn;
   };
   struct SpawnCommand;
   struct DestroyCommand;

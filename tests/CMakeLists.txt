@@ -15,6 +15,7 @@ function(simhuman_test)
 endfunction()
 
 add_subdirectory(ecs)
+add_subdirectory(components)
 add_subdirectory(systems)
 add_subdirectory(io)
 add_subdirectory(app)

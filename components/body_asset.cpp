@@ -1,0 +1,174 @@
+// Building a BodyAsset: cylinder fitting (Design §6.1), seam detection for the
+// continuous skin (Design §4.2) and the default joint levels of detail.
+#include "components/body_asset.hpp"
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <set>
+#include <stdexcept>
+#include <unordered_map>
+
+#include <glm/common.hpp>
+
+namespace simhuman {
+
+BoundingCylinder fit_bounding_cylinder(std::span<const glm::vec3> points) {
+  BoundingCylinder c;
+  if (points.empty()) return c;
+  glm::vec3 lo = points[0], hi = points[0];
+  for (const glm::vec3& p : points) {
+    lo = glm::min(lo, p);
+    hi = glm::max(hi, p);
+  }
+  const glm::vec3 size = hi - lo;
+  c.centre = (hi + lo) * 0.5f;
+  // Largest extent; on ties prefer y (limbs stand upright in the rest pose), then x.
+  int axis = 1;
+  if (size.x > size[axis]) axis = 0;
+  if (size.z > size[axis]) axis = 2;
+  c.axis = static_cast<std::uint8_t>(axis);
+  c.length = size[axis];
+  c.radius = (size[(axis + 1) % 3] + size[(axis + 2) % 3]) / 4.0f;
+  return c;
+}
+
+namespace {
+
+struct CellKey {
+  std::int64_t x, y, z;
+  friend bool operator==(const CellKey&, const CellKey&) = default;
+};
+struct CellHash {
+  std::size_t operator()(const CellKey& k) const noexcept {
+    return static_cast<std::size_t>((k.x * 73856093) ^ (k.y * 19349663) ^ (k.z * 83492791));
+  }
+};
+
+// Vertices of one mesh bucketed on a grid of cell size `tol`, for neighbour lookups.
+class PointGrid {
+ public:
+  PointGrid(const std::vector<glm::vec3>& pts, float tol) : pts_(pts), tol_(tol) {
+    for (std::uint32_t i = 0; i < pts.size(); ++i) cells_[key(pts[i])].push_back(i);
+  }
+  // Nearest vertex within tolerance, or -1.
+  std::int64_t nearest(const glm::vec3& p) const {
+    const CellKey k = key(p);
+    std::int64_t best = -1;
+    float best_d2 = tol_ * tol_;
+    for (std::int64_t dx = -1; dx <= 1; ++dx)
+      for (std::int64_t dy = -1; dy <= 1; ++dy)
+        for (std::int64_t dz = -1; dz <= 1; ++dz) {
+          auto it = cells_.find(CellKey{k.x + dx, k.y + dy, k.z + dz});
+          if (it == cells_.end()) continue;
+          for (std::uint32_t i : it->second) {
+            const glm::vec3 d = pts_[i] - p;
+            const float d2 = d.x * d.x + d.y * d.y + d.z * d.z;
+            if (d2 < best_d2 || (d2 == best_d2 && (best < 0 || i < best))) {
+              best = i;
+              best_d2 = d2;
+            }
+          }
+        }
+    return best;
+  }
+
+ private:
+  CellKey key(const glm::vec3& p) const {
+    return CellKey{static_cast<std::int64_t>(std::floor(p.x / tol_)), static_cast<std::int64_t>(std::floor(p.y / tol_)),
+                   static_cast<std::int64_t>(std::floor(p.z / tol_))};
+  }
+  const std::vector<glm::vec3>& pts_;
+  float tol_;
+  std::unordered_map<CellKey, std::vector<std::uint32_t>, CellHash> cells_;
+};
+
+std::string lower(std::string_view s) {
+  std::string r(s);
+  for (char& c : r) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return r;
+}
+bool has(const std::string& s, std::initializer_list<const char*> words) {
+  for (const char* w : words)
+    if (s.find(w) != std::string::npos) return true;
+  return false;
+}
+
+void validate(const BodyModel& m) {
+  std::set<std::string> names;
+  for (const Mesh& mesh : m.meshes)
+    if (!names.insert(mesh.name).second) throw std::invalid_argument("body '" + m.name + "': two meshes are named '" + mesh.name + "'");
+  names.clear();
+  for (std::size_t i = 0; i < m.joints.size(); ++i) {
+    const JointDef& j = m.joints[i];
+    if (!names.insert(j.name).second) throw std::invalid_argument("body '" + m.name + "': two joints are named '" + j.name + "'");
+    if (j.parent >= static_cast<int>(i) || j.parent < -1)
+      throw std::invalid_argument("body '" + m.name + "': joint '" + j.name + "' has parent index " +
+                                  std::to_string(j.parent) + "; parents must precede children");
+    if (j.parent == -1 && i != 0) throw std::invalid_argument("body '" + m.name + "': joint '" + j.name + "' is a second root");
+    if (j.mesh < -1 || j.mesh >= static_cast<int>(m.meshes.size()))
+      throw std::invalid_argument("body '" + m.name + "': joint '" + j.name + "' names mesh index " + std::to_string(j.mesh));
+    for (int a = 0; a < 3; ++a)
+      if (!(j.min[a] <= j.max[a]))
+        throw std::invalid_argument("body '" + m.name + "': joint '" + j.name + "' has min > max (or NaN) on axis " + std::to_string(a));
+  }
+}
+
+}  // namespace
+
+std::vector<std::vector<SeamLink>> find_seams(const BodyModel& model, float tolerance) {
+  std::vector<std::vector<SeamLink>> seams(model.meshes.size());
+  std::vector<std::unique_ptr<PointGrid>> grids(model.meshes.size());
+  // owner[m][v] = the seam link of vertex v of mesh m, if it has one.
+  std::vector<std::unordered_map<std::uint32_t, SeamLink>> owner(model.meshes.size());
+  for (const JointDef& j : model.joints) {
+    if (j.mesh < 0) continue;
+    int a = j.parent;
+    while (a >= 0 && model.joints[a].mesh < 0) a = model.joints[a].parent;
+    if (a < 0) continue;
+    const auto pm = static_cast<std::size_t>(model.joints[a].mesh);
+    if (!grids[pm]) grids[pm] = std::make_unique<PointGrid>(model.meshes[pm].positions, tolerance);
+    const Mesh& child = model.meshes[j.mesh];
+    for (std::uint32_t v = 0; v < child.positions.size(); ++v) {
+      const std::int64_t u = grids[pm]->nearest(child.positions[v]);
+      if (u < 0) continue;
+      SeamLink link{v, static_cast<std::uint16_t>(pm), static_cast<std::uint32_t>(u)};
+      // A parent vertex that is itself a seam vertex hands the link further up.
+      if (auto it = owner[pm].find(link.owner_vertex); it != owner[pm].end()) {
+        link.owner_mesh = it->second.owner_mesh;
+        link.owner_vertex = it->second.owner_vertex;
+      }
+      owner[j.mesh][v] = link;
+      seams[j.mesh].push_back(link);
+    }
+  }
+  return seams;
+}
+
+std::vector<std::vector<bool>> default_joint_lods(const BodyModel& model) {
+  std::vector<std::vector<bool>> lods(3, std::vector<bool>(model.joints.size(), false));
+  for (std::size_t i = 0; i < model.joints.size(); ++i) {
+    const std::string n = lower(model.joints[i].name);
+    const bool reduced = has(n, {"collar", "clavic", "sternoclavicular", "hand", "wrist", "foot", "ankle", "neck", "vc4"});
+    const bool minimal = reduced || has(n, {"abdomen", "chest", "head", "skullbase", "forearm", "elbow", "vl5", "vt"});
+    lods[1][i] = reduced && i != 0;
+    lods[2][i] = minimal && i != 0;
+  }
+  return lods;
+}
+
+std::shared_ptr<const BodyAsset> make_body_asset(BodyModel model, const BodyAssetOptions& options) {
+  validate(model);
+  if (!(options.weld_tolerance > 0) || !std::isfinite(options.weld_tolerance))
+    throw std::invalid_argument("weld tolerance must be a positive number of metres");
+  auto a = std::make_shared<BodyAsset>();
+  a->cylinders.reserve(model.meshes.size());
+  for (const Mesh& m : model.meshes) a->cylinders.push_back(fit_bounding_cylinder(m.positions));
+  a->seams = find_seams(model, options.weld_tolerance);
+  a->lod_fixed = default_joint_lods(model);
+  a->lod_names = {"full", "reduced", "minimal"};
+  a->model = std::move(model);
+  return a;
+}
+
+}  // namespace simhuman

@@ -1,0 +1,58 @@
+// A BodyAsset is a BodyModel plus everything derived from it once at load time and
+// shared by every human of that body: the bounding cylinder of each segment, the
+// continuous-skin seams, and the joint levels of detail.
+//
+// Continuous skin (Design §4.2): in the rest pose, a child segment's vertices that
+// coincide with vertices of its parent segment are the seam. They are recorded as
+// links to the owning parent vertex; the skinning system moves them with the parent
+// so the child's seam polygons stretch instead of cracking.
+#pragma once
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "components/body_model.hpp"
+#include "components/bounding_cylinder.hpp"
+
+namespace simhuman {
+
+/// One seam vertex of a mesh: it is drawn at the position of another mesh's vertex.
+struct SeamLink {
+  std::uint32_t vertex = 0;       ///< vertex index in this mesh
+  std::uint16_t owner_mesh = 0;   ///< the mesh that owns the shared vertex (an ancestor's)
+  std::uint32_t owner_vertex = 0; ///< vertex index in the owner mesh
+  friend bool operator==(const SeamLink&, const SeamLink&) = default;
+};
+
+struct BodyAsset {
+  BodyModel model;
+  std::vector<BoundingCylinder> cylinders;        ///< per mesh, fitted in the rest pose
+  std::vector<std::vector<SeamLink>> seams;       ///< per mesh, sorted by vertex
+  /// lod_fixed[level][joint]: true if that joint is held still at that level.
+  /// Level 0 moves every joint; higher levels fix more.
+  std::vector<std::vector<bool>> lod_fixed;
+  std::vector<std::string> lod_names;             ///< e.g. "full", "reduced", "minimal"
+};
+
+struct BodyAssetOptions {
+  float weld_tolerance = 1e-5f;  ///< metres: vertices closer than this are the same point
+};
+
+/// Derives cylinders, seams and levels of detail. Throws std::invalid_argument for
+/// a model whose joints are not parents-first, name unknown meshes, or repeat names.
+std::shared_ptr<const BodyAsset> make_body_asset(BodyModel model, const BodyAssetOptions& options = {});
+
+/// Finds the seam: for every joint, the vertices of its mesh that coincide (within
+/// tolerance) with vertices of its nearest ancestor's mesh, resolved to the vertex
+/// that is not itself a seam vertex.
+std::vector<std::vector<SeamLink>> find_seams(const BodyModel& model, float tolerance);
+
+/// The joints each level of detail holds fixed, by name: level 1 ("reduced") fixes
+/// collars, hands, feet and neck; level 2 ("minimal") also abdomen, chest, head and
+/// forearms, keeping hips, thighs, shins and shoulders for walking and arm swing.
+/// H-Anim names (l_wrist, r_ankle, skullbase, ...) map to the same roles.
+std::vector<std::vector<bool>> default_joint_lods(const BodyModel& model);
+
+}  // namespace simhuman
