@@ -193,3 +193,36 @@ void BM_EcsDestroy(benchmark::State& st) {
 BENCHMARK(BM_EcsDestroy)->Arg(1 << 20)->Unit(benchmark::kMillisecond);
 
 }  // namespace
+
+namespace {
+
+// Many small trees (humans of 20 joints; the argument counts entities): rebuilding
+// the parents-first order after a change; ns per entity in the hierarchy.
+void BM_HierarchyOrder_Rebuild(benchmark::State& st) {
+  const auto trees = st.range(0) / 20;
+  World w;
+  std::vector<Entity> roots;
+  for (std::int64_t t = 0; t < trees; ++t) {
+    const Entity root = w.create();
+    roots.push_back(root);
+    Entity prev = root;
+    for (int j = 0; j < 19; ++j) {
+      const Entity e = w.create(Position{});
+      w.set_parent(e, j % 4 == 0 ? root : prev);
+      prev = e;
+    }
+  }
+  std::size_t k = 0;
+  for (auto _ : st) {
+    // Reparent one joint to invalidate the cache, then rebuild.
+    const Entity r = roots[k++ % roots.size()];
+    const Entity c = w.children(r).back();
+    w.set_parent(c, null_entity);
+    w.set_parent(c, r);
+    benchmark::DoNotOptimize(w.hierarchy_order().data());
+  }
+  per_entity(st, trees * 20);
+}
+BENCHMARK(BM_HierarchyOrder_Rebuild)->Arg(200000)->Unit(benchmark::kMicrosecond);  // 10,000 humans
+
+}  // namespace
