@@ -181,8 +181,11 @@ RunResult run(const DemoOptions& o, unsigned threads, bool print) {
     std::printf("|%s|\n", line.c_str());
   }
   std::printf("+%s+\n", std::string(W, '-').c_str());
+  for (const Ambiguity& a : sched.ambiguities())
+    std::printf("schedule note: '%s' and '%s' conflict without an order; run in registration order\n",
+                a.first.c_str(), a.second.c_str());
   if (o.timings) {
-    std::printf("per-system timings:\n");
+    std::printf("per-system timings (%zu ordering ambiguities):\n", sched.ambiguities().size());
     sched.print_timings(std::cout);
   }
   std::printf("world hash: %016llx\n", static_cast<unsigned long long>(r.hash));

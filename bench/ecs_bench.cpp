@@ -30,12 +30,12 @@ void fill(World& w, std::int64_t n, bool every_other_velocity = false) {
   }
 }
 
-// Position += Velocity * dt over a query backed by an owning group: the fast path.
-void BM_EcsIterate_PosVel(benchmark::State& st) {
+// Position += Velocity * dt through a query, over a world filled by fill().
+void iterate(benchmark::State& st, bool grouped, bool half) {
   const auto n = st.range(0);
   World w;
-  w.group<Position, Velocity>();
-  fill(w, n);
+  if (grouped) w.group<Position, Velocity>();
+  fill(w, n, half);
   for (auto _ : st) {
     w.each<Position, const Velocity>([](Position& p, const Velocity& v) {
       p.x += v.x * kDt;
@@ -46,64 +46,28 @@ void BM_EcsIterate_PosVel(benchmark::State& st) {
   }
   per_entity(st, n);
 }
+
+// Backed by an owning group: the fast path.
+void BM_EcsIterate_PosVel(benchmark::State& st) { iterate(st, true, false); }
 BENCHMARK(BM_EcsIterate_PosVel)->Arg(1 << 20);
 
-// The same query without a group: walk one storage, look the other up per entity.
-void BM_EcsIterate_PosVel_NoGroup(benchmark::State& st) {
-  const auto n = st.range(0);
-  World w;
-  fill(w, n);
-  for (auto _ : st) {
-    w.each<Position, const Velocity>([](Position& p, const Velocity& v) {
-      p.x += v.x * kDt;
-      p.y += v.y * kDt;
-      p.z += v.z * kDt;
-    });
-    benchmark::ClobberMemory();
-  }
-  per_entity(st, n);
-}
+// Without a group: walk one storage, look the other up per entity.
+void BM_EcsIterate_PosVel_NoGroup(benchmark::State& st) { iterate(st, false, false); }
 BENCHMARK(BM_EcsIterate_PosVel_NoGroup)->Arg(1 << 20);
 
-// Half the entities have a Velocity; ns_per_entity is per entity in the world.
-void BM_EcsIterate_PosVel_Half(benchmark::State& st) {
-  const auto n = st.range(0);
-  World w;
-  w.group<Position, Velocity>();
-  fill(w, n, true);
-  for (auto _ : st) {
-    w.each<Position, const Velocity>([](Position& p, const Velocity& v) {
-      p.x += v.x * kDt;
-      p.y += v.y * kDt;
-      p.z += v.z * kDt;
-    });
-    benchmark::ClobberMemory();
-  }
-  per_entity(st, n);
-}
+// Half the entities have a Velocity; the figure is per entity in the world.
+void BM_EcsIterate_PosVel_Half(benchmark::State& st) { iterate(st, true, true); }
 BENCHMARK(BM_EcsIterate_PosVel_Half)->Arg(1 << 20);
 
-void BM_EcsIterate_PosVel_Half_NoGroup(benchmark::State& st) {
-  const auto n = st.range(0);
-  World w;
-  fill(w, n, true);
-  for (auto _ : st) {
-    w.each<Position, const Velocity>([](Position& p, const Velocity& v) {
-      p.x += v.x * kDt;
-      p.y += v.y * kDt;
-      p.z += v.z * kDt;
-    });
-    benchmark::ClobberMemory();
-  }
-  per_entity(st, n);
-}
+void BM_EcsIterate_PosVel_Half_NoGroup(benchmark::State& st) { iterate(st, false, true); }
 BENCHMARK(BM_EcsIterate_PosVel_Half_NoGroup)->Arg(1 << 20);
 
-// The floor: two plain vectors.
+// The floor: two plain vectors (64-byte aligned like the storages' arrays, so the
+// comparison is of the loop, not of where the allocator happened to put the data).
 void BM_PlainArrays_PosVel(benchmark::State& st) {
   const auto n = static_cast<std::size_t>(st.range(0));
-  std::vector<Position> pos(n);
-  std::vector<Velocity> vel(n, Velocity{1, 2, 3});
+  std::vector<Position, StorageAllocator<Position>> pos(n);
+  std::vector<Velocity, StorageAllocator<Velocity>> vel(n, Velocity{1, 2, 3});
   for (std::size_t i = 0; i < n; ++i) pos[i].x = float(i);
   for (auto _ : st) {
     Position* p = pos.data();
@@ -119,12 +83,17 @@ void BM_PlainArrays_PosVel(benchmark::State& st) {
 }
 BENCHMARK(BM_PlainArrays_PosVel)->Arg(1 << 20);
 
-// Creating entities with two components each, into a fresh world.
-void BM_EcsCreate_PosVel(benchmark::State& st) {
+// Creating n entities with two components each into a fresh world. `cold` empties
+// the block cache first, so every page is faulted in fresh (the cost a process pays
+// once, at start-up); otherwise memory given back by the previous round is reused,
+// as in a long-running simulation.
+void create(benchmark::State& st, bool grouped, bool cold) {
   const auto n = st.range(0);
   for (auto _ : st) {
     st.PauseTiming();
+    if (cold) memory::release_cached_blocks();
     auto w = std::make_unique<World>();
+    if (grouped) w->group<Position, Velocity>();
     st.ResumeTiming();
     for (std::int64_t i = 0; i < n; ++i) w->create(Position{float(i), 0, 0}, Velocity{1, 2, 3});
     benchmark::DoNotOptimize(w->size());
@@ -134,43 +103,15 @@ void BM_EcsCreate_PosVel(benchmark::State& st) {
   }
   per_entity(st, n);
 }
+
+void BM_EcsCreate_PosVel(benchmark::State& st) { create(st, false, false); }
 BENCHMARK(BM_EcsCreate_PosVel)->Arg(1 << 20)->Unit(benchmark::kMillisecond);
 
-// Creation into never-touched memory: the block cache is emptied before each round,
-// so every page is faulted in fresh (the cost a process pays once, at start-up).
-void BM_EcsCreate_PosVel_ColdMemory(benchmark::State& st) {
-  const auto n = st.range(0);
-  for (auto _ : st) {
-    st.PauseTiming();
-    memory::release_cached_blocks();
-    auto w = std::make_unique<World>();
-    st.ResumeTiming();
-    for (std::int64_t i = 0; i < n; ++i) w->create(Position{float(i), 0, 0}, Velocity{1, 2, 3});
-    benchmark::DoNotOptimize(w->size());
-    st.PauseTiming();
-    w.reset();
-    st.ResumeTiming();
-  }
-  per_entity(st, n);
-}
+void BM_EcsCreate_PosVel_ColdMemory(benchmark::State& st) { create(st, false, true); }
 BENCHMARK(BM_EcsCreate_PosVel_ColdMemory)->Arg(1 << 20)->Unit(benchmark::kMillisecond);
 
-// The same with the owning group declared first (creation pays for packing).
-void BM_EcsCreate_PosVel_Grouped(benchmark::State& st) {
-  const auto n = st.range(0);
-  for (auto _ : st) {
-    st.PauseTiming();
-    auto w = std::make_unique<World>();
-    w->group<Position, Velocity>();
-    st.ResumeTiming();
-    for (std::int64_t i = 0; i < n; ++i) w->create(Position{float(i), 0, 0}, Velocity{1, 2, 3});
-    benchmark::DoNotOptimize(w->size());
-    st.PauseTiming();
-    w.reset();
-    st.ResumeTiming();
-  }
-  per_entity(st, n);
-}
+// With the owning group declared first (creation pays for packing).
+void BM_EcsCreate_PosVel_Grouped(benchmark::State& st) { create(st, true, false); }
 BENCHMARK(BM_EcsCreate_PosVel_Grouped)->Arg(1 << 20)->Unit(benchmark::kMillisecond);
 
 // Destroying entities that have two components each.
