@@ -2,10 +2,11 @@
 # Each cmd_<name>.cpp registers itself (see command.hpp), so adding a subcommand is
 # adding a file; the glob picks it up at the next build.
 find_package(CLI11 REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)  # `simhuman info --json` (Debian: nlohmann-json3-dev)
 include(GNUInstallDirs)
 file(GLOB SIMHUMAN_APP_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_executable(simhuman ${SIMHUMAN_APP_SOURCES})
-target_link_libraries(simhuman PRIVATE simhuman::systems simhuman::io CLI11::CLI11)
+target_link_libraries(simhuman PRIVATE simhuman::systems simhuman::io CLI11::CLI11 nlohmann_json::nlohmann_json)
 # The app includes "app/command.hpp" like the libraries' "ecs/world.hpp".
 target_include_directories(simhuman PRIVATE ${PROJECT_SOURCE_DIR})
 simhuman_warnings(simhuman)

@@ -779,7 +779,8 @@ class Reader {
       mesh.normals[v] = unit(acc[static_cast<std::size_t>(vcoord[v])], ok);
     }
 
-    if (face_colors) mesh.colors = cvec;
+    // The palette only means something with per-face indices into it.
+    if (face_colors && !mesh.face_colors.empty()) mesh.colors = cvec;
     if (vertex_colors) {
       mesh.vertex_colors.resize(nv);
       for (std::size_t v = 0; v < nv; ++v)

@@ -13,6 +13,7 @@ PACKAGES=(
   libbenchmark-dev
   libcli11-dev
   libglm-dev
+  nlohmann-json3-dev
 )
 FUZZ_PACKAGES=(
   clang
