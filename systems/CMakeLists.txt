@@ -1,2 +1,8 @@
-# simhuman::systems — the per-tick systems (functions over queries).
-simhuman_library(NAME systems SOURCES integrate.cpp physics.cpp skeleton.cpp spawn.cpp DEPS simhuman::components simhuman::ecs)
+# simhuman::systems — the per-tick systems (functions over queries). Every *.cpp
+# here belongs to the library (globbed, so parallel work never edits one list).
+file(GLOB SIMHUMAN_SYSTEMS_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+simhuman_library(NAME systems SOURCES ${SIMHUMAN_SYSTEMS_SOURCES} DEPS simhuman::components simhuman::ecs)
+# The AVX2 + FMA copy of the skinning kernels, chosen at run time (x86-64 only).
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64|amd64")
+  set_source_files_properties(skinning_kernels_avx2.cpp PROPERTIES COMPILE_OPTIONS "-mavx2;-mfma;-ffp-contract=fast")
+endif()
