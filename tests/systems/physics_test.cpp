@@ -110,7 +110,7 @@ TEST(Physics, FastBallsNeverTunnel) {
       ASSERT_LE(std::abs(p.z), 3 - ball.radius + 1e-3) << "step " << i;
       ASSERT_GE(p.y, ball.radius - 1e-3) << "step " << i;
     }
-    if (i == 0) {
+    if (i == 1) {  // the 100 m/s ball reaches the bar during the second step
       EXPECT_LT(w.get<BallState>(at_limb).position.z, 1.0) << "bounced off the bar, not through it";
       EXPECT_LT(w.get<BallState>(at_limb).velocity.z, 0.0) << "reflected by the bar";
     }
