@@ -23,6 +23,11 @@ ASAN_BUILD_TYPE ?= Debug
 TSAN_TESTS ?= Scheduler|ThreadPool
 BENCH_FILTER ?= ^BM_(EcsIterate_PosVel|PlainArrays_PosVel|EcsCreate_PosVel|EcsDestroy|EcsIterate_PosVel_Half)/1048576$$
 
+# Sanitizer runs go without address-space randomisation where the system allows it:
+# older sanitizer runtimes abort on kernels with high mmap randomisation
+# (vm.mmap_rnd_bits > 28). Empty when setarch -R is not permitted (e.g. seccomp).
+NO_ASLR := $(shell setarch $$(uname -m) -R true >/dev/null 2>&1 && echo setarch $$(uname -m) -R)
+
 BUILD := build
 BUILD_ASAN := build-asan
 BUILD_TSAN := build-tsan
@@ -57,17 +62,17 @@ bench: configure
 test-asan: deps
 	$(CMAKE) -S . -B $(BUILD_ASAN) -DCMAKE_BUILD_TYPE=$(ASAN_BUILD_TYPE) -DSIMHUMAN_SANITIZE=ON \
 	  -DSIMHUMAN_BUILD_BENCH=OFF
-	$(CMAKE) --build $(BUILD_ASAN) -j $(JOBS)
+	$(NO_ASLR) $(CMAKE) --build $(BUILD_ASAN) -j $(JOBS)
 	ASAN_OPTIONS=strict_string_checks=1:detect_stack_use_after_return=1 \
 	UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-	  $(CTEST) --test-dir $(BUILD_ASAN) --output-on-failure -j $(CTEST_JOBS)
+	  $(NO_ASLR) $(CTEST) --test-dir $(BUILD_ASAN) --output-on-failure -j $(CTEST_JOBS)
 
 test-tsan: deps
 	$(CMAKE) -S . -B $(BUILD_TSAN) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSIMHUMAN_TSAN=ON \
 	  -DSIMHUMAN_BUILD_BENCH=OFF
-	$(CMAKE) --build $(BUILD_TSAN) -j $(JOBS)
+	$(NO_ASLR) $(CMAKE) --build $(BUILD_TSAN) -j $(JOBS)
 	TSAN_OPTIONS=halt_on_error=1:second_deadlock_stack=1 \
-	  $(CTEST) --test-dir $(BUILD_TSAN) --output-on-failure -j $(CTEST_JOBS) \
+	  $(NO_ASLR) $(CTEST) --test-dir $(BUILD_TSAN) --output-on-failure -j $(CTEST_JOBS) \
 	  --no-tests=error -R '$(TSAN_TESTS)'
 
 fuzz:
@@ -76,7 +81,7 @@ fuzz:
 	  -DCMAKE_CXX_FLAGS_RELWITHDEBINFO='-O1 -g' -DSIMHUMAN_BUILD_FUZZ=ON \
 	  -DSIMHUMAN_BUILD_TESTS=OFF -DSIMHUMAN_BUILD_BENCH=OFF
 	$(CMAKE) --build $(BUILD_FUZZ) -j $(JOBS) --target simhuman_fuzz_targets
-	scripts/fuzz.sh $(BUILD_FUZZ) $(FUZZ_SECONDS)
+	$(NO_ASLR) scripts/fuzz.sh $(BUILD_FUZZ) $(FUZZ_SECONDS)
 
 clean:
 	rm -rf $(BUILD) $(BUILD_ASAN) $(BUILD_TSAN) $(BUILD_FUZZ)
