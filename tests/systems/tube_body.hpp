@@ -44,8 +44,8 @@ inline void add_tube_chain(BodyModel& b, int parent, const std::vector<std::stri
       for (int k = 0; k < sides; ++k) {
         const std::uint32_t i0 = r * sides + k, i1 = r * sides + (k + 1) % sides;
         const std::uint32_t j0 = i0 + sides, j1 = i1 + sides;
-        m.triangles.push_back({i0, j0, i1});
-        m.triangles.push_back({i1, j0, j1});
+        m.triangles.push_back({i0, i1, j0});  // counter-clockwise seen from outside
+        m.triangles.push_back({i1, j1, j0});
       }
     auto cap = [&](glm::vec3 centre, glm::vec3 normal, int ring, bool flip) {
       const auto ci = static_cast<std::uint32_t>(m.positions.size());
@@ -59,8 +59,8 @@ inline void add_tube_chain(BodyModel& b, int parent, const std::vector<std::stri
           m.triangles.push_back({ci, i0, i1});
       }
     };
-    if (s == 0) cap(a, -axis, 0, false);
-    if (s + 1 == n) cap(e, axis, rings - 1, true);
+    if (s == 0) cap(a, -axis, 0, true);
+    if (s + 1 == n) cap(e, axis, rings - 1, false);
     m.colors = {glm::vec3(0.8f, 0.6f, 0.5f), glm::vec3(0.2f, 0.3f, 0.7f)};
     m.face_colors.assign(m.triangles.size(), static_cast<std::uint32_t>(s % 2));
     b.meshes.push_back(std::move(m));
