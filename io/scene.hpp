@@ -1,0 +1,80 @@
+// Scene files: a JSON description of a room with humans, balls, lights and a
+// camera, read by `simhuman sim`, `simhuman render` and the viewer.
+//
+// Format (all lengths metres, angles radians, colours linear RGB 0..1; every key
+// optional unless marked; unknown keys are errors, so typos do not pass silently):
+//
+//   {
+//     "room":    { "half_x": 4, "half_z": 4, "height": 3,       // floor y = 0, walls at ±half_x, ±half_z
+//                  "restitution": 0.9, "friction": 1.0 },
+//     "physics": { "gravity": [0, -9.81, 0], "air_density": 0, "limb_restitution": 0.6 },
+//     "humans":  [ { "model": "../man.dat",                       // required; relative to this file
+//                    "name": "man", "position": [0, 0, -2], "heading": 0,
+//                    "posture": "../postures/rest.pos" } ],
+//     "balls":   [ { "position": [0, 1.5, 0], "velocity": [0, 0, 0], "radius": 0.11, "mass": 0.43,
+//                    "restitution": 0.8, "sliding_friction": 0.4, "rolling_friction": 0.02 } ],
+//     "lights":  [ { "position": [0, 2.8, 0], "color": [1, 1, 1], "intensity": 1 } ],
+//     "camera":  { "mode": "standard", "target": [0, 1, 0], "distance": 7, "yaw": 0.6,
+//                  "pitch": 0.35, "fov": 0.8 }                    // mode: standard|trace|eye|debug
+//   }
+//
+// Errors are io::ParseError naming the file, line and column of the offending value
+// and what was expected.
+#pragma once
+#include <filesystem>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include <glm/vec3.hpp>
+
+namespace simhuman::io {
+
+struct SceneRoom {
+  double half_x = 4, half_z = 4, height = 3;
+  double restitution = 0.9, friction = 1.0;
+};
+struct ScenePhysics {
+  glm::dvec3 gravity{0.0, -9.81, 0.0};
+  double air_density = 0;
+  double limb_restitution = 0.6;
+};
+struct SceneHuman {
+  std::filesystem::path model;    ///< resolved against the scene file's folder
+  std::string name;
+  glm::vec3 position{0.0f};
+  float heading = 0;
+  std::filesystem::path posture;  ///< empty: the rest pose
+};
+struct SceneBall {
+  glm::dvec3 position{0.0, 1.0, 0.0};
+  glm::dvec3 velocity{0.0};
+  double radius = 0.11, mass = 0.43, restitution = 0.8, sliding_friction = 0.4, rolling_friction = 0.02;
+};
+struct SceneLight {
+  glm::vec3 position{0.0f, 2.8f, 0.0f};
+  glm::vec3 color{1.0f};
+  float intensity = 1;
+};
+struct SceneCamera {
+  std::string mode = "standard";
+  glm::vec3 target{0.0f, 1.0f, 0.0f};
+  float distance = 7, yaw = 0.6f, pitch = 0.35f, fov = 0.8f;
+};
+
+struct Scene {
+  std::filesystem::path file;  ///< where it was read from (empty for parsed text)
+  SceneRoom room;
+  ScenePhysics physics;
+  std::vector<SceneHuman> humans;
+  std::vector<SceneBall> balls;
+  std::vector<SceneLight> lights;
+  SceneCamera camera;
+};
+
+/// Parses scene JSON; relative paths resolve against `base_dir`.
+Scene parse_scene(std::string_view text, std::string_view file_name, const std::filesystem::path& base_dir = {});
+/// Reads a scene file (FileError if unreadable, ParseError for bad content).
+Scene read_scene(const std::filesystem::path& path);
+
+}  // namespace simhuman::io
