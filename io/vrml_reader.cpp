@@ -25,7 +25,7 @@ namespace {
 
 using namespace vrml_detail;
 
-constexpr int max_eval_depth = 1024;
+constexpr int max_eval_depth = 512;
 constexpr std::size_t max_warnings = 100;
 
 struct Ctx {

@@ -98,6 +98,22 @@ TEST(HAnim, WorksWithoutProtoDeclarations) {
   EXPECT_TRUE(m.meshes[static_cast<std::size_t>(m.joints[1].mesh)].triangles.empty());
 }
 
+TEST(HAnim, ProtoInterfaceDefaultsApply) {
+  auto r = parse("PROTO Joint [ exposedField SFString name \"\" exposedField SFVec3f center 0 2 0\n"
+                 "  exposedField MFFloat llimit [ -1 -1 -1 ] exposedField MFFloat ulimit [ 1 1 1 ]\n"
+                 "  exposedField MFNode children [ ] ] { Group { children IS children } }\n"
+                 "Joint { name \"a\" children [ Joint { name \"b\" center 0 1 0 ulimit [ ] } ] }");
+  const BodyModel& m = r.model;
+  ASSERT_EQ(m.joints.size(), 2u);
+  EXPECT_EQ(m.joints[0].centre, glm::vec3(0, 2, 0));  // from the PROTO default
+  EXPECT_EQ(m.joints[0].min, glm::vec3(-1));
+  EXPECT_EQ(m.joints[0].max, glm::vec3(1));
+  EXPECT_EQ(m.joints[1].centre, glm::vec3(0, 1, 0));  // given
+  EXPECT_EQ(m.joints[1].min, glm::vec3(-1));
+  EXPECT_EQ(m.joints[1].max, glm::vec3(pi));  // given as empty: unlimited
+  EXPECT_TRUE(r.warnings.empty());
+}
+
 TEST(HAnim, JointTransformsMoveChildCentres) {
   auto r = parse("Joint { name \"a\" center 1 0 0 translation 0 1 0 rotation 0 0 1 " + std::to_string(pi / 2) +
                  " children [ Joint { name \"b\" center 2 0 0 } ] }");

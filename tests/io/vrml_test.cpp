@@ -607,11 +607,29 @@ TEST(VrmlErrors, UseChainsAreDepthCapped) {
   text += "Group { children USE N1100 }\n";
   auto err = test::catch_parse_error([&] { parse(text); });
   ASSERT_TRUE(err);
-  EXPECT_NE(std::string(err->what()).find("1024 levels of nested nodes (counting USE)"), std::string::npos);
+  EXPECT_NE(std::string(err->what()).find("512 levels of nested nodes (counting USE)"), std::string::npos);
 }
 
 TEST(VrmlErrors, ExponentialUseExpansionIsStopped) {
-  std::string text = "DEF L0 " + triangle_shape() + "\n";
+  // A leaf of 300 points and 300 triangles, instanced 10^12 times through USE.
+  std::string text = "DEF L0 Shape { geometry IndexedFaceSet { coord Coordinate { point [";
+  auto add = [&](int v) {
+    text += ' ';
+    text += std::to_string(v);
+  };
+  for (int i = 0; i < 300; ++i) {
+    add(i);
+    add(0);
+    add(i % 7);
+  }
+  text += " ] } coordIndex [";
+  for (int i = 0; i < 300; ++i) {
+    add(i);
+    add((i + 1) % 300);
+    add((i + 2) % 300);
+    add(-1);
+  }
+  text += " ] } }\n";
   for (int i = 1; i <= 12; ++i) {
     text += "DEF L" + std::to_string(i) + " Group { children [";
     for (int k = 0; k < 10; ++k) text += " USE L" + std::to_string(i - 1);
