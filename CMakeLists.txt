@@ -33,6 +33,7 @@ endif()
 
 find_package(Threads REQUIRED)
 find_package(glm REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)  # scenes, `info --json` (Debian: nlohmann-json3-dev)
 
 include(cmake/SimhumanTarget.cmake)
 

@@ -1,0 +1,60 @@
+// Scene -> world (see scene_world.hpp).
+#include "app/scene_world.hpp"
+
+#include "components/joint.hpp"
+#include "components/physics.hpp"
+#include "io/model_file.hpp"
+#include "io/posture_file.hpp"
+#include "systems/physics.hpp"
+#include "systems/skeleton.hpp"
+#include "systems/spawn.hpp"
+
+namespace simhuman::app {
+
+std::shared_ptr<const BodyAsset> BodyCache::get(const std::filesystem::path& model) {
+  std::error_code ec;
+  std::filesystem::path key = std::filesystem::weakly_canonical(model, ec);
+  if (ec) key = model;
+  auto it = bodies_.find(key);
+  if (it != bodies_.end()) return it->second;
+  auto asset = make_body_asset(io::load_model(model));
+  bodies_.emplace(key, asset);
+  return asset;
+}
+
+void apply_posture(ecs::World& w, ecs::Entity person, const Posture& posture) {
+  for (const JointAngles& ja : posture.joints) {
+    const ecs::Entity j = systems::find_joint(w, person, ja.joint);
+    if (j.is_null()) throw ecs::Error("posture '" + posture.name + "' names joint '" + ja.joint + "' the body lacks");
+    w.get<Joint>(j).set_angles(ja.angles);
+  }
+}
+
+SceneWorld build_scene_world(ecs::World& w, const io::Scene& scene, BodyCache& cache, bool log_apex) {
+  SceneWorld out;
+  systems::add_room(w, scene.room.half_x, scene.room.half_z, scene.room.restitution, scene.room.friction);
+  PhysicsSettings& ps = w.emplace_resource<PhysicsSettings>();
+  ps.gravity = scene.physics.gravity;
+  ps.air_density = scene.physics.air_density;
+  ps.limb_restitution = scene.physics.limb_restitution;
+  for (const io::SceneHuman& h : scene.humans) {
+    auto body = cache.get(h.model);
+    const ecs::Entity p = systems::spawn_person(w, body, RootTransform{h.position, h.heading});
+    if (!h.posture.empty()) apply_posture(w, p, io::read_posture(h.posture, &body->model));
+    out.humans.push_back(p);
+  }
+  systems::attach_skeletons(w);
+  systems::update_skeletons(w);
+  for (const io::SceneBall& b : scene.balls) {
+    RigidBall rb;
+    rb.radius = b.radius;
+    rb.mass = b.mass;
+    rb.restitution = b.restitution;
+    rb.sliding_friction = b.sliding_friction;
+    rb.rolling_friction = b.rolling_friction;
+    out.balls.push_back(systems::spawn_ball(w, rb, b.position, b.velocity, log_apex));
+  }
+  return out;
+}
+
+}  // namespace simhuman::app

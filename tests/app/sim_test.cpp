@@ -1,0 +1,66 @@
+// `simhuman sim`: a scene's balls bounce with apexes falling by e², printed as JSON;
+// bad scenes fail with the file and line named.
+#include <gtest/gtest.h>
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+namespace {
+namespace fs = std::filesystem;
+
+// Runs the simhuman executable with a shell command tail; returns exit status and stdout+stderr.
+std::pair<int, std::string> simhuman(const std::string& args) {
+  const fs::path out = fs::temp_directory_path() / ("simhuman-sim-test-" + std::to_string(::getpid()) + ".txt");
+  const int rc = std::system((std::string(SIMHUMAN_EXE) + " " + args + " > " + out.string() + " 2>&1").c_str());
+  std::ifstream in(out);
+  std::stringstream s;
+  s << in.rdbuf();
+  fs::remove(out);
+  return {WIFEXITED(rc) ? WEXITSTATUS(rc) : -1, s.str()};
+}
+
+fs::path write(const std::string& name, const std::string& text) {
+  const fs::path p = fs::temp_directory_path() / name;
+  std::ofstream(p) << text;
+  return p;
+}
+}  // namespace
+
+TEST(SimCommand, ApexHeightsFallByRestitutionSquared) {
+  const fs::path scene = write("simhuman-sim-drop.json", R"({
+    "room": {"half_x": 3, "half_z": 3, "restitution": 1.0},
+    "balls": [{"position": [0, 1.61, 0], "restitution": 0.7}]
+  })");
+  const auto [rc, text] = simhuman("sim " + scene.string() + " --seconds 8 --json");
+  ASSERT_EQ(rc, 0) << text;
+  const auto j = nlohmann::json::parse(text);
+  ASSERT_EQ(j["balls"].size(), 1u);
+  const auto& b = j["balls"][0];
+  EXPECT_EQ(b["restitution"].get<double>(), 0.7);
+  const std::vector<double> apex = b["apex_heights"];
+  ASSERT_GE(apex.size(), 6u);
+  EXPECT_NEAR(apex[0], 1.5 * 0.49, 1e-6);
+  for (std::size_t k = 1; k < 6; ++k) EXPECT_NEAR(apex[k] / apex[k - 1], 0.49, 0.0049);
+  EXPECT_NEAR(b["position"][1].get<double>(), 0.11, 1e-6) << "at rest on the floor at the end";
+  fs::remove(scene);
+}
+
+TEST(SimCommand, BadSceneNamesFileAndLine) {
+  const fs::path scene = write("simhuman-sim-bad.json", "{\n  \"balls\": [{\"radius\": 0}]\n}\n");
+  const auto [rc, text] = simhuman("sim " + scene.string());
+  EXPECT_EQ(rc, 1);
+  EXPECT_NE(text.find("simhuman-sim-bad.json:2:"), std::string::npos) << text;
+  EXPECT_NE(text.find("radius"), std::string::npos) << text;
+  fs::remove(scene);
+  EXPECT_EQ(simhuman("sim /nonexistent.json").first, 2) << "a missing file is a usage error";
+  EXPECT_EQ(simhuman("sim " + scene.string() + " --dt -1").first, 2);
+}
