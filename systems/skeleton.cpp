@@ -1,15 +1,12 @@
-// The skeleton transform system (see skeleton.hpp).
-//
-// Speed notes: the job first computes sin/cos of all angles of a chunk of joints in
-// one branch-free loop the compiler vectorises, then builds each joint's rotation
-// Rx·Ry·Rz in closed form and multiplies it onto the parent's affine matrix with
-// 4-wide column arithmetic (GCC/Clang vector extensions). The last row of every
-// matrix stays exactly (0, 0, 0, 1).
+// The skeleton transform system (see skeleton.hpp). The arithmetic lives in
+// skeleton_kernels.cpp (baseline and AVX2 + FMA builds, picked at run time); this
+// file validates, gathers angles from the ECS and writes the results back.
 #include "systems/skeleton.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <numeric>
 #include <stdexcept>
 #include <string>
 #include <utility>
@@ -18,53 +15,31 @@
 #include <glm/gtc/matrix_transform.hpp>
 
 #include "ecs/error.hpp"
+#include "systems/skeleton_kernels.hpp"
 
 namespace simhuman::systems {
 
 namespace {
 
-typedef float v4 __attribute__((vector_size(16)));
-
-inline v4 col(const glm::mat4& m, int k) {
-  v4 r;
-  std::memcpy(&r, &m[k], sizeof r);
-  return r;
-}
-inline void set_col(glm::mat4& m, int k, v4 v) { std::memcpy(&m[k], &v, sizeof v); }
-
-// Cody–Waite split of pi/2 and the minimax coefficients of sin and cos on [-pi/4, pi/4].
-constexpr float kTwoOverPi = 0.636619772367581343f;
-constexpr float kPio2a = 1.5703125f;
-constexpr float kPio2b = 4.837512969970703125e-4f;
-constexpr float kPio2c = 7.54978995489188216e-8f;
-constexpr float kS1 = -1.6666654611e-1f, kS2 = 8.3321608736e-3f, kS3 = -1.9515295891e-4f;
-constexpr float kC1 = 4.166664568298827e-2f, kC2 = -1.388731625493765e-3f, kC3 = 2.443315711809948e-5f;
-constexpr float kRoundMagic = 12582912.0f;  // 1.5 * 2^23: adding and subtracting rounds to nearest
-
-[[gnu::always_inline]] inline void sincos_kernel(float x, float& s, float& c) {
-  float fq = x * kTwoOverPi;
-  fq = (fq + kRoundMagic) - kRoundMagic;
-  const int q = static_cast<int>(fq);
-  const float r = ((x - fq * kPio2a) - fq * kPio2b) - fq * kPio2c;
-  const float r2 = r * r;
-  const float sr = r + r * r2 * (kS1 + r2 * (kS2 + r2 * kS3));
-  const float cr = 1.0f - 0.5f * r2 + r2 * r2 * (kC1 + r2 * (kC2 + r2 * kC3));
-  const bool swap = (q & 1) != 0;
-  const float s0 = swap ? cr : sr;
-  const float c0 = swap ? sr : cr;
-  s = (q & 2) ? -s0 : s0;
-  c = ((q + 1) & 2) ? -c0 : c0;
+const kernels::SkeletonKernels& best_kernels() {
+  static const kernels::SkeletonKernels k = [] {
+#if defined(__x86_64__)
+    __builtin_cpu_init();
+    if (__builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma")) return kernels::skeleton_avx2_kernels();
+#endif
+    return kernels::skeleton_baseline_kernels();
+  }();
+  return k;
 }
 
-constexpr std::size_t kChunk = 64;  // joints per sincos batch (stack buffers)
+static_assert(sizeof(glm::vec3) == 3 * sizeof(float) && sizeof(glm::mat4) == 16 * sizeof(float));
+static_assert(sizeof(JointTransform) == sizeof(glm::mat4), "JointTransform arrays are matrix arrays");
 
 }  // namespace
 
-void fast_sincos(float x, float& s, float& c) { sincos_kernel(x, s, c); }
+void fast_sincos(float x, float& s, float& c) { best_kernels().sincos(&x, &s, &c, 1); }
 
-void fast_sincos(const float* x, float* s, float* c, std::size_t n) {
-  for (std::size_t i = 0; i < n; ++i) sincos_kernel(x[i], s[i], c[i]);
-}
+void fast_sincos(const float* x, float* s, float* c, std::size_t n) { best_kernels().sincos(x, s, c, n); }
 
 glm::mat4 root_matrix(const RootTransform& root) {
   const float s = std::sin(root.heading), c = std::cos(root.heading);
@@ -107,6 +82,12 @@ std::shared_ptr<const SkeletonLayout> make_skeleton_layout(const BodyModel& mode
   for (std::size_t i = n; i-- > 0;)
     if (l->parents[i] >= 0)
       l->subtree_end[l->parents[i]] = std::max(l->subtree_end[l->parents[i]], l->subtree_end[i]);
+  std::vector<int> depth(n, 0);
+  for (std::size_t i = 0; i < n; ++i) depth[i] = l->parents[i] < 0 ? 0 : depth[l->parents[i]] + 1;
+  l->level_order.resize(n);
+  std::iota(l->level_order.begin(), l->level_order.end(), std::uint16_t{0});
+  std::stable_sort(l->level_order.begin(), l->level_order.end(),
+                   [&](std::uint16_t a, std::uint16_t b) { return depth[a] < depth[b]; });
   return l;
 }
 
@@ -123,63 +104,19 @@ void SkeletonJob::validate() const {
 
 namespace {
 
-// The hot loop, shared by SkeletonJob::run, compute_pose and the ECS path (which
-// skip validation). fill(base, m, a) writes the 3m angles of joints [base, base+m);
-// out(i) is joint i's matrix (written for i in [from, to), read for parents).
-template <typename Fill, typename Out>
-[[gnu::always_inline]] inline void run_kernel(const std::int16_t* parents, const glm::vec3* centres, const glm::mat4& root, std::size_t from,
-                std::size_t to, Fill&& fill, Out&& out) {
-  alignas(16) float a[kChunk * 3], s[kChunk * 3], c[kChunk * 3];
-  const v4 r0 = col(root, 0), r1 = col(root, 1), r2 = col(root, 2), r3 = col(root, 3);
-  for (std::size_t base = from; base < to; base += kChunk) {
-    const std::size_t m = std::min(kChunk, to - base);
-    fill(base, m, a);
-    for (std::size_t k = 0; k < m * 3; ++k) sincos_kernel(a[k], s[k], c[k]);
-    for (std::size_t k = 0; k < m; ++k) {
-      const std::size_t i = base + k;
-      v4 p0, p1, p2, p3;
-      const int par = parents[i];
-      if (par < 0) {
-        p0 = r0, p1 = r1, p2 = r2, p3 = r3;
-      } else {
-        const glm::mat4& P = out(static_cast<std::size_t>(par));
-        p0 = col(P, 0), p1 = col(P, 1), p2 = col(P, 2), p3 = col(P, 3);
-      }
-      // W = P·Rx·Ry·Rz, one plane rotation of two columns at a time.
-      const float sa = s[3 * k], ca = c[3 * k], sb = s[3 * k + 1], cb = c[3 * k + 1];
-      const float sc = s[3 * k + 2], cc = c[3 * k + 2];
-      const v4 x1 = p1 * ca + p2 * sa, x2 = p2 * ca - p1 * sa;  // ·Rx
-      const v4 y0 = p0 * cb - x2 * sb, y2 = p0 * sb + x2 * cb;  // ·Ry
-      const v4 w0 = y0 * cc + x1 * sc, w1 = x1 * cc - y0 * sc;  // ·Rz
-      // Translation: P·(c − R·c) + p3 = p3 + (P − W)·c.
-      const glm::vec3 ce = centres[i];
-      const v4 w3 = p3 + (p0 - w0) * ce.x + (p1 - w1) * ce.y + (p2 - y2) * ce.z;
-      glm::mat4& W = out(i);
-      set_col(W, 0, w0);
-      set_col(W, 1, w1);
-      set_col(W, 2, y2);
-      set_col(W, 3, w3);
-    }
-  }
-}
-
-// Copies angles [base, base+m) into a, clamped to [lo, hi] when given.
-inline void fill_flat(const glm::vec3* angles, const glm::vec3* lo, const glm::vec3* hi, std::size_t base,
-                      std::size_t m, float* a) {
-  std::memcpy(a, &angles[base], m * sizeof(glm::vec3));
-  if (lo) {
-    const float* l = &lo[base].x;
-    const float* h = &hi[base].x;
-    for (std::size_t k = 0; k < m * 3; ++k) a[k] = std::min(std::max(a[k], l[k]), h[k]);
-  }
-}
-
 void run_flat(const std::int16_t* parents, const glm::vec3* centres, const glm::vec3* angles, const glm::vec3* lo,
               const glm::vec3* hi, const glm::mat4& root, glm::mat4* world, std::size_t from, std::size_t to) {
-  run_kernel(
-      parents, centres, root, from, to,
-      [&](std::size_t base, std::size_t m, float* a) { fill_flat(angles, lo, hi, base, m, a); },
-      [world](std::size_t i) -> glm::mat4& { return world[i]; });
+  const float* a = &angles[0].x;
+  thread_local std::vector<float> clamped;
+  if (lo) {
+    clamped.resize(3 * to);
+    for (std::size_t i = from; i < to; ++i) {
+      const glm::vec3 v = glm::clamp(angles[i], lo[i], hi[i]);
+      clamped[3 * i] = v.x, clamped[3 * i + 1] = v.y, clamped[3 * i + 2] = v.z;
+    }
+    a = clamped.data();
+  }
+  best_kernels().local_to_world(parents, &centres[0].x, a, &root[0][0], &world[0][0][0], from, to, nullptr);
 }
 
 struct LayoutCache {
@@ -213,10 +150,13 @@ void update_person(const Person& p, const RootTransform& r, Skeleton& sk, std::s
   if (p.joints.size() != n) throw ecs::Error("skeleton: a person's joint list does not match its layout");
   to = std::min(to, n);
   if (from >= to) return;
-  auto clamped = [](const Joint& jt, float* a) {
-    a[0] = std::min(std::max(jt.angles.x, jt.min.x), jt.max.x);
-    a[1] = std::min(std::max(jt.angles.y, jt.min.y), jt.max.y);
-    a[2] = std::min(std::max(jt.angles.z, jt.min.z), jt.max.z);
+  thread_local std::vector<float> angles;
+  angles.resize(3 * to);
+  float* a = angles.data();
+  auto gather = [&](const Joint& jt, std::size_t i) {
+    a[3 * i] = std::min(std::max(jt.angles.x, jt.min.x), jt.max.x);
+    a[3 * i + 1] = std::min(std::max(jt.angles.y, jt.min.y), jt.max.y);
+    a[3 * i + 2] = std::min(std::max(jt.angles.z, jt.min.z), jt.max.z);
   };
   if (sk.joint_version != js.version() || sk.transform_version != ts.version()) {
     // Re-derive the cache: are both component sets contiguous and in joint order?
@@ -231,33 +171,27 @@ void update_person(const Person& p, const RootTransform& r, Skeleton& sk, std::s
     sk.transform_version = ts.version();
   }
   const glm::mat4 root = root_matrix(r);
+  const kernels::SkeletonKernels& k = best_kernels();
   if (sk.contiguous) {
     const Joint* j = js.values() + sk.joint_base;
+    for (std::size_t i = from; i < to; ++i) gather(j[i], i);
     JointTransform* o = ts.values() + sk.transform_base;
-    run_kernel(
-        l.parents.data(), l.centres.data(), root, from, to,
-        [j, &clamped](std::size_t base, std::size_t m, float* a) {
-          for (std::size_t k = 0; k < m; ++k) clamped(j[base + k], a + 3 * k);
-        },
-        [o](std::size_t i) -> glm::mat4& { return o[i].world; });
+    const bool full = from == 0 && to == n && l.level_order.size() == n;
+    k.local_to_world(l.parents.data(), &l.centres[0].x, a, &root[0][0], &o[0].world[0][0], from, to,
+                     full ? l.level_order.data() : nullptr);
   } else {
+    for (std::size_t i = from; i < to; ++i) gather(checked(js.try_get(p.joints[i]), "Joint"), i);
+    thread_local std::vector<glm::mat4> world;
     thread_local std::vector<JointTransform*> out;
-    thread_local std::vector<const Joint*> in;
-    if (out.size() < n) {
-      out.resize(n);
-      in.resize(n);
+    world.resize(to);
+    out.resize(to);
+    // Parents of [from, to) outside it are read too: take everything below `to`.
+    for (std::size_t i = 0; i < to; ++i) {
+      out[i] = &checked(ts.try_get(p.joints[i]), "JointTransform");
+      world[i] = out[i]->world;
     }
-    // Parents of [from, to) outside it are read too: look up everything below `to`.
-    for (std::size_t i = 0; i < to; ++i) out[i] = &checked(ts.try_get(p.joints[i]), "JointTransform");
-    for (std::size_t i = from; i < to; ++i) in[i] = &checked(js.try_get(p.joints[i]), "Joint");
-    JointTransform* const* o = out.data();
-    const Joint* const* j = in.data();
-    run_kernel(
-        l.parents.data(), l.centres.data(), root, from, to,
-        [j, &clamped](std::size_t base, std::size_t m, float* a) {
-          for (std::size_t k = 0; k < m; ++k) clamped(*j[base + k], a + 3 * k);
-        },
-        [o](std::size_t i) -> glm::mat4& { return o[i]->world; });
+    k.local_to_world(l.parents.data(), &l.centres[0].x, a, &root[0][0], &world[0][0][0], from, to, nullptr);
+    for (std::size_t i = from; i < to; ++i) out[i]->world = world[i];
   }
   ++sk.updates;
 }

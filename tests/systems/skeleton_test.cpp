@@ -11,6 +11,7 @@
 #include <random>
 
 #include "../components/test_bodies.hpp"
+#include "tube_body.hpp"
 #include "components/body_asset.hpp"
 #include "ecs/scheduler.hpp"
 #include "systems/spawn.hpp"
@@ -309,5 +310,30 @@ TEST(Skeleton, SchedulerRunsTheSystemInParallel) {
     const RootTransform& r = w.get<RootTransform>(p);
     const glm::mat4 want = systems::root_matrix(r) * systems::joint_local_matrix(body->model.joints[2].centre, {0.3f, 0.2f, 0.1f});
     expect_mat_near(w.get<JointTransform>(w.get<Person>(p).joints[2]).world, want, 1e-5f);
+  }
+}
+
+TEST(Skeleton, LongChainBeyondTheStackBuffers) {
+  Chain ch(300);
+  for (auto& a : ch.angles) a = {0.001f, -0.002f, 0.01f};
+  ch.run();
+  glm::mat4 want(1);
+  for (int i = 0; i < 300; ++i) {
+    want = want * systems::joint_local_matrix(ch.centres[i], ch.angles[i]);
+    if (i % 50 == 49) {
+      expect_mat_near(ch.world[i], want, 2e-4f);
+    }
+  }
+}
+
+TEST(Skeleton, LevelOrderVisitsParentsFirst) {
+  const auto l = systems::make_skeleton_layout(test_bodies::tube_man());
+  ASSERT_EQ(l->level_order.size(), l->size());
+  std::vector<bool> done(l->size(), false);
+  for (std::uint16_t i : l->level_order) {
+    if (l->parents[i] >= 0) {
+      EXPECT_TRUE(done[l->parents[i]]) << "joint " << i;
+    }
+    done[i] = true;
   }
 }

@@ -1,0 +1,5 @@
+// The skeleton kernels built for AVX2 + FMA (x86-64 only; see skeleton_kernels.hpp).
+#if defined(__x86_64__)
+#define SIMHUMAN_KERNEL_SET avx2
+#include "systems/skeleton_kernels.cpp"
+#endif
