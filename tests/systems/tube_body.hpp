@@ -7,6 +7,8 @@
 #include <string>
 #include <vector>
 
+#include <glm/geometric.hpp>
+
 #include "components/body_model.hpp"
 
 namespace simhuman::test_bodies {
