@@ -6,7 +6,7 @@ find_package(nlohmann_json 3 REQUIRED)  # `simhuman info --json` (Debian: nlohma
 include(GNUInstallDirs)
 file(GLOB SIMHUMAN_APP_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_executable(simhuman ${SIMHUMAN_APP_SOURCES})
-target_link_libraries(simhuman PRIVATE simhuman::systems simhuman::io CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_link_libraries(simhuman PRIVATE simhuman::systems simhuman::io simhuman::render CLI11::CLI11 nlohmann_json::nlohmann_json)
 # The app includes "app/command.hpp" like the libraries' "ecs/world.hpp".
 target_include_directories(simhuman PRIVATE ${PROJECT_SOURCE_DIR})
 simhuman_warnings(simhuman)
@@ -16,5 +16,9 @@ set_property(SOURCE ${CMAKE_CURRENT_SOURCE_DIR}/cmd_version.cpp APPEND PROPERTY 
   SIMHUMAN_VERSION="${PROJECT_VERSION}"
   SIMHUMAN_COMPILER="${CMAKE_CXX_COMPILER_ID} ${CMAKE_CXX_COMPILER_VERSION}"
   SIMHUMAN_BUILD_TYPE="$<CONFIG>")
+
+# Where `simhuman render` and `simhuman view` find the shipped scenes (render_scene.cpp).
+set_property(SOURCE ${CMAKE_CURRENT_SOURCE_DIR}/render_scene.cpp APPEND PROPERTY COMPILE_DEFINITIONS
+  SIMHUMAN_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
 
 install(TARGETS simhuman RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

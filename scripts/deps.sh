@@ -14,6 +14,13 @@ PACKAGES=(
   libcli11-dev
   libglm-dev
   nlohmann-json3-dev
+  libepoxy-dev
+  libegl-dev
+  libgl-dev
+  libegl-mesa0
+  libgl1-mesa-dri
+  libstb-dev
+  ffmpeg
 )
 FUZZ_PACKAGES=(
   clang

@@ -8,3 +8,6 @@ set_source_files_properties(skinning_kernels.cpp skeleton_kernels.cpp PROPERTIES
 if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64|amd64")
   set_source_files_properties(skinning_kernels_avx2.cpp skeleton_kernels_avx2.cpp PROPERTIES COMPILE_OPTIONS "-fno-math-errno;-mavx2;-mfma;-ffp-contract=fast")
 endif()
+
+# The renderer: its own library, simhuman::render (needs OpenGL via libepoxy).
+add_subdirectory(render)

@@ -3,3 +3,6 @@ file(GLOB SIMHUMAN_SYSTEMS_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*
 if(SIMHUMAN_SYSTEMS_TESTS)
   simhuman_test(NAME simhuman_systems_tests SOURCES ${SIMHUMAN_SYSTEMS_TESTS} DEPS simhuman::systems)
 endif()
+
+# The renderer's tests (need OpenGL through EGL).
+add_subdirectory(render)

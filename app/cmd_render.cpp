@@ -1,0 +1,141 @@
+// `simhuman render [MODEL or SCENE] --out image.png` renders one frame headless (EGL,
+// no display needed); `--video out.mp4 --seconds N --fps F` renders an animation
+// (the balls' physics running, the standard camera slowly orbiting) and pipes the
+// frames to ffmpeg, with a progress bar on the terminal.
+#include <cmath>
+#include <cstdio>
+#include <memory>
+#include <string>
+#include <unistd.h>
+
+#include "app/command.hpp"
+#include "app/render_scene.hpp"
+#include "systems/physics.hpp"
+#include "systems/render/context.hpp"
+#include "systems/skeleton.hpp"
+
+namespace {
+
+using namespace simhuman;
+
+struct Options {
+  std::string input;
+  std::string out;
+  std::string video;
+  int width = 1280, height = 720;
+  std::string camera;
+  std::string posture;
+  int human = 0;
+  bool cylinders = false, normals = false, no_shadows = false, cpu_skinning = false;
+  std::string skin = "linear";
+  double seconds = 4, fps = 25;
+};
+
+void progress(int done, int total) {
+  const bool tty = isatty(2) != 0;
+  if (!tty && done != total && done % std::max(1, total / 10) != 0) return;
+  const int width = 30, filled = total ? done * width / total : width;
+  std::fprintf(stderr, "%s[%.*s%*s] %3d%% frame %d/%d%s", tty ? "\r" : "", filled,
+               "##############################", width - filled, "", total ? 100 * done / total : 100, done, total,
+               tty ? "" : "\n");
+  if (tty && done == total) std::fputc('\n', stderr);
+  std::fflush(stderr);
+}
+
+void run(const Options& o) {
+  const std::filesystem::path input =
+      o.input.empty() ? app::data_dir() / "scenes" / "room.json" : std::filesystem::path(o.input);
+  if (o.out.empty() && o.video.empty()) throw CLI::ValidationError("--out", "give --out image.png and/or --video out.mp4");
+  if (o.width < 16 || o.height < 16 || o.width > 8192 || o.height > 8192)
+    throw CLI::ValidationError("--width/--height", "must be 16..8192 pixels");
+  app::RenderScene rs = app::load_render_scene(input, o.posture);
+  if (!o.camera.empty()) {
+    auto m = render::parse_camera_mode(o.camera);
+    if (!m) throw CLI::ValidationError("--camera", "expected standard, trace, eye or debug, got '" + o.camera + "'");
+    rs.mode = *m;
+  }
+  if ((rs.mode == render::CameraMode::trace || rs.mode == render::CameraMode::eye) &&
+      (o.human < 0 || o.human >= static_cast<int>(rs.humans.size())))
+    throw std::runtime_error("--human " + std::to_string(o.human) + ": the scene has " +
+                             std::to_string(rs.humans.size()) + " humans");
+  const ecs::Entity human = rs.humans.empty() || o.human < 0 || o.human >= static_cast<int>(rs.humans.size())
+                                ? ecs::null_entity
+                                : rs.humans[o.human];
+  render::HeadlessContext gl;
+  render::Renderer renderer;
+  render::FrameOptions fo;
+  fo.cylinders = o.cylinders;
+  fo.normals = o.normals;
+  fo.shadows = !o.no_shadows;
+  fo.gpu_skinning = !o.cpu_skinning;
+  fo.skin_mode = o.skin == "continuous" ? SkinMode::continuous : SkinMode::linear_blend;
+  const float aspect = static_cast<float>(o.width) / static_cast<float>(o.height);
+  if (!o.out.empty()) {
+    const render::View v = render::camera_view(rs.mode, rs.camera, *rs.world, human, aspect);
+    render::write_png(renderer.render(*rs.world, rs.stage, v, fo, o.width, o.height), o.out);
+    std::printf("%s: %dx%d, %s camera, %zu humans, %zu balls (%s)\n", o.out.c_str(), o.width, o.height,
+                render::camera_mode_name(rs.mode), rs.humans.size(), rs.balls.size(), gl.description().c_str());
+  }
+  if (!o.video.empty()) {
+    if (o.fps <= 0 || o.fps > 240 || o.seconds <= 0 || o.seconds > 3600)
+      throw CLI::ValidationError("--fps/--seconds", "fps must be 0..240 and seconds 0..3600");
+    if ((o.width % 2) || (o.height % 2)) throw CLI::ValidationError("--width/--height", "video needs even sizes");
+    const int frames = std::max(1, static_cast<int>(std::lround(o.seconds * o.fps)));
+    const std::string cmd = "ffmpeg -loglevel error -y -f rawvideo -pix_fmt rgba -s " + std::to_string(o.width) + "x" +
+                            std::to_string(o.height) + " -r " + std::to_string(o.fps) +
+                            " -i - -an -c:v libx264 -preset veryfast -pix_fmt yuv420p -movflags +faststart '" +
+                            o.video + "'";
+    FILE* pipe = popen(cmd.c_str(), "w");
+    if (!pipe) throw std::runtime_error("cannot start ffmpeg (Debian package ffmpeg)");
+    const double dt = 1.0 / o.fps;
+    render::OrbitCamera cam = rs.camera;
+    int written = 0;
+    try {
+      for (int f = 0; f < frames; ++f) {
+        const render::View v = render::camera_view(rs.mode, cam, *rs.world, human, aspect);
+        const render::Image img = renderer.render(*rs.world, rs.stage, v, fo, o.width, o.height);
+        if (std::fwrite(img.rgba.data(), 1, img.rgba.size(), pipe) != img.rgba.size())
+          throw std::runtime_error("ffmpeg stopped accepting frames");
+        ++written;
+        progress(written, frames);
+        // Advance: physics in four substeps, the orbit a quarter turn over the video.
+        for (int s = 0; s < 4; ++s) systems::step_physics(*rs.world, dt / 4);
+        systems::update_skeletons(*rs.world);
+        if (rs.mode == render::CameraMode::standard || rs.mode == render::CameraMode::debug)
+          cam.yaw += static_cast<float>(0.5 * 3.14159265 / frames);
+      }
+    } catch (...) {
+      pclose(pipe);
+      throw;
+    }
+    if (pclose(pipe) != 0) throw std::runtime_error("ffmpeg failed writing " + o.video);
+    std::printf("%s: %d frames at %g fps, %dx%d\n", o.video.c_str(), frames, o.fps, o.width, o.height);
+  }
+}
+
+void setup(CLI::App& root) {
+  auto o = std::make_shared<Options>();
+  CLI::App* cmd = root.add_subcommand("render", "Render a scene or model to a PNG (and/or an MP4) without a display");
+  cmd->add_option("input", o->input, "Scene file (.json) or model (.dat, .wrl); default: data/scenes/room.json");
+  cmd->add_option("--out,-o", o->out, "PNG file to write");
+  cmd->add_option("--width", o->width, "Image width in pixels")->capture_default_str();
+  cmd->add_option("--height", o->height, "Image height in pixels")->capture_default_str();
+  cmd->add_option("--camera", o->camera, "standard | trace | eye | debug (default: the scene's)");
+  cmd->add_option("--posture", o->posture, "Posture file (.pos) applied to every human");
+  cmd->add_option("--human", o->human, "Which human trace/eye follow (scene order)")->capture_default_str();
+  cmd->add_flag("--cylinders", o->cylinders, "Draw the bounding cylinders (as the debug camera does)");
+  cmd->add_flag("--normals", o->normals, "Draw the skinned vertex normals");
+  cmd->add_flag("--no-shadows", o->no_shadows, "Do not draw shadows");
+  cmd->add_flag("--cpu-skinning", o->cpu_skinning, "Skin on the CPU instead of in the vertex shader");
+  cmd->add_option("--skin", o->skin, "linear (blend skinning) | continuous (the dissertation's skin)")
+      ->check(CLI::IsMember({"linear", "continuous"}))
+      ->capture_default_str();
+  cmd->add_option("--video", o->video, "MP4 file to write through ffmpeg");
+  cmd->add_option("--seconds", o->seconds, "Video length")->capture_default_str();
+  cmd->add_option("--fps", o->fps, "Video frame rate")->capture_default_str();
+  cmd->callback([o] { run(*o); });
+}
+
+const simhuman::app::RegisterCommand registered{"render", setup};
+
+}  // namespace

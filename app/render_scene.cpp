@@ -1,0 +1,125 @@
+// Scenes for the renderer and the viewer (see render_scene.hpp).
+#include "app/render_scene.hpp"
+
+#include <cstdlib>
+#include <map>
+#include <stdexcept>
+
+#include "app/scene_world.hpp"
+#include "components/physics.hpp"
+#include "io/model_file.hpp"
+#include "io/posture_file.hpp"
+#include "systems/physics.hpp"
+#include "systems/skeleton.hpp"
+#include "systems/spawn.hpp"
+#if __has_include("io/bodygen.hpp")
+#include "io/bodygen.hpp"
+#define SIMHUMAN_RENDER_HAS_BODYGEN 1
+#endif
+
+#ifndef SIMHUMAN_DATA_DIR
+#define SIMHUMAN_DATA_DIR "data"
+#endif
+
+namespace simhuman::app {
+
+namespace fs = std::filesystem;
+
+fs::path data_dir() {
+  if (const char* d = std::getenv("SIMHUMAN_DATA")) return d;
+  return SIMHUMAN_DATA_DIR;
+}
+
+std::shared_ptr<const BodyAsset> load_render_body(const fs::path& model) {
+  static std::map<fs::path, std::shared_ptr<const BodyAsset>> cache;
+  std::error_code ec;
+  fs::path key = fs::weakly_canonical(model, ec);
+  if (ec) key = model;
+  if (auto it = cache.find(key); it != cache.end()) return it->second;
+  std::shared_ptr<const BodyAsset> body;
+  if (fs::exists(model)) {
+    body = make_body_asset(io::load_model(model));
+  } else {
+#ifdef SIMHUMAN_RENDER_HAS_BODYGEN
+    const std::string stem = model.stem().string();
+    if (stem == "man" || stem == "woman") {
+      io::BodyParams p;
+      p.sex = stem == "man" ? io::Sex::male : io::Sex::female;
+      body = make_body_asset(io::generate_body(p));
+    }
+#endif
+    if (!body) throw std::runtime_error("cannot open model " + model.string());
+  }
+  cache.emplace(key, body);
+  return body;
+}
+
+Posture load_render_posture(const fs::path& file, const BodyModel& body) {
+  if (fs::exists(file)) return io::read_posture(file, &body);
+#ifdef SIMHUMAN_RENDER_HAS_BODYGEN
+  for (const Posture& p : io::keyframe_postures())
+    if (p.name == file.stem().string()) return p;
+#endif
+  throw std::runtime_error("cannot open posture " + file.string());
+}
+
+RenderScene build_render_scene(const io::Scene& scene, const fs::path& posture) {
+  RenderScene rs;
+  ecs::World& w = *rs.world;
+  systems::add_room(w, scene.room.half_x, scene.room.half_z, scene.room.restitution, scene.room.friction);
+  PhysicsSettings& ps = w.emplace_resource<PhysicsSettings>();
+  ps.gravity = scene.physics.gravity;
+  ps.air_density = scene.physics.air_density;
+  ps.limb_restitution = scene.physics.limb_restitution;
+  for (const io::SceneHuman& h : scene.humans) {
+    auto body = load_render_body(h.model);
+    const ecs::Entity p = systems::spawn_person(w, body, RootTransform{h.position, h.heading});
+    const fs::path pos = posture.empty() ? h.posture : posture;
+    if (!pos.empty()) apply_posture(w, p, load_render_posture(pos, body->model));
+    rs.humans.push_back(p);
+  }
+  systems::attach_skeletons(w);
+  systems::update_skeletons(w);
+  for (const io::SceneBall& b : scene.balls) {
+    RigidBall rb;
+    rb.radius = b.radius;
+    rb.mass = b.mass;
+    rb.restitution = b.restitution;
+    rb.sliding_friction = b.sliding_friction;
+    rb.rolling_friction = b.rolling_friction;
+    rs.balls.push_back(systems::spawn_ball(w, rb, b.position, b.velocity));
+  }
+  rs.stage.half_x = static_cast<float>(scene.room.half_x);
+  rs.stage.half_z = static_cast<float>(scene.room.half_z);
+  rs.stage.height = static_cast<float>(scene.room.height);
+  rs.stage.lights.clear();
+  for (const io::SceneLight& l : scene.lights) rs.stage.lights.push_back({l.position, l.color, l.intensity});
+  if (rs.stage.lights.empty()) rs.stage.lights.push_back(render::Light{});
+  rs.camera.target = scene.camera.target;
+  rs.camera.distance = scene.camera.distance;
+  rs.camera.yaw = scene.camera.yaw;
+  rs.camera.pitch = scene.camera.pitch;
+  rs.camera.fov = scene.camera.fov;
+  if (auto m = render::parse_camera_mode(scene.camera.mode)) rs.mode = *m;
+  return rs;
+}
+
+RenderScene load_render_scene(const fs::path& input, const fs::path& posture) {
+  std::string ext = input.extension().string();
+  for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  if (ext == ".json") return build_render_scene(io::read_scene(input), posture);
+  // A model alone: the default room, one light above and one to the side, trace camera.
+  io::Scene s;
+  io::SceneHuman h;
+  h.model = input;
+  s.humans.push_back(h);
+  s.lights.push_back({glm::vec3(1.5f, 2.8f, 2.0f), glm::vec3(1.0f), 1.0f});
+  s.lights.push_back({glm::vec3(-2.5f, 2.5f, -1.0f), glm::vec3(0.6f, 0.65f, 0.8f), 0.6f});
+  s.camera.mode = "trace";
+  s.camera.distance = 3.2f;
+  s.camera.pitch = 0.2f;
+  s.camera.yaw = 0.5f;
+  return build_render_scene(s, posture);
+}
+
+}  // namespace simhuman::app

@@ -1,0 +1,47 @@
+// What `simhuman render` and `simhuman view` show: an ECS world built from a scene
+// file (io/scene.hpp) or from a single model file, with the renderer's stage (room,
+// lights) and the scene's camera.
+//
+// Models: a scene human's model path is loaded with io::load_model. When the file
+// does not exist and its stem is "man" or "woman", and the body generator
+// (io/bodygen.hpp) is part of the build, the body is generated instead; likewise a
+// missing posture file whose stem names a keyframe ("walk1", "bend", ...).
+#pragma once
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "components/body_asset.hpp"
+#include "components/posture.hpp"
+#include "ecs/world.hpp"
+#include "io/scene.hpp"
+#include "systems/render/camera.hpp"
+#include "systems/render/renderer.hpp"
+
+namespace simhuman::app {
+
+struct RenderScene {
+  std::unique_ptr<ecs::World> world = std::make_unique<ecs::World>();
+  render::Stage stage;
+  render::OrbitCamera camera;
+  render::CameraMode mode = render::CameraMode::standard;
+  std::vector<ecs::Entity> humans;  ///< person entities, in scene order
+  std::vector<ecs::Entity> balls;
+};
+
+/// Loads a body (with the man/woman fallback above). Throws with the path named.
+std::shared_ptr<const BodyAsset> load_render_body(const std::filesystem::path& model);
+/// Reads a posture for a body (with the keyframe fallback above).
+Posture load_render_posture(const std::filesystem::path& file, const BodyModel& body);
+
+/// A scene file (.json), or a model (.dat/.wrl) shown alone in the default room.
+/// `posture` (optional) applies to every human. Throws on bad input.
+RenderScene load_render_scene(const std::filesystem::path& input, const std::filesystem::path& posture = {});
+/// Builds from an already parsed scene.
+RenderScene build_render_scene(const io::Scene& scene, const std::filesystem::path& posture = {});
+
+/// Where the shipped data lives: $SIMHUMAN_DATA, else the source tree's data/.
+std::filesystem::path data_dir();
+
+}  // namespace simhuman::app

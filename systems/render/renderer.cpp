@@ -1,0 +1,791 @@
+// The renderer (see renderer.hpp).
+#include "systems/render/renderer.hpp"
+
+#include <epoxy/gl.h>
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <numbers>
+#include <stdexcept>
+#include <string>
+#include <unordered_map>
+
+#include <glm/gtc/matrix_transform.hpp>
+#include <glm/gtc/type_ptr.hpp>
+
+#include "components/bounding_cylinder.hpp"
+#include "components/joint.hpp"
+#include "components/person.hpp"
+#include "components/physics.hpp"
+#include "components/transform.hpp"
+#include "systems/skinning.hpp"
+
+namespace simhuman::render {
+
+namespace {
+
+constexpr int kMaxLights = 8;
+
+const char* kMeshVS = R"(#version 330 core
+layout(location = 0) in vec3 a_pos;
+layout(location = 1) in vec3 a_normal;
+layout(location = 2) in vec4 a_joints;
+layout(location = 3) in vec4 a_weights;
+uniform samplerBuffer u_joint_mats;  // 4 texels (columns) per joint matrix
+uniform int u_skinning;              // 1: skin with the joint matrices; 0: u_model
+uniform mat4 u_model;
+uniform mat4 u_viewproj;
+uniform mat4 u_shadow;               // planar projection onto the floor, or identity
+out vec3 v_world;
+out vec3 v_normal;
+mat4 joint_matrix(float j) {
+  int b = 4 * int(j + 0.5);
+  return mat4(texelFetch(u_joint_mats, b), texelFetch(u_joint_mats, b + 1), texelFetch(u_joint_mats, b + 2),
+              texelFetch(u_joint_mats, b + 3));
+}
+void main() {
+  vec4 p;
+  vec3 n;
+  if (u_skinning == 1) {
+    mat4 m = a_weights.x * joint_matrix(a_joints.x);
+    if (a_weights.y > 0.0) m += a_weights.y * joint_matrix(a_joints.y);
+    if (a_weights.z > 0.0) m += a_weights.z * joint_matrix(a_joints.z);
+    if (a_weights.w > 0.0) m += a_weights.w * joint_matrix(a_joints.w);
+    p = m * vec4(a_pos, 1.0);
+    n = mat3(m) * a_normal;
+  } else {
+    p = u_model * vec4(a_pos, 1.0);
+    n = mat3(u_model) * a_normal;
+  }
+  v_world = p.xyz;
+  v_normal = n;
+  gl_Position = u_viewproj * (u_shadow * p);
+}
+)";
+
+const char* kMeshFS = R"(#version 330 core
+in vec3 v_world;
+in vec3 v_normal;
+uniform samplerBuffer u_face_colors;  // one RGB texel per triangle
+uniform int u_face_mode;              // 1: colour from u_face_colors by primitive; 0: u_color
+uniform vec3 u_color;
+uniform int u_lit;                    // 0: flat u_color with u_alpha (shadows)
+uniform float u_alpha;
+uniform int u_light_count;
+uniform vec3 u_light_pos[8];
+uniform vec3 u_light_color[8];
+uniform vec3 u_eye;
+uniform float u_ambient;
+uniform float u_specular;
+uniform float u_shininess;
+out vec4 o_color;
+void main() {
+  vec3 base = u_face_mode == 1 ? texelFetch(u_face_colors, gl_PrimitiveID).rgb : u_color;
+  if (u_lit == 0) {
+    o_color = vec4(pow(base, vec3(1.0 / 2.2)), u_alpha);
+    return;
+  }
+  vec3 N = normalize(v_normal);
+  if (!gl_FrontFacing) N = -N;
+  vec3 V = normalize(u_eye - v_world);
+  vec3 c = u_ambient * base;
+  for (int i = 0; i < u_light_count; ++i) {
+    vec3 L = u_light_pos[i] - v_world;
+    float d = length(L);
+    L /= d;
+    float att = 1.0 / (1.0 + 0.02 * d * d);
+    float diff = max(dot(N, L), 0.0);
+    float spec = diff > 0.0 ? pow(max(dot(N, normalize(L + V)), 0.0), u_shininess) : 0.0;
+    c += u_light_color[i] * att * (base * diff + vec3(u_specular * spec));
+  }
+  o_color = vec4(pow(clamp(c, 0.0, 1.0), vec3(1.0 / 2.2)), 1.0);
+}
+)";
+
+const char* kLineVS = R"(#version 330 core
+layout(location = 0) in vec3 a_pos;
+uniform mat4 u_mvp;
+void main() { gl_Position = u_mvp * vec4(a_pos, 1.0); }
+)";
+const char* kLineFS = R"(#version 330 core
+uniform vec3 u_color;
+out vec4 o_color;
+void main() { o_color = vec4(u_color, 1.0); }
+)";
+
+GLuint compile(GLenum type, const char* src) {
+  GLuint s = glCreateShader(type);
+  glShaderSource(s, 1, &src, nullptr);
+  glCompileShader(s);
+  GLint ok = 0;
+  glGetShaderiv(s, GL_COMPILE_STATUS, &ok);
+  if (!ok) {
+    char log[2048];
+    glGetShaderInfoLog(s, sizeof log, nullptr, log);
+    throw std::runtime_error(std::string("shader compile error: ") + log);
+  }
+  return s;
+}
+
+GLuint link(const char* vs, const char* fs, bool capture_world) {
+  GLuint p = glCreateProgram();
+  GLuint a = compile(GL_VERTEX_SHADER, vs), b = compile(GL_FRAGMENT_SHADER, fs);
+  glAttachShader(p, a);
+  glAttachShader(p, b);
+  if (capture_world) {
+    const char* varyings[] = {"v_world"};
+    glTransformFeedbackVaryings(p, 1, varyings, GL_INTERLEAVED_ATTRIBS);
+  }
+  glLinkProgram(p);
+  glDeleteShader(a);
+  glDeleteShader(b);
+  GLint ok = 0;
+  glGetProgramiv(p, GL_LINK_STATUS, &ok);
+  if (!ok) {
+    char log[2048];
+    glGetProgramInfoLog(p, sizeof log, nullptr, log);
+    throw std::runtime_error(std::string("shader link error: ") + log);
+  }
+  return p;
+}
+
+struct Program {
+  GLuint id = 0;
+  std::unordered_map<std::string, GLint> locs;
+  GLint loc(const char* name) {
+    auto it = locs.find(name);
+    if (it != locs.end()) return it->second;
+    const GLint l = glGetUniformLocation(id, name);
+    locs.emplace(name, l);
+    return l;
+  }
+};
+
+// A texture buffer object: RGB32F (colours) or RGBA32F (matrices).
+struct TexBuffer {
+  GLuint buf = 0, tex = 0;
+  void create(GLenum format) {
+    glGenBuffers(1, &buf);
+    glGenTextures(1, &tex);
+    glBindBuffer(GL_TEXTURE_BUFFER, buf);
+    glBufferData(GL_TEXTURE_BUFFER, 16, nullptr, GL_DYNAMIC_DRAW);
+    glBindTexture(GL_TEXTURE_BUFFER, tex);
+    glTexBuffer(GL_TEXTURE_BUFFER, format, buf);
+  }
+  void upload(const void* data, std::size_t bytes, GLenum usage) {
+    glBindBuffer(GL_TEXTURE_BUFFER, buf);
+    glBufferData(GL_TEXTURE_BUFFER, static_cast<GLsizeiptr>(std::max<std::size_t>(bytes, 16)), nullptr, usage);
+    if (bytes) glBufferSubData(GL_TEXTURE_BUFFER, 0, static_cast<GLsizeiptr>(bytes), data);
+  }
+  void destroy() {
+    glDeleteTextures(1, &tex);
+    glDeleteBuffers(1, &buf);
+  }
+};
+
+// An indexed triangle mesh with positions, normals and per-face colours.
+struct StaticMesh {
+  GLuint vao = 0, vbo = 0, ebo = 0;
+  GLsizei count = 0;
+  TexBuffer faces;
+  void build(const std::vector<float>& pn, const std::vector<std::uint32_t>& idx,
+             const std::vector<glm::vec3>& face_colors) {
+    glGenVertexArrays(1, &vao);
+    glBindVertexArray(vao);
+    glGenBuffers(1, &vbo);
+    glBindBuffer(GL_ARRAY_BUFFER, vbo);
+    glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(pn.size() * sizeof(float)), pn.data(), GL_STATIC_DRAW);
+    glEnableVertexAttribArray(0);
+    glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, 24, nullptr);
+    glEnableVertexAttribArray(1);
+    glVertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, 24, reinterpret_cast<void*>(12));
+    glGenBuffers(1, &ebo);
+    glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, ebo);
+    glBufferData(GL_ELEMENT_ARRAY_BUFFER, static_cast<GLsizeiptr>(idx.size() * 4), idx.data(), GL_STATIC_DRAW);
+    glBindVertexArray(0);
+    count = static_cast<GLsizei>(idx.size());
+    faces.create(GL_RGB32F);
+    faces.upload(face_colors.data(), face_colors.size() * sizeof(glm::vec3), GL_STATIC_DRAW);
+  }
+  void destroy() {
+    glDeleteVertexArrays(1, &vao);
+    glDeleteBuffers(1, &vbo);
+    glDeleteBuffers(1, &ebo);
+    faces.destroy();
+  }
+};
+
+// A body uploaded once: rest vertices with skinning attributes, indices, face colours.
+struct BodyGpu {
+  std::weak_ptr<const BodyAsset> body;
+  SkinMode mode;
+  std::shared_ptr<const SkinAsset> skin;
+  GLuint vao = 0, vbo = 0, ebo = 0;
+  GLuint cpu_vao = 0, cpu_vbo = 0;  // the CPU-skinned path's dynamic vertices
+  GLsizei count = 0;
+  TexBuffer faces;
+};
+
+void add_quad(std::vector<float>& pn, std::vector<std::uint32_t>& idx, std::vector<glm::vec3>& fc, glm::vec3 a,
+              glm::vec3 b, glm::vec3 c, glm::vec3 d, glm::vec3 n, glm::vec3 col) {
+  const auto base = static_cast<std::uint32_t>(pn.size() / 6);
+  for (glm::vec3 p : {a, b, c, d}) pn.insert(pn.end(), {p.x, p.y, p.z, n.x, n.y, n.z});
+  idx.insert(idx.end(), {base, base + 1, base + 2, base, base + 2, base + 3});
+  fc.push_back(col);
+  fc.push_back(col);
+}
+
+glm::mat4 shadow_matrix(glm::vec3 light, float plane_y) {
+  // Projects onto the plane y = plane_y from the point light: M = (P·L) I − L Pᵀ.
+  const glm::vec4 P(0, 1, 0, -plane_y), L(light, 1);
+  const float d = glm::dot(P, L);
+  glm::mat4 m(0.0f);
+  for (int c = 0; c < 4; ++c)
+    for (int r = 0; r < 4; ++r) m[c][r] = (c == r ? d : 0.0f) - L[r] * P[c];
+  return m;
+}
+
+}  // namespace
+
+struct Renderer::Impl {
+  Program mesh, line;
+  StaticMesh sphere;
+  GLuint cyl_vao = 0, cyl_vbo = 0;
+  GLsizei cyl_count = 0;
+  GLuint line_vao = 0, line_vbo = 0;
+  TexBuffer joints;
+  std::vector<std::unique_ptr<BodyGpu>> bodies;
+  // Room geometry is rebuilt when the stage changes.
+  StaticMesh room, walls;  // room: the floor tiles
+  bool has_room = false;
+  float room_key[3] = {0, 0, 0};
+  glm::vec3 room_cols[3];
+  // Offscreen targets.
+  GLuint msaa_fbo = 0, msaa_color = 0, msaa_depth = 0, fbo = 0, color = 0;
+  int fb_w = 0, fb_h = 0;
+  std::vector<float> scratch;
+
+  BodyGpu& body(const std::shared_ptr<const BodyAsset>& asset, SkinMode mode) {
+    for (auto& b : bodies)
+      if (b->mode == mode && !b->body.expired() && b->body.lock() == asset) return *b;
+    auto b = std::make_unique<BodyGpu>();
+    b->body = asset;
+    b->mode = mode;
+    b->skin = systems::make_skin(*asset, mode);
+    const SkinAsset& s = *b->skin;
+    const std::size_t n = s.vertex_count;
+    std::vector<float> v(14 * n);
+    for (std::size_t i = 0; i < n; ++i) {
+      float* o = &v[14 * i];
+      for (int c = 0; c < 6; ++c) o[c] = s.rest[c * n + i];
+      for (int k = 0; k < 4; ++k) {
+        o[6 + k] = static_cast<float>(s.vertex_joints[i][k]);
+        o[10 + k] = s.vertex_weights[i][k];
+      }
+    }
+    glGenVertexArrays(1, &b->vao);
+    glBindVertexArray(b->vao);
+    glGenBuffers(1, &b->vbo);
+    glBindBuffer(GL_ARRAY_BUFFER, b->vbo);
+    glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(v.size() * 4), v.data(), GL_STATIC_DRAW);
+    const GLsizei stride = 14 * 4;
+    glEnableVertexAttribArray(0);
+    glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, stride, nullptr);
+    glEnableVertexAttribArray(1);
+    glVertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, stride, reinterpret_cast<void*>(12));
+    glEnableVertexAttribArray(2);
+    glVertexAttribPointer(2, 4, GL_FLOAT, GL_FALSE, stride, reinterpret_cast<void*>(24));
+    glEnableVertexAttribArray(3);
+    glVertexAttribPointer(3, 4, GL_FLOAT, GL_FALSE, stride, reinterpret_cast<void*>(40));
+    glGenBuffers(1, &b->ebo);
+    glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, b->ebo);
+    glBufferData(GL_ELEMENT_ARRAY_BUFFER, static_cast<GLsizeiptr>(s.triangles.size() * 12), s.triangles.data(),
+                 GL_STATIC_DRAW);
+    // CPU path: positions and normals streamed per human, same indices.
+    glGenVertexArrays(1, &b->cpu_vao);
+    glBindVertexArray(b->cpu_vao);
+    glGenBuffers(1, &b->cpu_vbo);
+    glBindBuffer(GL_ARRAY_BUFFER, b->cpu_vbo);
+    glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(6 * n * 4), nullptr, GL_STREAM_DRAW);
+    glEnableVertexAttribArray(0);
+    glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, 24, nullptr);
+    glEnableVertexAttribArray(1);
+    glVertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, 24, reinterpret_cast<void*>(12));
+    glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, b->ebo);
+    glBindVertexArray(0);
+    b->count = static_cast<GLsizei>(3 * s.triangles.size());
+    b->faces.create(GL_RGB32F);
+    b->faces.upload(s.face_colors.data(), s.face_colors.size() * sizeof(glm::vec3), GL_STATIC_DRAW);
+    bodies.push_back(std::move(b));
+    return *bodies.back();
+  }
+
+  void build_static() {
+    mesh.id = link(kMeshVS, kMeshFS, true);
+    line.id = link(kLineVS, kLineFS, false);
+    // Ball: a UV sphere of radius 1 with a football-like two-colour panel pattern.
+    std::vector<float> pn;
+    std::vector<std::uint32_t> idx;
+    std::vector<glm::vec3> fc;
+    const int slices = 32, stacks = 18;
+    const float pi = std::numbers::pi_v<float>;
+    for (int i = 0; i <= stacks; ++i)
+      for (int j = 0; j <= slices; ++j) {
+        const float th = pi * i / stacks, ph = 2 * pi * j / slices;
+        const glm::vec3 p(std::sin(th) * std::cos(ph), std::cos(th), std::sin(th) * std::sin(ph));
+        pn.insert(pn.end(), {p.x, p.y, p.z, p.x, p.y, p.z});
+      }
+    for (int i = 0; i < stacks; ++i)
+      for (int j = 0; j < slices; ++j) {
+        const std::uint32_t a = i * (slices + 1) + j, b = a + slices + 1;
+        idx.insert(idx.end(), {a, a + 1, b, a + 1, b + 1, b});
+        const bool dark = ((i / 3) + (j / 4)) % 3 == 0;
+        const glm::vec3 col = dark ? glm::vec3(0.06f, 0.06f, 0.08f) : glm::vec3(0.92f, 0.92f, 0.88f);
+        fc.push_back(col);
+        fc.push_back(col);
+      }
+    sphere.build(pn, idx, fc);
+    // Unit cylinder wireframe along +y, y in [-0.5, 0.5], radius 1.
+    std::vector<float> lines;
+    const int seg = 24;
+    for (int k = 0; k < seg; ++k) {
+      const float a0 = 2 * pi * k / seg, a1 = 2 * pi * (k + 1) / seg;
+      for (float y : {-0.5f, 0.5f})
+        lines.insert(lines.end(), {std::cos(a0), y, std::sin(a0), std::cos(a1), y, std::sin(a1)});
+      if (k % 3 == 0) lines.insert(lines.end(), {std::cos(a0), -0.5f, std::sin(a0), std::cos(a0), 0.5f, std::sin(a0)});
+    }
+    cyl_count = static_cast<GLsizei>(lines.size() / 3);
+    glGenVertexArrays(1, &cyl_vao);
+    glBindVertexArray(cyl_vao);
+    glGenBuffers(1, &cyl_vbo);
+    glBindBuffer(GL_ARRAY_BUFFER, cyl_vbo);
+    glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(lines.size() * 4), lines.data(), GL_STATIC_DRAW);
+    glEnableVertexAttribArray(0);
+    glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, 12, nullptr);
+    glGenVertexArrays(1, &line_vao);
+    glBindVertexArray(line_vao);
+    glGenBuffers(1, &line_vbo);
+    glBindBuffer(GL_ARRAY_BUFFER, line_vbo);
+    glEnableVertexAttribArray(0);
+    glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, 12, nullptr);
+    glBindVertexArray(0);
+    joints.create(GL_RGBA32F);
+  }
+
+  void build_room(const Stage& s) {
+    if (has_room && room_key[0] == s.half_x && room_key[1] == s.half_z && room_key[2] == s.height &&
+        room_cols[0] == s.floor_a && room_cols[1] == s.floor_b && room_cols[2] == s.wall)
+      return;
+    if (has_room) {
+      room.destroy();
+      walls.destroy();
+    }
+    std::vector<float> pn;
+    std::vector<std::uint32_t> idx;
+    std::vector<glm::vec3> fc;
+    // Floor tiles of about half a metre (the first quads: drawn alone for the stencil).
+    const int nx = std::max(1, static_cast<int>(std::round(2 * s.half_x / 0.5f)));
+    const int nz = std::max(1, static_cast<int>(std::round(2 * s.half_z / 0.5f)));
+    for (int i = 0; i < nx; ++i)
+      for (int k = 0; k < nz; ++k) {
+        const float x0 = -s.half_x + 2 * s.half_x * i / nx, x1 = -s.half_x + 2 * s.half_x * (i + 1) / nx;
+        const float z0 = -s.half_z + 2 * s.half_z * k / nz, z1 = -s.half_z + 2 * s.half_z * (k + 1) / nz;
+        add_quad(pn, idx, fc, {x0, 0, z0}, {x0, 0, z1}, {x1, 0, z1}, {x1, 0, z0}, {0, 1, 0},
+                 (i + k) % 2 ? s.floor_a : s.floor_b);
+      }
+    floor_count = static_cast<GLsizei>(idx.size());
+    room.build(pn, idx, fc);
+    pn.clear();
+    idx.clear();
+    fc.clear();
+    const float X = s.half_x, Z = s.half_z, H = s.height;
+    // Walls, facing into the room (counter-clockwise seen from inside).
+    add_quad(pn, idx, fc, {-X, 0, -Z}, {X, 0, -Z}, {X, H, -Z}, {-X, H, -Z}, {0, 0, 1}, s.wall);
+    add_quad(pn, idx, fc, {X, 0, Z}, {-X, 0, Z}, {-X, H, Z}, {X, H, Z}, {0, 0, -1}, s.wall);
+    add_quad(pn, idx, fc, {-X, 0, Z}, {-X, 0, -Z}, {-X, H, -Z}, {-X, H, Z}, {1, 0, 0}, s.wall * 0.92f);
+    add_quad(pn, idx, fc, {X, 0, -Z}, {X, 0, Z}, {X, H, Z}, {X, H, -Z}, {-1, 0, 0}, s.wall * 0.92f);
+    walls.build(pn, idx, fc);
+    has_room = true;
+    room_key[0] = s.half_x, room_key[1] = s.half_z, room_key[2] = s.height;
+    room_cols[0] = s.floor_a, room_cols[1] = s.floor_b, room_cols[2] = s.wall;
+  }
+  GLsizei floor_count = 0;
+
+  void upload_joints(const ecs::World& w, const Person& p) {
+    scratch.resize(16 * p.joints.size());
+    for (std::size_t i = 0; i < p.joints.size(); ++i) {
+      const JointTransform* t = w.try_get<JointTransform>(p.joints[i]);
+      const glm::mat4 m = t ? t->world : glm::mat4(1.0f);
+      std::copy(glm::value_ptr(m), glm::value_ptr(m) + 16, &scratch[16 * i]);
+    }
+    joints.upload(scratch.data(), scratch.size() * 4, GL_STREAM_DRAW);
+  }
+
+  void set_lighting(const Stage& s, const View& v) {
+    const int n = std::min(kMaxLights, static_cast<int>(s.lights.size()));
+    glUniform1i(mesh.loc("u_light_count"), n);
+    for (int i = 0; i < n; ++i) {
+      const std::string k = std::to_string(i);
+      glUniform3fv(mesh.loc(("u_light_pos[" + k + "]").c_str()), 1, glm::value_ptr(s.lights[i].position));
+      const glm::vec3 c = s.lights[i].color * s.lights[i].intensity;
+      glUniform3fv(mesh.loc(("u_light_color[" + k + "]").c_str()), 1, glm::value_ptr(c));
+    }
+    glUniform3fv(mesh.loc("u_eye"), 1, glm::value_ptr(v.eye));
+    glUniform1f(mesh.loc("u_ambient"), s.ambient);
+  }
+
+  // Draws every human with the mesh program as currently configured (lit or shadow).
+  void draw_humans(const ecs::World& w, const FrameOptions& o, bool lit) {
+    auto* persons = w.find_storage<Person>();
+    if (!persons) return;
+    for (std::uint32_t k = 0; k < persons->size(); ++k) {
+      const Person& p = persons->at(k);
+      if (!p.body || p.joints.empty()) continue;
+      BodyGpu& b = body(p.body, o.skin_mode);
+      glActiveTexture(GL_TEXTURE1);
+      glBindTexture(GL_TEXTURE_BUFFER, b.faces.tex);
+      glUniform1i(mesh.loc("u_face_mode"), lit ? 1 : 0);
+      if (o.gpu_skinning) {
+        upload_joints(w, p);
+        glActiveTexture(GL_TEXTURE0);
+        glBindTexture(GL_TEXTURE_BUFFER, joints.tex);
+        glUniform1i(mesh.loc("u_skinning"), 1);
+        glBindVertexArray(b.vao);
+      } else {
+        std::vector<glm::mat4> mats(p.joints.size());
+        for (std::size_t i = 0; i < p.joints.size(); ++i) {
+          const JointTransform* t = w.try_get<JointTransform>(p.joints[i]);
+          mats[i] = t ? t->world : glm::mat4(1.0f);
+        }
+        SkinnedMesh sm;
+        systems::skin_vertices(*b.skin, mats, sm);
+        scratch.resize(6 * sm.count);
+        for (std::uint32_t i = 0; i < sm.count; ++i)
+          for (int c = 0; c < 6; ++c) scratch[6 * i + c] = sm.data[c * sm.count + i];
+        glBindBuffer(GL_ARRAY_BUFFER, b.cpu_vbo);
+        glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(scratch.size() * 4), scratch.data(), GL_STREAM_DRAW);
+        glUniform1i(mesh.loc("u_skinning"), 0);
+        glUniformMatrix4fv(mesh.loc("u_model"), 1, GL_FALSE, glm::value_ptr(glm::mat4(1.0f)));
+        glBindVertexArray(b.cpu_vao);
+      }
+      glDrawElements(GL_TRIANGLES, b.count, GL_UNSIGNED_INT, nullptr);
+    }
+    glBindVertexArray(0);
+  }
+
+  // Balls as shadow casters (flat colour set by the caller).
+  void draw_ball_shadows(const ecs::World& w) {
+    auto* balls = w.find_storage<RigidBall>();
+    if (!balls) return;
+    glUniform1i(mesh.loc("u_skinning"), 0);
+    glUniform1i(mesh.loc("u_face_mode"), 0);
+    glBindVertexArray(sphere.vao);
+    for (std::uint32_t k = 0; k < balls->size(); ++k) {
+      const BallState* st = w.try_get<BallState>(balls->data()[k]);
+      if (!st) continue;
+      const auto r = static_cast<float>(balls->at(k).radius);
+      const glm::mat4 m = glm::scale(glm::translate(glm::mat4(1.0f), glm::vec3(st->position)), glm::vec3(r));
+      glUniformMatrix4fv(mesh.loc("u_model"), 1, GL_FALSE, glm::value_ptr(m));
+      glDrawElements(GL_TRIANGLES, sphere.count, GL_UNSIGNED_INT, nullptr);
+    }
+    glBindVertexArray(0);
+  }
+
+  void draw_lines(const glm::mat4& mvp, glm::vec3 colour, GLuint vao, GLsizei count) {
+    glUseProgram(line.id);
+    glUniformMatrix4fv(line.loc("u_mvp"), 1, GL_FALSE, glm::value_ptr(mvp));
+    glUniform3fv(line.loc("u_color"), 1, glm::value_ptr(colour));
+    glBindVertexArray(vao);
+    glDrawArrays(GL_LINES, 0, count);
+    glBindVertexArray(0);
+  }
+
+  void ensure_fbo(int w, int h) {
+    if (w == fb_w && h == fb_h && fbo) return;
+    if (fbo) {
+      glDeleteFramebuffers(1, &fbo);
+      glDeleteFramebuffers(1, &msaa_fbo);
+      glDeleteRenderbuffers(1, &color);
+      glDeleteRenderbuffers(1, &msaa_color);
+      glDeleteRenderbuffers(1, &msaa_depth);
+    }
+    glGenRenderbuffers(1, &msaa_color);
+    glBindRenderbuffer(GL_RENDERBUFFER, msaa_color);
+    glRenderbufferStorageMultisample(GL_RENDERBUFFER, 4, GL_RGBA8, w, h);
+    glGenRenderbuffers(1, &msaa_depth);
+    glBindRenderbuffer(GL_RENDERBUFFER, msaa_depth);
+    glRenderbufferStorageMultisample(GL_RENDERBUFFER, 4, GL_DEPTH24_STENCIL8, w, h);
+    glGenFramebuffers(1, &msaa_fbo);
+    glBindFramebuffer(GL_FRAMEBUFFER, msaa_fbo);
+    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, msaa_color);
+    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_STENCIL_ATTACHMENT, GL_RENDERBUFFER, msaa_depth);
+    if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
+      throw std::runtime_error("renderer: multisampled framebuffer incomplete");
+    glGenRenderbuffers(1, &color);
+    glBindRenderbuffer(GL_RENDERBUFFER, color);
+    glRenderbufferStorage(GL_RENDERBUFFER, GL_RGBA8, w, h);
+    glGenFramebuffers(1, &fbo);
+    glBindFramebuffer(GL_FRAMEBUFFER, fbo);
+    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, color);
+    if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
+      throw std::runtime_error("renderer: framebuffer incomplete");
+    fb_w = w;
+    fb_h = h;
+  }
+
+  ~Impl() {
+    for (auto& b : bodies) {
+      glDeleteVertexArrays(1, &b->vao);
+      glDeleteVertexArrays(1, &b->cpu_vao);
+      glDeleteBuffers(1, &b->vbo);
+      glDeleteBuffers(1, &b->cpu_vbo);
+      glDeleteBuffers(1, &b->ebo);
+      b->faces.destroy();
+    }
+    if (has_room) {
+      room.destroy();
+      walls.destroy();
+    }
+    sphere.destroy();
+    joints.destroy();
+    glDeleteVertexArrays(1, &cyl_vao);
+    glDeleteBuffers(1, &cyl_vbo);
+    glDeleteVertexArrays(1, &line_vao);
+    glDeleteBuffers(1, &line_vbo);
+    if (fbo) {
+      glDeleteFramebuffers(1, &fbo);
+      glDeleteFramebuffers(1, &msaa_fbo);
+      glDeleteRenderbuffers(1, &color);
+      glDeleteRenderbuffers(1, &msaa_color);
+      glDeleteRenderbuffers(1, &msaa_depth);
+    }
+    glDeleteProgram(mesh.id);
+    glDeleteProgram(line.id);
+  }
+};
+
+Renderer::Renderer() : impl_(std::make_unique<Impl>()) {
+  if (epoxy_gl_version() < 33) throw std::runtime_error("renderer: OpenGL 3.3 or newer is required");
+  impl_->build_static();
+}
+
+Renderer::~Renderer() = default;
+
+std::size_t Renderer::bodies_uploaded() const { return impl_->bodies.size(); }
+
+std::shared_ptr<const SkinAsset> Renderer::skin_for(const std::shared_ptr<const BodyAsset>& body, SkinMode mode) {
+  return impl_->body(body, mode).skin;
+}
+
+void Renderer::draw(const ecs::World& w, const Stage& stage, const View& view, const FrameOptions& o, int width,
+                    int height) {
+  Impl& im = *impl_;
+  im.build_room(stage);
+  glViewport(0, 0, width, height);
+  glClearColor(std::pow(stage.sky.r, 1 / 2.2f), std::pow(stage.sky.g, 1 / 2.2f), std::pow(stage.sky.b, 1 / 2.2f), 1);
+  glClearStencil(0);
+  glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT | GL_STENCIL_BUFFER_BIT);
+  glEnable(GL_DEPTH_TEST);
+  glDepthFunc(GL_LEQUAL);
+  glEnable(GL_CULL_FACE);
+  glCullFace(GL_BACK);
+  const glm::mat4 vp = view.projection * view.view;
+
+  glUseProgram(im.mesh.id);
+  glUniform1i(im.mesh.loc("u_joint_mats"), 0);
+  glUniform1i(im.mesh.loc("u_face_colors"), 1);
+  glUniformMatrix4fv(im.mesh.loc("u_viewproj"), 1, GL_FALSE, glm::value_ptr(vp));
+  glUniformMatrix4fv(im.mesh.loc("u_shadow"), 1, GL_FALSE, glm::value_ptr(glm::mat4(1.0f)));
+  glUniform1f(im.mesh.loc("u_alpha"), 1.0f);
+  glUniform1f(im.mesh.loc("u_specular"), 0.15f);
+  glUniform1f(im.mesh.loc("u_shininess"), 24.0f);
+  glUniform1i(im.mesh.loc("u_lit"), 1);
+  im.set_lighting(stage, view);
+
+  // Floor, marking its pixels in the stencil for the shadows.
+  glEnable(GL_STENCIL_TEST);
+  glStencilFunc(GL_ALWAYS, 1, 0xFF);
+  glStencilOp(GL_KEEP, GL_KEEP, GL_REPLACE);
+  glUniform1i(im.mesh.loc("u_skinning"), 0);
+  glUniform1i(im.mesh.loc("u_face_mode"), 1);
+  glUniformMatrix4fv(im.mesh.loc("u_model"), 1, GL_FALSE, glm::value_ptr(glm::mat4(1.0f)));
+  glActiveTexture(GL_TEXTURE1);
+  glBindTexture(GL_TEXTURE_BUFFER, im.room.faces.tex);
+  glBindVertexArray(im.room.vao);
+  glDrawElements(GL_TRIANGLES, im.floor_count, GL_UNSIGNED_INT, nullptr);
+
+  // Shadows: humans and balls flattened onto the floor from the first light, each
+  // floor pixel darkened at most once (stencil 1 -> 2).
+  if (o.shadows && !stage.lights.empty() && stage.lights[0].position.y > 0.05f) {
+    glStencilFunc(GL_EQUAL, 1, 0xFF);
+    glStencilOp(GL_KEEP, GL_KEEP, GL_INCR);
+    glEnable(GL_BLEND);
+    glBlendFunc(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
+    glDepthMask(GL_FALSE);
+    glDisable(GL_CULL_FACE);
+    glEnable(GL_POLYGON_OFFSET_FILL);
+    glPolygonOffset(-2.0f, -2.0f);
+    const glm::mat4 sm = shadow_matrix(stage.lights[0].position, 0.0f);
+    glUniformMatrix4fv(im.mesh.loc("u_shadow"), 1, GL_FALSE, glm::value_ptr(sm));
+    glUniform1i(im.mesh.loc("u_lit"), 0);
+    glUniform3f(im.mesh.loc("u_color"), 0.0f, 0.0f, 0.0f);
+    glUniform1f(im.mesh.loc("u_alpha"), 0.55f);
+    im.draw_humans(w, o, false);
+    im.draw_ball_shadows(w);
+    glUniformMatrix4fv(im.mesh.loc("u_shadow"), 1, GL_FALSE, glm::value_ptr(glm::mat4(1.0f)));
+    glUniform1i(im.mesh.loc("u_lit"), 1);
+    glUniform1f(im.mesh.loc("u_alpha"), 1.0f);
+    glDisable(GL_POLYGON_OFFSET_FILL);
+    glDepthMask(GL_TRUE);
+    glDisable(GL_BLEND);
+    glEnable(GL_CULL_FACE);
+  }
+  glDisable(GL_STENCIL_TEST);
+
+  // Walls (their backs are culled, so the camera sees in from outside).
+  glUniform1i(im.mesh.loc("u_skinning"), 0);
+  glUniform1i(im.mesh.loc("u_face_mode"), 1);
+  glUniformMatrix4fv(im.mesh.loc("u_model"), 1, GL_FALSE, glm::value_ptr(glm::mat4(1.0f)));
+  glActiveTexture(GL_TEXTURE1);
+  glBindTexture(GL_TEXTURE_BUFFER, im.walls.faces.tex);
+  glBindVertexArray(im.walls.vao);
+  glDrawElements(GL_TRIANGLES, im.walls.count, GL_UNSIGNED_INT, nullptr);
+  glBindVertexArray(0);
+
+  im.draw_humans(w, o, true);
+
+  // Balls.
+  {
+    auto* balls = w.find_storage<RigidBall>();
+    if (balls) {
+      glUniform1i(im.mesh.loc("u_skinning"), 0);
+      glBindVertexArray(im.sphere.vao);
+      for (std::uint32_t k = 0; k < balls->size(); ++k) {
+        const BallState* st = w.try_get<BallState>(balls->data()[k]);
+        if (!st) continue;
+        const auto r = static_cast<float>(balls->at(k).radius);
+        const glm::mat4 m = glm::scale(glm::translate(glm::mat4(1.0f), glm::vec3(st->position)), glm::vec3(r));
+        glUniformMatrix4fv(im.mesh.loc("u_model"), 1, GL_FALSE, glm::value_ptr(m));
+        glUniform1i(im.mesh.loc("u_face_mode"), 1);
+        glActiveTexture(GL_TEXTURE1);
+        glBindTexture(GL_TEXTURE_BUFFER, im.sphere.faces.tex);
+        glDrawElements(GL_TRIANGLES, im.sphere.count, GL_UNSIGNED_INT, nullptr);
+      }
+      glBindVertexArray(0);
+    }
+  }
+
+  // Debug: bounding cylinders, drawn over everything.
+  if (o.cylinders || view.show_cylinders) {
+    glDisable(GL_DEPTH_TEST);
+    auto* persons = w.find_storage<Person>();
+    for (std::uint32_t k = 0; persons && k < persons->size(); ++k) {
+      const Person& p = persons->at(k);
+      for (std::size_t j = 0; j < p.joints.size(); ++j) {
+        const BoundingCylinder* c = w.try_get<BoundingCylinder>(p.joints[j]);
+        const JointTransform* t = w.try_get<JointTransform>(p.joints[j]);
+        if (!c || !t || c->length <= 0) continue;
+        glm::mat4 axis(1.0f);
+        if (c->axis == 0) axis = glm::rotate(glm::mat4(1.0f), -std::numbers::pi_v<float> / 2, glm::vec3(0, 0, 1));
+        if (c->axis == 2) axis = glm::rotate(glm::mat4(1.0f), std::numbers::pi_v<float> / 2, glm::vec3(1, 0, 0));
+        const glm::mat4 m = t->world * glm::translate(glm::mat4(1.0f), c->centre) * axis *
+                            glm::scale(glm::mat4(1.0f), glm::vec3(c->radius, c->length, c->radius));
+        im.draw_lines(vp * m, glm::vec3(1.0f, 0.85f, 0.1f), im.cyl_vao, im.cyl_count);
+      }
+    }
+    glEnable(GL_DEPTH_TEST);
+  }
+  if (o.normals) {
+    std::vector<float> lines;
+    auto* persons = w.find_storage<Person>();
+    for (std::uint32_t k = 0; persons && k < persons->size(); ++k) {
+      const Person& p = persons->at(k);
+      if (!p.body) continue;
+      std::vector<glm::mat4> mats(p.joints.size());
+      for (std::size_t i = 0; i < p.joints.size(); ++i) {
+        const JointTransform* t = w.try_get<JointTransform>(p.joints[i]);
+        mats[i] = t ? t->world : glm::mat4(1.0f);
+      }
+      SkinnedMesh sm;
+      systems::skin_vertices(*im.body(p.body, o.skin_mode).skin, mats, sm);
+      for (std::uint32_t i = 0; i < sm.count; ++i) {
+        const glm::vec3 a = sm.position(i), b = a + 0.03f * sm.normal(i);
+        lines.insert(lines.end(), {a.x, a.y, a.z, b.x, b.y, b.z});
+      }
+    }
+    glBindBuffer(GL_ARRAY_BUFFER, im.line_vbo);
+    glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(lines.size() * 4), lines.data(), GL_STREAM_DRAW);
+    im.draw_lines(vp, glm::vec3(0.2f, 0.9f, 1.0f), im.line_vao, static_cast<GLsizei>(lines.size() / 3));
+  }
+  glUseProgram(0);
+}
+
+Image Renderer::render(const ecs::World& w, const Stage& stage, const View& view, const FrameOptions& o, int width,
+                       int height) {
+  if (width <= 0 || height <= 0 || width > 8192 || height > 8192)
+    throw std::invalid_argument("renderer: image size must be 1..8192 pixels");
+  Impl& im = *impl_;
+  im.ensure_fbo(width, height);
+  glBindFramebuffer(GL_FRAMEBUFFER, im.msaa_fbo);
+  draw(w, stage, view, o, width, height);
+  glBindFramebuffer(GL_READ_FRAMEBUFFER, im.msaa_fbo);
+  glBindFramebuffer(GL_DRAW_FRAMEBUFFER, im.fbo);
+  glBlitFramebuffer(0, 0, width, height, 0, 0, width, height, GL_COLOR_BUFFER_BIT, GL_NEAREST);
+  glBindFramebuffer(GL_FRAMEBUFFER, im.fbo);
+  Image img;
+  img.width = width;
+  img.height = height;
+  std::vector<std::uint8_t> raw(static_cast<std::size_t>(width) * height * 4);
+  glPixelStorei(GL_PACK_ALIGNMENT, 1);
+  glReadPixels(0, 0, width, height, GL_RGBA, GL_UNSIGNED_BYTE, raw.data());
+  glBindFramebuffer(GL_FRAMEBUFFER, 0);
+  img.rgba.resize(raw.size());
+  const std::size_t row = static_cast<std::size_t>(width) * 4;
+  for (int y = 0; y < height; ++y)
+    std::copy(raw.begin() + (height - 1 - y) * row, raw.begin() + (height - y) * row, img.rgba.begin() + y * row);
+  const GLenum err = glGetError();
+  if (err != GL_NO_ERROR) throw std::runtime_error("renderer: OpenGL error " + std::to_string(err));
+  return img;
+}
+
+std::vector<glm::vec3> Renderer::gpu_skinned_positions(const ecs::World& w, ecs::Entity person, SkinMode mode) {
+  Impl& im = *impl_;
+  const Person& p = w.get<Person>(person);
+  BodyGpu& b = im.body(p.body, mode);
+  const GLsizei n = static_cast<GLsizei>(b.skin->vertex_count);
+  // A complete framebuffer must be bound even with the rasterizer off (a
+  // surfaceless context has no default one).
+  if (!im.fbo) im.ensure_fbo(16, 16);
+  glBindFramebuffer(GL_FRAMEBUFFER, im.fbo);
+  GLuint tf = 0;
+  glGenBuffers(1, &tf);
+  glBindBuffer(GL_TRANSFORM_FEEDBACK_BUFFER, tf);
+  glBufferData(GL_TRANSFORM_FEEDBACK_BUFFER, static_cast<GLsizeiptr>(n) * 12, nullptr, GL_STATIC_READ);
+  glUseProgram(im.mesh.id);
+  glUniform1i(im.mesh.loc("u_joint_mats"), 0);
+  glUniform1i(im.mesh.loc("u_skinning"), 1);
+  glUniformMatrix4fv(im.mesh.loc("u_shadow"), 1, GL_FALSE, glm::value_ptr(glm::mat4(1.0f)));
+  glUniformMatrix4fv(im.mesh.loc("u_viewproj"), 1, GL_FALSE, glm::value_ptr(glm::mat4(1.0f)));
+  im.upload_joints(w, p);
+  glActiveTexture(GL_TEXTURE0);
+  glBindTexture(GL_TEXTURE_BUFFER, im.joints.tex);
+  glBindVertexArray(b.vao);
+  glEnable(GL_RASTERIZER_DISCARD);
+  glBindBufferBase(GL_TRANSFORM_FEEDBACK_BUFFER, 0, tf);
+  glBeginTransformFeedback(GL_POINTS);
+  glDrawArrays(GL_POINTS, 0, n);
+  glEndTransformFeedback();
+  glDisable(GL_RASTERIZER_DISCARD);
+  std::vector<glm::vec3> out(static_cast<std::size_t>(n));
+  glGetBufferSubData(GL_TRANSFORM_FEEDBACK_BUFFER, 0, static_cast<GLsizeiptr>(n) * 12, out.data());
+  glDeleteBuffers(1, &tf);
+  glBindVertexArray(0);
+  glUseProgram(0);
+  glBindFramebuffer(GL_FRAMEBUFFER, 0);
+  const GLenum err = glGetError();
+  if (err != GL_NO_ERROR) throw std::runtime_error("renderer: OpenGL error " + std::to_string(err) + " in transform feedback");
+  return out;
+}
+
+}  // namespace simhuman::render

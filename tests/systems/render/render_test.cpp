@@ -1,0 +1,347 @@
+// Tests for systems/render/: real headless renders (EGL) with assertions on pixels:
+// the human's silhouette covers its projected region, its shadow is darker than the
+// floor around it, the debug camera shows the cylinders, GPU skinning matches the
+// CPU skin, bodies are uploaded once, the shipped scene renders, and the
+// `simhuman render` command writes a PNG. No EGL is a failure, never a skip.
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include <glm/gtc/matrix_transform.hpp>
+
+#include "../tube_body.hpp"
+#include "components/physics.hpp"
+#include "io/joint_file.hpp"
+#include "io/scene.hpp"
+#include "systems/physics.hpp"
+#include "systems/render/context.hpp"
+#include "systems/render/renderer.hpp"
+#include "systems/skeleton.hpp"
+#include "systems/skinning.hpp"
+#include "systems/spawn.hpp"
+
+#define STB_IMAGE_IMPLEMENTATION
+#define STB_IMAGE_STATIC
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wunused-function"
+#pragma GCC diagnostic ignored "-Wmissing-field-initializers"
+#pragma GCC diagnostic ignored "-Wsign-compare"
+#pragma GCC diagnostic ignored "-Wunused-but-set-variable"
+#include <stb/stb_image.h>
+#pragma GCC diagnostic pop
+
+using namespace simhuman;
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr int W = 320, H = 240;
+
+float lum(glm::vec3 c) { return 0.2126f * c.r + 0.7152f * c.g + 0.0722f * c.b; }
+
+const std::shared_ptr<const BodyAsset>& tube_body() {
+  static const auto b = make_body_asset(test_bodies::tube_man());
+  return b;
+}
+
+render::Stage side_lit_stage() {
+  render::Stage s;
+  s.lights = {render::Light{{2.0f, 3.0f, 0.0f}, glm::vec3(1.0f), 1.0f},
+              render::Light{{-2.0f, 2.5f, 3.0f}, glm::vec3(0.5f), 1.0f}};
+  return s;
+}
+
+render::OrbitCamera front_camera() {
+  render::OrbitCamera c;
+  c.target = {0, 0.9f, 0};
+  c.distance = 4.0f;
+  c.yaw = 0.0f;
+  c.pitch = 0.35f;
+  return c;
+}
+
+// Pixel coordinates (top row 0) of a world point, and whether it is in front.
+glm::vec2 project(const render::View& v, glm::vec3 p) {
+  const glm::vec4 c = v.projection * v.view * glm::vec4(p, 1.0f);
+  const glm::vec3 n = glm::vec3(c) / c.w;
+  return {(n.x * 0.5f + 0.5f) * W, (1.0f - (n.y * 0.5f + 0.5f)) * H};
+}
+
+glm::vec3 mean_around(const render::Image& img, glm::vec2 p, int r = 1) {
+  glm::vec3 s(0);
+  int n = 0;
+  for (int dy = -r; dy <= r; ++dy)
+    for (int dx = -r; dx <= r; ++dx) {
+      const int x = static_cast<int>(p.x) + dx, y = static_cast<int>(p.y) + dy;
+      if (x < 0 || y < 0 || x >= img.width || y >= img.height) continue;
+      s += img.pixel(x, y);
+      ++n;
+    }
+  return n ? s / static_cast<float>(n) : s;
+}
+
+class RenderTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    try {
+      gl_ = new render::HeadlessContext();
+      renderer_ = new render::Renderer();
+    } catch (const std::exception& e) {
+      error_ = e.what();
+    }
+  }
+  static void TearDownTestSuite() {
+    delete renderer_;
+    delete gl_;
+    renderer_ = nullptr;
+    gl_ = nullptr;
+  }
+  void SetUp() override {
+    ASSERT_NE(renderer_, nullptr) << "no headless OpenGL 3.3 context (EGL): " << error_
+                                  << " — install the packages in scripts/deps.sh";
+  }
+  render::Renderer& r() { return *renderer_; }
+
+  static render::HeadlessContext* gl_;
+  static render::Renderer* renderer_;
+  static std::string error_;
+};
+render::HeadlessContext* RenderTest::gl_ = nullptr;
+render::Renderer* RenderTest::renderer_ = nullptr;
+std::string RenderTest::error_;
+
+ecs::Entity add_human(ecs::World& w, glm::vec3 at = {0, 0, 0}, float heading = 0) {
+  const ecs::Entity p = systems::spawn_person(w, tube_body(), RootTransform{at, heading});
+  systems::attach_skeleton(w, p);
+  return p;
+}
+
+}  // namespace
+
+TEST_F(RenderTest, HumanSilhouetteCoversItsProjectedRegion) {
+  ecs::World with, empty;
+  const ecs::Entity p = add_human(with);
+  const render::Stage stage = side_lit_stage();
+  const render::View v = render::camera_view(render::CameraMode::standard, front_camera(), with, p, float(W) / H);
+  render::FrameOptions o;
+  o.shadows = false;
+  const render::Image a = r().render(with, stage, v, o, W, H);
+  const render::Image b = r().render(empty, stage, v, o, W, H);
+  // Where the human is drawn, by difference with the empty room.
+  int minx = W, miny = H, maxx = -1, maxy = -1, count = 0;
+  for (int y = 0; y < H; ++y)
+    for (int x = 0; x < W; ++x) {
+      const glm::vec3 d = glm::abs(a.pixel(x, y) - b.pixel(x, y));
+      if (std::max({d.r, d.g, d.b}) > 0.04f) {
+        minx = std::min(minx, x), maxx = std::max(maxx, x), miny = std::min(miny, y), maxy = std::max(maxy, y);
+        ++count;
+      }
+    }
+  ASSERT_GT(count, 500) << "the human is visible";
+  // The expected region: the skinned vertices projected.
+  std::vector<glm::mat4> mats;
+  for (ecs::Entity j : with.get<Person>(p).joints) mats.push_back(with.get<JointTransform>(j).world);
+  SkinnedMesh sm;
+  systems::skin_vertices(*systems::make_skin(*tube_body(), SkinMode::linear_blend), mats, sm);
+  glm::vec2 lo(1e9f), hi(-1e9f);
+  for (std::uint32_t i = 0; i < sm.count; ++i) {
+    const glm::vec2 q = project(v, sm.position(i));
+    lo = glm::min(lo, q), hi = glm::max(hi, q);
+  }
+  EXPECT_NEAR(minx, lo.x, 3.0f);
+  EXPECT_NEAR(maxx, hi.x, 3.0f);
+  EXPECT_NEAR(miny, lo.y, 3.0f);
+  EXPECT_NEAR(maxy, hi.y, 3.0f);
+  const float box = (hi.x - lo.x) * (hi.y - lo.y);
+  EXPECT_GT(count / box, 0.2f) << "the silhouette fills a good part of its bounding box";
+  // Its centre (the belly) is drawn in the body's colours, not the wall's.
+  const glm::vec2 belly = project(v, {0, 1.1f, 0.15f});
+  EXPECT_GT(glm::length(mean_around(a, belly) - mean_around(b, belly)), 0.1f);
+}
+
+TEST_F(RenderTest, ShadowIsDarkerThanTheFloorAroundIt) {
+  ecs::World w;
+  const ecs::Entity p = add_human(w);
+  const render::Stage stage = side_lit_stage();  // main light at (2, 3, 0): shadows fall towards -x
+  render::OrbitCamera cam = front_camera();
+  cam.pitch = 0.6f;
+  const render::View v = render::camera_view(render::CameraMode::standard, cam, w, p, float(W) / H);
+  render::FrameOptions on, off;
+  off.shadows = false;
+  const render::Image a = r().render(w, stage, v, on, W, H);
+  const render::Image b = r().render(w, stage, v, off, W, H);
+  // The shadow of the chest, (0, 1.2, 0), seen from the light, on the floor.
+  const glm::vec3 L = stage.lights[0].position, P(0, 1.2f, 0);
+  const glm::vec3 S = L + (P - L) * (L.y / (L.y - P.y));
+  const glm::vec2 s = project(v, S);
+  const float shadow = lum(mean_around(a, s)), lit = lum(mean_around(b, s));
+  EXPECT_LT(shadow, 0.75f * lit) << "shadow at pixel " << s.x << "," << s.y;
+  // Darker than the floor beside the shadow (half a metre in front and behind).
+  for (float dz : {-0.5f, 0.5f}) {
+    const glm::vec2 q = project(v, S + glm::vec3(0, 0, dz));
+    EXPECT_LT(shadow, 0.8f * lum(mean_around(a, q))) << "floor at " << q.x << "," << q.y;
+  }
+}
+
+TEST_F(RenderTest, DebugCameraShowsTheCylinders) {
+  ecs::World w;
+  const ecs::Entity p = add_human(w);
+  const render::Stage stage = side_lit_stage();
+  auto yellow = [](const render::Image& img) {
+    int n = 0;
+    for (int y = 0; y < img.height; ++y)
+      for (int x = 0; x < img.width; ++x) {
+        const glm::vec3 c = img.pixel(x, y);
+        n += c.r > 0.8f && c.g > 0.6f && c.b < 0.35f;
+      }
+    return n;
+  };
+  const float aspect = float(W) / H;
+  const render::Image dbg =
+      r().render(w, stage, render::camera_view(render::CameraMode::debug, front_camera(), w, p, aspect), {}, W, H);
+  const render::Image std_ =
+      r().render(w, stage, render::camera_view(render::CameraMode::standard, front_camera(), w, p, aspect), {}, W, H);
+  EXPECT_GT(yellow(dbg), 300);
+  EXPECT_LT(yellow(std_), 20);
+}
+
+TEST_F(RenderTest, GpuSkinningMatchesTheCpuSkin) {
+  ecs::World w;
+  const ecs::Entity p = add_human(w, {0.5f, 0, -0.3f}, 0.7f);
+  const Person& person = w.get<Person>(p);
+  for (std::size_t i = 0; i < person.joints.size(); ++i)
+    w.get<Joint>(person.joints[i]).angles = glm::vec3(0.2f, -0.1f, 0.15f) * float(i % 5);
+  systems::update_skeletons(w);
+  std::vector<glm::mat4> mats;
+  for (ecs::Entity j : person.joints) mats.push_back(w.get<JointTransform>(j).world);
+  for (SkinMode mode : {SkinMode::linear_blend, SkinMode::continuous}) {
+    const auto gpu = r().gpu_skinned_positions(w, p, mode);
+    SkinnedMesh cpu;
+    systems::skin_vertices(*r().skin_for(tube_body(), mode), mats, cpu);
+    ASSERT_EQ(gpu.size(), cpu.count);
+    float worst = 0;
+    for (std::uint32_t i = 0; i < cpu.count; ++i) worst = std::max(worst, glm::length(gpu[i] - cpu.position(i)));
+    EXPECT_LT(worst, 1e-4f);
+  }
+  // And the two paths draw the same picture.
+  const render::View v = render::camera_view(render::CameraMode::trace, front_camera(), w, p, float(W) / H);
+  render::FrameOptions gpu_o, cpu_o;
+  cpu_o.gpu_skinning = false;
+  const render::Image a = r().render(w, side_lit_stage(), v, gpu_o, W, H);
+  const render::Image b = r().render(w, side_lit_stage(), v, cpu_o, W, H);
+  double diff = 0;
+  for (std::size_t i = 0; i < a.rgba.size(); ++i) diff += std::abs(int(a.rgba[i]) - int(b.rgba[i]));
+  EXPECT_LT(diff / a.rgba.size(), 0.5) << "mean absolute difference per channel, out of 255";
+}
+
+TEST_F(RenderTest, OneUploadPerBodySharedByAllHumans) {
+  ecs::World w;
+  ecs::Entity first;
+  for (int i = 0; i < 3; ++i) first = add_human(w, {float(i) - 1, 0, 0});
+  const std::size_t before = r().bodies_uploaded();
+  const render::View v = render::camera_view(render::CameraMode::standard, front_camera(), w, first, float(W) / H);
+  r().render(w, side_lit_stage(), v, {}, W, H);
+  r().render(w, side_lit_stage(), v, {}, W, H);
+  EXPECT_LE(r().bodies_uploaded(), before + 1);
+  EXPECT_GE(r().bodies_uploaded(), 1u);
+}
+
+TEST_F(RenderTest, NormalsAndEyeCamera) {
+  ecs::World w;
+  const ecs::Entity p = add_human(w, {0, 0, -1});
+  add_human(w, {0, 0, 1}, 3.14159265f);
+  render::FrameOptions o;
+  o.normals = true;
+  const auto eye = render::eye_pose(w, p);
+  ASSERT_TRUE(eye);
+  EXPECT_GT(eye->position.y, 1.5f);
+  EXPECT_NEAR(eye->forward.z, 1.0f, 1e-4f) << "heading 0 looks along +z";
+  const render::Image img =
+      r().render(w, side_lit_stage(), render::camera_view(render::CameraMode::eye, front_camera(), w, p, 4.0f / 3), o,
+                 W, H);
+  // The other human stands in front: the image centre shows it, not the far wall.
+  const glm::vec3 c = mean_around(img, {W / 2.0f, H / 2.0f + 10}, 2);
+  const render::Image none = r().render(ecs::World{}, side_lit_stage(),
+                                        render::camera_view(render::CameraMode::eye, front_camera(), w, p, 4.0f / 3),
+                                        o, W, H);
+  EXPECT_GT(glm::length(c - mean_around(none, {W / 2.0f, H / 2.0f + 10}, 2)), 0.05f);
+}
+
+TEST_F(RenderTest, ShippedSceneRenders) {
+  // The shipped room with its humans' models replaced by the tube body (the
+  // layout, lights and camera are the shipped file's).
+  io::Scene scene = io::read_scene(fs::path(SIMHUMAN_SOURCE_DIR) / "data" / "scenes" / "room.json");
+  ASSERT_EQ(scene.humans.size(), 2u);
+  ASSERT_EQ(scene.balls.size(), 1u);
+  ecs::World w, empty;
+  std::vector<ecs::Entity> humans;
+  for (const io::SceneHuman& h : scene.humans) humans.push_back(add_human(w, h.position, h.heading));
+  RigidBall rb;
+  rb.radius = scene.balls[0].radius;
+  systems::spawn_ball(w, rb, scene.balls[0].position);
+  render::Stage stage;
+  stage.half_x = float(scene.room.half_x), stage.half_z = float(scene.room.half_z), stage.height = float(scene.room.height);
+  stage.lights.clear();
+  for (const io::SceneLight& l : scene.lights) stage.lights.push_back({l.position, l.color, l.intensity});
+  render::OrbitCamera cam;
+  cam.target = scene.camera.target, cam.distance = scene.camera.distance, cam.yaw = scene.camera.yaw;
+  cam.pitch = scene.camera.pitch, cam.fov = scene.camera.fov;
+  const render::View v = render::camera_view(*render::parse_camera_mode(scene.camera.mode), cam, w, humans[0], float(W) / H);
+  render::FrameOptions o;
+  o.shadows = false;
+  const render::Image a = r().render(w, stage, v, o, W, H), b = r().render(empty, stage, v, o, W, H);
+  for (ecs::Entity h : humans) {
+    const glm::vec2 q = project(v, w.get<RootTransform>(h).translation + glm::vec3(0, 1.1f, 0));
+    ASSERT_TRUE(q.x > 0 && q.x < W && q.y > 0 && q.y < H) << "human in view";
+    EXPECT_GT(glm::length(mean_around(a, q) - mean_around(b, q)), 0.05f);
+  }
+  const glm::vec2 ball = project(v, glm::vec3(scene.balls[0].position));
+  EXPECT_GT(glm::length(mean_around(a, ball, 0) - mean_around(b, ball, 0)), 0.05f) << "the ball is drawn";
+}
+
+namespace {
+int run_cli(const std::string& args) {
+  const std::string cmd = std::string(SIMHUMAN_EXE) + " " + args + " > /dev/null 2>&1";
+  const int rc = std::system(cmd.c_str());
+  return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+}
+}  // namespace
+
+TEST_F(RenderTest, RenderCommandWritesAPng) {
+  const fs::path dir = fs::temp_directory_path() / ("simhuman_render_cli_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  io::save_body(test_bodies::tube_man(), dir / "tube.dat");
+  {
+    std::ofstream f(dir / "scene.json");
+    f << R"({ "humans": [ { "model": "tube.dat", "position": [0, 0, 0] } ],
+              "balls": [ { "position": [0.6, 0.11, 0.3] } ],
+              "lights": [ { "position": [1, 2.8, 1] } ],
+              "camera": { "mode": "trace", "distance": 3 } })";
+  }
+  const fs::path png = dir / "out.png";
+  ASSERT_EQ(run_cli("render '" + (dir / "scene.json").string() + "' --out '" + png.string() +
+                    "' --width 160 --height 120 --camera debug"),
+            0);
+  int w = 0, h = 0, n = 0;
+  unsigned char* data = stbi_load(png.string().c_str(), &w, &h, &n, 4);
+  ASSERT_NE(data, nullptr);
+  EXPECT_EQ(w, 160);
+  EXPECT_EQ(h, 120);
+  int distinct = 0;
+  for (int i = 4; i < w * h * 4; i += 4) distinct += data[i] != data[0] || data[i + 1] != data[1];
+  stbi_image_free(data);
+  EXPECT_GT(distinct, w * h / 4) << "not a blank image";
+  // A model file alone also renders; bad options are usage errors.
+  EXPECT_EQ(run_cli("render '" + (dir / "tube.dat").string() + "' --out '" + (dir / "m.png").string() +
+                    "' --width 64 --height 48"),
+            0);
+  EXPECT_TRUE(fs::exists(dir / "m.png"));
+  EXPECT_EQ(run_cli("render '" + (dir / "scene.json").string() + "' --out x.png --camera sideways"), 2);
+  EXPECT_EQ(run_cli("render '" + (dir / "nope.json").string() + "' --out x.png"), 1);
+  fs::remove_all(dir);
+}
