@@ -1,0 +1,163 @@
+// Procedural human bodies: generate_body() builds a BodyModel (segment meshes and
+// the joint tree of the dissertation's Fig. 4.2) from sex, stature, build and a
+// seed, and keyframe_postures() gives the dissertation's keyframes plus a kick and
+// a throw.
+//
+// ## Model conventions
+//
+// * H-Anim default pose: metres, +Y up, the body faces +Z, so the body's left is
+//   +X; arms hang along the body with the palms to the thighs; the soles lie on
+//   y = 0 and the vertex of the head is at y = stature.
+// * Segment / joint names follow the dissertation's Poser export: "Hip" (root),
+//   "Abdomen", "Chest", "Neck", "Head", "Left_Collar", "Left_Shoulder" (upper arm),
+//   "Left_Forearm", "Left_Hand", "Left_Thigh", "Left_Shin", "Left_Foot" and the
+//   Right_ mirror images. Mesh i and joint i have the same name; the joints are in
+//   depth-first tree order, so every parent precedes its children.
+// * Continuous skin (dissertation, Design §4.2): the meshes of adjacent segments
+//   share their seam rings (bit-identical positions and normals), and the union
+//   of all meshes, welded at equal positions, is one closed, consistently
+//   outward-oriented, genus-0 surface. Normals are computed on the welded surface.
+// * Joint centres sit at anatomical joint positions: hip joints, knees, ankles,
+//   glenohumeral joints, elbows, wrists, sternoclavicular joints, C7/T1 (Neck),
+//   the skull base (Head), L3/L4 (Abdomen), T12/L1 (Chest), mid-pelvis (Hip).
+//
+// ## Rotation convention (postures and joint limits)
+//
+// A joint's angles (rx, ry, rz) rotate its segment and all descendants about the
+// joint centre c by M = T(c) · Rx(rx) · Ry(ry) · Rz(rz) · T(−c) (the dissertation's
+// Implementation §5.2 order), each R the right-hand-rule rotation about the fixed
+// model axis (glm::rotate with a positive angle; note that the dissertation's own
+// glRotatef calls negate the angles, i.e. its signs are the opposite). Joint
+// frames are the model axes in the rest pose: x = flexion/extension (sagittal
+// plane), y = axial rotation (twist about the vertical), z = abduction/adduction
+// or lateral bending (frontal plane). What that means per joint:
+//
+// * segments that hang down (thigh, shin, upper arm, forearm, hand): +rx swings the
+//   distal end backwards (−Z): hip and shoulder extension, knee flexion; −rx swings
+//   it forwards: hip and shoulder flexion, elbow flexion. +rz swings the distal end
+//   towards +X: abduction of a left limb, adduction of a right one.
+// * segments that point up (Abdomen, Chest, Neck, Head): +rx bends forwards
+//   (flexion), +rz bends to the body's right, +ry turns the front to the body's
+//   left.
+// * the foot (points forwards): +rx is plantarflexion (toes down), −rx
+//   dorsiflexion; +rz everts the left foot and inverts the right one.
+// * the hand, palm facing the thigh: rz is wrist flexion (towards the palm:
+//   −rz on the left, +rz on the right) / extension, rx is radial (−rx, thumb side,
+//   forwards) / ulnar (+rx) deviation, ry is forearm pronation/supination at the
+//   Forearm joint (+ry supinates the left forearm, pronates the right one).
+// * the collar (clavicle, points sideways): rz raises/lowers the shoulder
+//   (+rz elevates the left one), ry protracts/retracts it.
+//
+// Limits come from the range-of-motion table in shared/ANTHROPOMETRY.md §4 (Merck
+// Manual, Kurz, an unattributed ROM sheet, AMA thoracolumbar rotation, the
+// dm_control CMU humanoid for the clavicle); see joint_limits() in
+// bodygen_postures.cpp for the value and source of each number.
+#pragma once
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "components/body_model.hpp"
+#include "components/posture.hpp"
+
+namespace simhuman::io {
+
+enum class Sex : std::uint8_t { male, female };
+enum class BodyLod : std::uint8_t { full, reduced };
+/// Hair: drawn from the seed (most women long, most men short), or forced.
+enum class HairStyle : std::uint8_t { from_seed, short_hair, long_hair };
+
+/// Input of generate_body. The primary build parameter is the body-mass index
+/// (mass / stature², kg/m²): together with stature it fixes the body mass, and the
+/// girths follow from the ANSUR II means scaled to that stature and BMI.
+struct BodyParams {
+  Sex sex = Sex::male;
+  double stature = 1.75;  ///< floor to vertex, metres; accepted 1.40 .. 2.20 (adults)
+  double bmi = 0.0;       ///< kg/m²; 0 picks default_bmi(sex); accepted 16 .. 40
+  /// Individual variation within the population spread (segment proportions,
+  /// breadths, girths, head/hand/foot size, skin/hair/clothing colours).
+  /// Equal seeds give bit-identical models.
+  std::uint64_t seed = 0;
+  /// Scale of the shape variation in standard deviations of the population
+  /// spread: 0 gives the mean body for sex, stature and BMI (colours still
+  /// follow the seed), 1 the population's residual spread. Accepted 0 .. 2.
+  double variation = 1.0;
+  /// full: about 12,000 triangles; reduced (crowds): about 3,000. Both keep the
+  /// seams matched and the skin closed (lower ring and sweep counts).
+  BodyLod lod = BodyLod::full;
+  HairStyle hair = HairStyle::from_seed;
+  std::string name;  ///< BodyModel::name; empty gives "man" / "woman"
+};
+
+/// The default BMI used when BodyParams::bmi is 0: 24.0 (men), 22.5 (women) — a
+/// healthy-weight adult, below the ANSUR II Army means of 27.7 / 25.5.
+double default_bmi(Sex sex);
+
+/// The targets generate_body() builds to (metres, kg), after applying stature,
+/// BMI and the seeded variation. Landmark heights are above the floor; joint
+/// heights are joint centres. Circumferences are of the skin in the rest pose.
+struct BodyDimensions {
+  double stature = 0, bmi = 0, mass = 0;
+  // Landmark / joint-centre heights.
+  double eye_height = 0, chin_height = 0, skull_base_height = 0, neck_base_height = 0;
+  double shoulder_height = 0;  ///< glenohumeral joint centre
+  double shoulder_top_height = 0;  ///< skin over the acromion
+  double armpit_height = 0, chest_height = 0, thoracic_height = 0, rib_height = 0;
+  double navel_height = 0, lumbar_height = 0, waistband_height = 0, pelvis_height = 0;
+  double hip_height = 0;  ///< hip joint centre
+  double crotch_height = 0, knee_height = 0, ankle_height = 0, ankle_seam_height = 0;
+  double elbow_height = 0, wrist_height = 0, fingertip_height = 0;
+  // Lateral joint offsets from the midline (left side; the right is mirrored).
+  double shoulder_x = 0, elbow_x = 0, wrist_x = 0, hip_x = 0, knee_x = 0, ankle_x = 0;
+  // Breadths and depths.
+  double bideltoid_breadth = 0, chest_breadth = 0, chest_depth = 0, waist_breadth = 0;
+  double waist_depth = 0, hip_breadth = 0, buttock_depth = 0;
+  double head_height = 0, head_length = 0, head_breadth = 0;
+  double hand_length = 0, hand_breadth = 0, foot_length = 0, foot_breadth = 0;
+  // Circumferences.
+  double head_circumference = 0, neck_circumference = 0, chest_circumference = 0;
+  double waist_circumference = 0, hip_circumference = 0, thigh_circumference = 0;
+  double calf_circumference = 0, ankle_circumference = 0, upper_arm_circumference = 0;
+  double forearm_circumference = 0, wrist_circumference = 0;
+};
+
+/// Throws std::invalid_argument with a message naming the bad field.
+void validate(const BodyParams& params);
+
+/// The dimensions generate_body(params) builds to. Throws like validate().
+BodyDimensions body_dimensions(const BodyParams& params);
+
+/// Build a body. Deterministic: equal params give bit-identical models (no
+/// unordered containers, a fixed pseudo-random stream). Throws like validate().
+BodyModel generate_body(const BodyParams& params);
+
+/// Joint names in BodyModel order (depth-first tree of the dissertation's Fig. 4.2).
+const std::vector<std::string>& body_joint_names();
+
+/// The keyframes: "rest", "walk1", "walk2", "side1", "side2", "bend" (the
+/// dissertation's Results §1.2 set) plus "kick" and "throw". Every posture lists
+/// every joint (in body_joint_names() order), so applying one fully defines the
+/// pose; all angles lie inside the joint limits of every generated body.
+std::vector<Posture> keyframe_postures();
+
+/// The bodies shipped in data/: stem ("man", "woman") and the parameters.
+struct ShippedBody {
+  std::string stem;
+  BodyParams params;
+};
+std::vector<ShippedBody> shipped_bodies();
+
+/// Write <stem>.wrl and <stem>.dat (the .dat's MESH line names "<stem>.wrl" by file
+/// name). Sets a copy's mesh_file accordingly; creates the parent folder.
+void write_body_files(const BodyModel& model, const std::filesystem::path& stem);
+
+/// Write <dir>/<name>.pos for every keyframe posture; creates dir.
+void write_keyframe_postures(const std::filesystem::path& dir);
+
+/// Regenerate everything shipped in data/: every shipped body's .wrl/.dat plus the
+/// keyframe .pos files, into dir (created if missing).
+void regenerate_data(const std::filesystem::path& dir);
+
+}  // namespace simhuman::io
