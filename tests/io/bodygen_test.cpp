@@ -921,4 +921,27 @@ TEST(BodyGen, WritesLoadableFiles) {
   std::filesystem::remove_all(dir);
 }
 
+TEST(BodyGen, ShippedDataIsRegeneratedByteForByte) {
+  // data/ must be exactly what `simhuman bodygen --regenerate-data data/` writes
+  // (generation is deterministic); regenerate into a temporary folder and compare.
+  const std::filesystem::path data = std::filesystem::path(SIMHUMAN_SOURCE_DIR) / "data";
+  const std::filesystem::path tmp = std::filesystem::path(SIMHUMAN_BINARY_DIR) / "bodygen_regenerated";
+  std::filesystem::remove_all(tmp);
+  regenerate_data(tmp);
+  std::vector<std::string> written;
+  for (const auto& e : std::filesystem::directory_iterator(tmp)) written.push_back(e.path().filename().string());
+  std::sort(written.begin(), written.end());
+  for (const char* need : {"man.wrl", "man.dat", "woman.wrl", "woman.dat", "rest.pos", "walk1.pos", "walk2.pos",
+                           "side1.pos", "side2.pos", "bend.pos", "kick.pos", "throw.pos"})
+    EXPECT_TRUE(std::binary_search(written.begin(), written.end(), need)) << need;
+  for (const std::string& f : written) {
+    ASSERT_TRUE(std::filesystem::exists(data / f)) << "data/" << f << " is missing: run simhuman bodygen --regenerate-data data/";
+    EXPECT_TRUE(slurp(data / f) == slurp(tmp / f)) << "data/" << f << " differs from the generator's output: run simhuman bodygen --regenerate-data data/";
+  }
+  // The shipped bodies meet the proportions too.
+  for (const ShippedBody& s : shipped_bodies())
+    if (s.params.lod == BodyLod::full) check_drillis_contini_lengths(s.params);
+  std::filesystem::remove_all(tmp);
+}
+
 }  // namespace
