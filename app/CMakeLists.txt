@@ -7,6 +7,13 @@ include(GNUInstallDirs)
 file(GLOB SIMHUMAN_APP_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_executable(simhuman ${SIMHUMAN_APP_SOURCES})
 target_link_libraries(simhuman PRIVATE simhuman::systems simhuman::io simhuman::render CLI11::CLI11 nlohmann_json::nlohmann_json)
+# `simhuman view`: a GLFW window with Dear ImGui (Debian libglfw3-dev, libimgui-dev
+# 1.86 with its GLFW and OpenGL3 back ends built in, which needs libstb).
+find_package(glfw3 REQUIRED)
+find_path(SIMHUMAN_IMGUI_INCLUDE imgui.h PATH_SUFFIXES imgui REQUIRED)
+find_library(SIMHUMAN_IMGUI_LIBRARY imgui REQUIRED)
+target_include_directories(simhuman SYSTEM PRIVATE ${SIMHUMAN_IMGUI_INCLUDE} ${SIMHUMAN_IMGUI_INCLUDE}/backends)
+target_link_libraries(simhuman PRIVATE glfw ${SIMHUMAN_IMGUI_LIBRARY} stb epoxy ${CMAKE_DL_LIBS})
 # The app includes "app/command.hpp" like the libraries' "ecs/world.hpp".
 target_include_directories(simhuman PRIVATE ${PROJECT_SOURCE_DIR})
 simhuman_warnings(simhuman)

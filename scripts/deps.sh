@@ -21,6 +21,10 @@ PACKAGES=(
   libgl1-mesa-dri
   libstb-dev
   ffmpeg
+  libglfw3-dev
+  libimgui-dev
+  xvfb
+  xauth
 )
 FUZZ_PACKAGES=(
   clang

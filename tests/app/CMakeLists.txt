@@ -4,3 +4,13 @@ target_compile_definitions(simhuman_app_tests PRIVATE
   SIMHUMAN_EXE="$<TARGET_FILE:simhuman>"
   SIMHUMAN_VERSION="${PROJECT_VERSION}")
 add_dependencies(simhuman_app_tests simhuman)
+
+# The viewer's actions (app/viewer.cpp), compiled in directly, and a smoke test of
+# `simhuman view` under xvfb-run.
+simhuman_test(NAME simhuman_viewer_tests
+  SOURCES viewer_test.cpp ${PROJECT_SOURCE_DIR}/app/viewer.cpp ${PROJECT_SOURCE_DIR}/app/render_scene.cpp
+          ${PROJECT_SOURCE_DIR}/app/scene_world.cpp
+  DEPS simhuman::render simhuman::io simhuman::systems)
+target_include_directories(simhuman_viewer_tests PRIVATE ${PROJECT_SOURCE_DIR})
+target_compile_definitions(simhuman_viewer_tests PRIVATE SIMHUMAN_EXE="$<TARGET_FILE:simhuman>")
+add_dependencies(simhuman_viewer_tests simhuman)

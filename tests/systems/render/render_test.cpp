@@ -341,6 +341,12 @@ TEST_F(RenderTest, RenderCommandWritesAPng) {
                     "' --width 64 --height 48"),
             0);
   EXPECT_TRUE(fs::exists(dir / "m.png"));
+  // A short video through ffmpeg.
+  EXPECT_EQ(run_cli("render '" + (dir / "scene.json").string() + "' --video '" + (dir / "v.mp4").string() +
+                    "' --seconds 0.4 --fps 10 --width 64 --height 48"),
+            0);
+  ASSERT_TRUE(fs::exists(dir / "v.mp4"));
+  EXPECT_GT(fs::file_size(dir / "v.mp4"), 500u);
   EXPECT_EQ(run_cli("render '" + (dir / "scene.json").string() + "' --out x.png --camera sideways"), 2);
   EXPECT_EQ(run_cli("render '" + (dir / "nope.json").string() + "' --out x.png"), 1);
   fs::remove_all(dir);
