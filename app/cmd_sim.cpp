@@ -1,7 +1,8 @@
 // `simhuman sim SCENE --seconds N --dt DT [--json]`: runs a scene's physics without
 // rendering — the humans stand in their postures as obstacles — and prints, per
 // ball, its final state and the apex height of every bounce, so the energy tests
-// (apexes falling by restitution squared) can be checked by a user.
+// (apexes falling by the square of the effective restitution — the ball's times the
+// floor's factor) can be checked by a user.
 #include <cmath>
 #include <iostream>
 #include <memory>
@@ -47,7 +48,9 @@ void run(const SimOptions& o) {
   for (ecs::Entity e : sw.balls) {
     const BallState& s = w.get<BallState>(e);
     const RigidBall& b = w.get<RigidBall>(e);
+    // Against the floor a bounce keeps restitution x the floor's factor of the speed.
     out["balls"].push_back({{"restitution", b.restitution},
+                            {"effective_restitution", b.restitution * scene.room.restitution},
                             {"radius", b.radius},
                             {"position", {s.position.x, s.position.y, s.position.z}},
                             {"velocity", {s.velocity.x, s.velocity.y, s.velocity.z}},
@@ -63,11 +66,12 @@ void run(const SimOptions& o) {
   for (std::size_t i = 0; i < sw.balls.size(); ++i) {
     const auto& b = out["balls"][i];
     const std::vector<double> apex = b["apex_heights"];
-    std::printf("ball %zu (e = %.3f): position (%.3f, %.3f, %.3f) m, velocity (%.3f, %.3f, %.3f) m/s%s\n", i,
-                b["restitution"].get<double>(), b["position"][0].get<double>(), b["position"][1].get<double>(),
+    std::printf("ball %zu (e = %.3f, x floor %.3f = %.3f): position (%.3f, %.3f, %.3f) m, velocity (%.3f, %.3f, %.3f) m/s%s\n", i,
+                b["restitution"].get<double>(), scene.room.restitution, b["effective_restitution"].get<double>(), b["position"][0].get<double>(), b["position"][1].get<double>(),
                 b["position"][2].get<double>(), b["velocity"][0].get<double>(), b["velocity"][1].get<double>(),
                 b["velocity"][2].get<double>(), b["resting"].get<bool>() ? ", resting" : "");
-    std::printf("  %zu apexes (height of the ball's bottom, m; ratio to the previous):\n", apex.size());
+    std::printf("  %zu apexes (height of the ball's bottom, m; ratio to the previous, expect e^2 = %.4f):\n",
+                apex.size(), std::pow(b["effective_restitution"].get<double>(), 2));
     for (std::size_t k = 0; k < apex.size() && k < 12; ++k)
       std::printf("    %2zu  %.4f%s\n", k, apex[k],
                   k ? ("  x" + std::to_string(apex[k] / apex[k - 1]).substr(0, 6)).c_str() : "");

@@ -54,6 +54,20 @@ TEST(SimCommand, ApexHeightsFallByRestitutionSquared) {
   fs::remove(scene);
 }
 
+// The README's physics check on the shipped room (two humans standing, one ball).
+TEST(SimCommand, ShippedRoomSceneBouncesByEffectiveRestitutionSquared) {
+  const auto [rc, text] = simhuman("sim " SIMHUMAN_SOURCE_DIR "/data/scenes/room.json --seconds 30 --json");
+  ASSERT_EQ(rc, 0) << text;
+  const auto j = nlohmann::json::parse(text);
+  EXPECT_EQ(j["humans"].get<int>(), 2);
+  const auto& b = j["balls"][0];
+  const double e = b["effective_restitution"].get<double>();
+  const std::vector<double> apex = b["apex_heights"];
+  ASSERT_GE(apex.size(), 5u);
+  for (std::size_t k = 1; k < 5; ++k) EXPECT_NEAR(apex[k] / apex[k - 1], e * e, 0.01 * e * e);
+  EXPECT_TRUE(b["resting"].get<bool>());
+}
+
 TEST(SimCommand, BadSceneNamesFileAndLine) {
   const fs::path scene = write("simhuman-sim-bad.json", "{\n  \"balls\": [{\"radius\": 0}]\n}\n");
   const auto [rc, text] = simhuman("sim " + scene.string());
