@@ -54,7 +54,7 @@ void setup(CLI::App& root) {
   auto* seed = cmd->add_option("--seed", opt->seed, "Individual: proportions within the population spread, colours (default 1)");
   auto* variation = cmd->add_option("--variation", opt->variation, "Scale of the individual variation, 0 .. 2 (default 1; 0 = mean shape)")
                         ->check(CLI::Range(0.0, 2.0));
-  auto* lod = cmd->add_option("--lod", opt->lod, "Level of detail: full (~12k triangles) or reduced (~3k, crowds)")
+  auto* lod = cmd->add_option("--lod", opt->lod, "Level of detail: full (14.7k triangles) or reduced (3.1k, for crowds)")
                   ->check(CLI::IsMember({"full", "reduced"}));
   auto* hair = cmd->add_option("--hair", opt->hair, "auto (by seed), short or long")->check(CLI::IsMember({"auto", "short", "long"}));
   auto* name = cmd->add_option("--name", opt->name, "Model name (default man / woman)");

@@ -84,8 +84,10 @@ struct BodyParams {
   /// spread: 0 gives the mean body for sex, stature and BMI (colours still
   /// follow the seed), 1 the population's residual spread. Accepted 0 .. 2.
   double variation = 1.0;
-  /// full: about 12,000 triangles; reduced (crowds): about 3,000. Both keep the
-  /// seams matched and the skin closed (lower ring and sweep counts).
+  /// full: 14,680 triangles (4,144 of them on the head, dense over the face);
+  /// reduced (crowds): 3,096. The counts depend on the level only. Both keep the
+  /// seams matched and the skin closed (the reduced level uses lower ring and
+  /// sweep counts, not mesh simplification).
   BodyLod lod = BodyLod::full;
   HairStyle hair = HairStyle::from_seed;
   std::string name;  ///< BodyModel::name; empty gives "man" / "woman"
