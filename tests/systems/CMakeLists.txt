@@ -1,7 +1,7 @@
 # Tests for systems/: one executable over every *_test.cpp here.
 file(GLOB SIMHUMAN_SYSTEMS_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
 if(SIMHUMAN_SYSTEMS_TESTS)
-  simhuman_test(NAME simhuman_systems_tests SOURCES ${SIMHUMAN_SYSTEMS_TESTS} DEPS simhuman::systems)
+  simhuman_test(NAME simhuman_systems_tests SOURCES ${SIMHUMAN_SYSTEMS_TESTS} DEPS simhuman::systems simhuman::io)
 endif()
 
 # The renderer's tests (need OpenGL through EGL).

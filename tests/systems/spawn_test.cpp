@@ -83,3 +83,62 @@ TEST(Spawn, DeferredSpawnThroughCommandBuffer) {
   EXPECT_EQ(w.count<Person>(), 1u);
   EXPECT_EQ(w.count<Joint>(), 4u);
 }
+
+// ---- the shipped bodies ------------------------------------------------------
+
+#include <map>
+#include <utility>
+
+#include "io/joint_file.hpp"
+
+namespace {
+// Counts undirected edges over every segment's triangles after welding each seam
+// vertex to the vertex it links to: a closed surface has every edge exactly twice.
+std::map<std::pair<std::uint64_t, std::uint64_t>, int> welded_edges(const BodyAsset& a) {
+  auto id = [&](std::size_t m, std::uint32_t v) -> std::uint64_t {
+    for (const SeamLink& l : a.seams[m])
+      if (l.vertex == v) return (std::uint64_t{l.owner_mesh} << 32) | l.owner_vertex;
+    return (std::uint64_t{m} << 32) | v;
+  };
+  std::map<std::pair<std::uint64_t, std::uint64_t>, int> edges;
+  for (std::size_t m = 0; m < a.model.meshes.size(); ++m)
+    for (const auto& t : a.model.meshes[m].triangles)
+      for (int k = 0; k < 3; ++k) {
+        std::uint64_t x = id(m, t[k]), y = id(m, t[(k + 1) % 3]);
+        if (x > y) std::swap(x, y);
+        ++edges[{x, y}];
+      }
+  return edges;
+}
+}  // namespace
+
+TEST(ShippedBody, SeamsWeldTheSegmentsIntoOneClosedSkin) {
+  for (const char* name : {"man", "woman", "man_reduced"}) {
+    const auto body = make_body_asset(io::load_body(std::string(SIMHUMAN_SOURCE_DIR) + "/data/" + name + ".dat"));
+    ASSERT_EQ(body->model.joints.size(), 19u) << name;
+    for (std::size_t j = 1; j < body->model.joints.size(); ++j)
+      EXPECT_FALSE(body->seams[body->model.joints[j].mesh].empty())
+          << name << ": " << body->model.joints[j].name << " shares no seam with its parent";
+    std::size_t bad = 0;
+    for (const auto& [edge, faces] : welded_edges(*body)) bad += faces != 2;
+    EXPECT_EQ(bad, 0u) << name << ": edges not shared by exactly two faces after welding";
+  }
+}
+
+TEST(ShippedBody, CylindersFitEachSegmentAndAThousandMenShareOneBody) {
+  const auto body = make_body_asset(io::load_body(std::string(SIMHUMAN_SOURCE_DIR) + "/data/man.dat"));
+  // Limbs hang upright in the rest pose: their cylinders run along y. (The abdomen
+  // is wider than it is tall, so its cylinder lies along x, as Design §6.1 implies.)
+  EXPECT_EQ(int(body->cylinders[body->model.find_mesh("Abdomen")].axis), 0);
+  for (const char* seg : {"Left_Thigh", "Right_Shin", "Left_Forearm", "Right_Shoulder"}) {
+    const int m = body->model.find_mesh(seg);
+    ASSERT_GE(m, 0) << seg;
+    EXPECT_EQ(int(body->cylinders[m].axis), 1) << seg;
+    EXPECT_GT(body->cylinders[m].radius, 0.02f) << seg;
+  }
+  World w;
+  for (int i = 0; i < 1000; ++i) systems::spawn_person(w, body, RootTransform{{float(i % 40), 0, float(i / 40)}, 0});
+  EXPECT_EQ(w.count<Joint>(), 19000u);
+  EXPECT_EQ(body.use_count(), 1001);
+  EXPECT_EQ(w.count<BoundingCylinder>(), 19000u);
+}
