@@ -6,6 +6,8 @@
 //   build/bench/simhuman-bench    # everything, including the reference variants
 #include <benchmark/benchmark.h>
 
+#include <malloc.h>
+
 #include <vector>
 
 #include "components/motion.hpp"
@@ -91,7 +93,12 @@ void create(benchmark::State& st, bool grouped, bool cold) {
   const auto n = st.range(0);
   for (auto _ : st) {
     st.PauseTiming();
-    if (cold) memory::release_cached_blocks();
+    if (cold) {
+      // Empty the block cache and make glibc hand its free heap back too, so the
+      // next round really faults its pages in.
+      memory::release_cached_blocks();
+      malloc_trim(0);
+    }
     auto w = std::make_unique<World>();
     if (grouped) w->group<Position, Velocity>();
     st.ResumeTiming();
