@@ -3,7 +3,9 @@
 //
 // Customisation: a component type is hashed with hash_append(Hasher&, const T&),
 // found by argument-dependent lookup. Without one, trivially copyable types are
-// hashed by their bytes with padding cleared, so two equal values hash equally.
+// hashed by their bytes with padding cleared (__builtin_clear_padding), so two
+// equal values hash equally. Compilers without that builtin (clang before 15)
+// hash the padding bytes too: there, give a type with padding a hash_append.
 #pragma once
 #include <bit>
 #include <cstddef>
@@ -54,6 +56,17 @@ class Hasher {
   }
   std::uint64_t state_ = 0x6A09E667F3BCC909ull;
 };
+
+/// True when padding bytes are cleared before hashing (see above).
+#if defined(__has_builtin)
+#if __has_builtin(__builtin_clear_padding)
+inline constexpr bool kHashClearsPadding = true;
+#else
+inline constexpr bool kHashClearsPadding = false;
+#endif
+#else
+inline constexpr bool kHashClearsPadding = false;
+#endif
 
 namespace detail {
 template <typename T>

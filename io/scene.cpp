@@ -4,6 +4,7 @@
 #include "io/scene.hpp"
 
 #include <cmath>
+#include <cstdlib>
 #include <fstream>
 #include <map>
 #include <set>
@@ -108,6 +109,41 @@ class Locator {
   std::map<std::string, Pos> pos_;
 };
 
+// Line and column of a byte offset.
+Pos pos_of(std::string_view t, std::size_t offset) {
+  Pos p;
+  for (std::size_t i = 0; i < offset && i < t.size(); ++i) {
+    if (t[i] == '\n') {
+      ++p.line;
+      p.column = 1;
+    } else if ((static_cast<unsigned char>(t[i]) & 0xC0) != 0x80) {
+      ++p.column;
+    }
+  }
+  return p;
+}
+
+// Position of the first number literal that does not fit a double (else 1:1).
+Pos first_overflowing_number(std::string_view t) {
+  bool in_string = false;
+  for (std::size_t i = 0; i < t.size(); ++i) {
+    const char c = t[i];
+    if (in_string) {
+      if (c == '\\') ++i;
+      else if (c == '"') in_string = false;
+    } else if (c == '"') {
+      in_string = true;
+    } else if (c == '-' || (c >= '0' && c <= '9')) {
+      std::size_t j = i;
+      while (j < t.size() && std::string_view("+-.eE0123456789").find(t[j]) != std::string_view::npos) ++j;
+      const std::string lit(t.substr(i, j - i));
+      if (!std::isfinite(std::strtod(lit.c_str(), nullptr))) return pos_of(t, i);
+      i = j - 1;
+    }
+  }
+  return Pos{};
+}
+
 class Reader {
  public:
   Reader(std::string_view text, std::string_view file, std::filesystem::path base)
@@ -190,19 +226,15 @@ Scene parse_scene(std::string_view text, std::string_view file_name, const std::
   try {
     root = json::parse(text.begin(), text.end());
   } catch (const json::parse_error& e) {
-    // Byte offset -> line and column.
-    int line = 1, col = 1;
-    for (std::size_t i = 0; i + 1 < e.byte && i < text.size(); ++i) {
-      if (text[i] == '\n') {
-        ++line;
-        col = 1;
-      } else {
-        ++col;
-      }
-    }
+    const Pos p = pos_of(text, e.byte > 0 ? e.byte - 1 : 0);  // e.byte counts from 1
     std::string what = e.what();
     if (auto k = what.find("syntax error"); k != std::string::npos) what = what.substr(k);
-    throw ParseError(std::string(file_name), line, col, "invalid JSON: " + what);
+    throw ParseError(std::string(file_name), p.line, p.column, "invalid JSON: " + what);
+  } catch (const json::exception& e) {
+    // Valid syntax the parser still refuses, such as a number too large for a
+    // double (1e400): point at the first number that overflows, if any.
+    const Pos p = first_overflowing_number(text);
+    throw ParseError(std::string(file_name), p.line, p.column, std::string("invalid JSON value: ") + e.what());
   }
   const Reader r(text, file_name, base_dir);
   r.keys(root, "", {"room", "physics", "humans", "balls", "lights", "camera"});

@@ -48,6 +48,7 @@ TEST(WorldHash, SeesEntityIdentityAndCount) {
 }
 
 TEST(WorldHash, PaddingDoesNotLeakIntoTheHash) {
+  if (!kHashClearsPadding) GTEST_SKIP() << "this compiler lacks __builtin_clear_padding (documented in ecs/hash.hpp)";
   World a, b;
   Padded p1, p2;
   std::memset(&p1, 0x00, sizeof p1);

@@ -78,6 +78,7 @@ TEST(Scene, SyntaxErrorsGiveLineAndColumn) {
   expect_error("{\n  \"room\": {\"half_x\": 4,}\n}", 2, "invalid JSON");
   expect_error("{\"balls\": [", 1, "invalid JSON");
   expect_error("", 1, "invalid JSON");
+  expect_error("{\n  \"balls\": [{\"radius\": 1e400}]\n}", 2, "invalid JSON value");  // overflows a double
 }
 
 TEST(Scene, UnreadableFileIsAFileError) {
