@@ -47,7 +47,8 @@ HeadlessContext::~HeadlessContext() {
   if (impl_->display != EGL_NO_DISPLAY) {
     eglMakeCurrent(impl_->display, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
     if (impl_->context != EGL_NO_CONTEXT) eglDestroyContext(impl_->display, impl_->context);
-    eglTerminate(impl_->display);
+    // No eglTerminate: the display is shared by the whole process, and Mesa's
+    // terminate unloads the driver while leaking a little of it (LeakSanitizer).
   }
 }
 

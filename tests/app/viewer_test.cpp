@@ -136,7 +136,9 @@ TEST_F(ViewerTest, OpenReplacesTheScene) {
 TEST_F(ViewerTest, SmokeUnderXvfb) {
   ASSERT_EQ(std::system("command -v xvfb-run > /dev/null 2>&1"), 0) << "xvfb-run missing (Debian xvfb, scripts/deps.sh)";
   const fs::path png = dir_ / "view.png";
-  const std::string cmd = "xvfb-run -a -s '-screen 0 800x600x24' " + std::string(SIMHUMAN_EXE) + " view '" +
+  // Leak checking is off for the child only: Mesa's GLX driver leaks a little when
+  // glfwTerminate unloads it (the viewer's own code is leak-checked in-process above).
+  const std::string cmd = "ASAN_OPTIONS=detect_leaks=0 xvfb-run -a -s '-screen 0 800x600x24' " + std::string(SIMHUMAN_EXE) + " view '" +
                           (dir_ / "scene.json").string() + "' --frames 3 --width 400 --height 300 --screenshot '" +
                           png.string() + "' > /dev/null 2>&1";
   ASSERT_EQ(std::system(cmd.c_str()), 0);
