@@ -48,12 +48,12 @@ void setup(CLI::App& root) {
   CLI::App* cmd = root.add_subcommand("bodygen", "Generate a human body model (.wrl + .dat) and keyframe postures (.pos)");
   auto* sex = cmd->add_option("--sex", opt->sex, "male or female (default male)")->check(CLI::IsMember({"male", "female"}));
   auto* height = cmd->add_option("--height", opt->height, "Stature in metres, 1.40 .. 2.20 (default 1.75 male, 1.65 female)")
-                     ->check(CLI::Range(1.40, 2.20));
+                     ->check(simhuman::app::FiniteRange(1.40, 2.20));
   auto* bmi = cmd->add_option("--bmi", opt->bmi, "Body-mass index, 16 .. 40 (default 24 male, 22.5 female)")
-                  ->check(CLI::Range(16.0, 40.0));
+                  ->check(simhuman::app::FiniteRange(16.0, 40.0));
   auto* seed = cmd->add_option("--seed", opt->seed, "Individual: proportions within the population spread, colours (default 1)");
   auto* variation = cmd->add_option("--variation", opt->variation, "Scale of the individual variation, 0 .. 2 (default 1; 0 = mean shape)")
-                        ->check(CLI::Range(0.0, 2.0));
+                        ->check(simhuman::app::FiniteRange(0.0, 2.0));
   auto* lod = cmd->add_option("--lod", opt->lod, "Level of detail: full (14.7k triangles) or reduced (3.1k, for crowds)")
                   ->check(CLI::IsMember({"full", "reduced"}));
   auto* hair = cmd->add_option("--hair", opt->hair, "auto (by seed), short or long")->check(CLI::IsMember({"auto", "short", "long"}));

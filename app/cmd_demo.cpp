@@ -197,7 +197,7 @@ void setup(CLI::App& root) {
   CLI::App* cmd = root.add_subcommand("demo", "Run the demo scene (for now: a headless ECS crowd and balls in a room)");
   cmd->add_option("--people", o->people, "Number of walking people")->check(CLI::Range(0, 10'000'000));
   cmd->add_option("--balls", o->balls, "Number of bouncing balls")->check(CLI::Range(0, 10'000'000));
-  cmd->add_option("--seconds", o->seconds, "Simulated seconds")->check(CLI::Range(0.0, 3600.0));
+  cmd->add_option("--seconds", o->seconds, "Simulated seconds")->check(simhuman::app::FiniteRange(0.0, 3600.0));
   cmd->add_option("--threads", o->threads, "Worker threads including the main one (0: all cores)")
       ->check(CLI::Range(0u, 256u));
   cmd->add_option("--seed", o->seed, "Random seed for the scene");

@@ -82,8 +82,8 @@ void setup(CLI::App& root) {
   auto o = std::make_shared<SimOptions>();
   CLI::App* cmd = root.add_subcommand("sim", "Run a scene's physics without rendering and report every ball");
   cmd->add_option("scene", o->scene, "Scene file (JSON, see io/scene.hpp)")->required()->check(CLI::ExistingFile);
-  cmd->add_option("--seconds", o->seconds, "Simulated seconds")->check(CLI::Range(0.0, 1e6));
-  cmd->add_option("--dt", o->dt, "Step length in seconds")->check(CLI::Range(1e-5, 0.1));
+  cmd->add_option("--seconds", o->seconds, "Simulated seconds")->check(simhuman::app::FiniteRange(0.0, 1e6));
+  cmd->add_option("--dt", o->dt, "Step length in seconds")->check(simhuman::app::FiniteRange(1e-5, 0.1));
   cmd->add_option("--threads", o->threads, "Threads (0: all cores)")->check(CLI::Range(0u, 256u));
   cmd->add_flag("--json", o->json, "Print JSON: a balls array with restitution, position, velocity, apex_heights");
   cmd->callback([o] { run(*o); });

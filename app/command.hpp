@@ -27,9 +27,31 @@
 //  * Usage errors found by CLI11 (unknown subcommand, unknown flag, missing or bad
 //    value) exit 2; --help exits 0.
 #pragma once
+#include <cmath>
+#include <string>
+
 #include <CLI/CLI.hpp>
 
 namespace simhuman::app {
+
+/// A validator for floating-point options: the value must be a finite number in
+/// [lo, hi]. (CLI::Range lets NaN through, since every comparison with NaN is false.)
+inline CLI::Validator FiniteRange(double lo, double hi) {
+  return CLI::Validator(
+      [lo, hi](std::string& s) -> std::string {
+        double v = 0;
+        std::size_t used = 0;
+        try {
+          v = std::stod(s, &used);
+        } catch (...) {
+          used = 0;
+        }
+        if (used != s.size() || !std::isfinite(v) || v < lo || v > hi)
+          return "Value " + s + " not a finite number in " + std::to_string(lo) + " to " + std::to_string(hi);
+        return {};
+      },
+      "FLOAT in [" + std::to_string(lo) + " - " + std::to_string(hi) + "]");
+}
 
 /// Adds one subcommand (with its options and callback) to the root application.
 using CommandSetup = void (*)(CLI::App& root);
