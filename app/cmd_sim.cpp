@@ -31,7 +31,9 @@ void run(const SimOptions& o) {
   const io::Scene scene = io::read_scene(o.scene);
   ecs::World w;
   app::BodyCache cache;
-  const app::SceneWorld sw = app::build_scene_world(w, scene, cache, true);
+  app::SceneWorldOptions options;
+  options.log_apex = true;
+  const app::SceneWorld sw = app::build_scene_world(w, scene, app::file_loaders(cache), options);
   ecs::Scheduler sched({.threads = o.threads, .fixed_dt = o.dt, .max_fixed_steps = 1});
   sched.add("skeleton", ecs::Stage::FixedUpdate, systems::update_skeletons_system);
   systems::add_physics(sched, w, "skeleton");

@@ -65,30 +65,11 @@ Posture load_render_posture(const fs::path& file, const BodyModel& body) {
 
 RenderScene build_render_scene(const io::Scene& scene, const fs::path& posture) {
   RenderScene rs;
-  ecs::World& w = *rs.world;
-  systems::add_room(w, scene.room.half_x, scene.room.half_z, scene.room.restitution, scene.room.friction);
-  PhysicsSettings& ps = w.emplace_resource<PhysicsSettings>();
-  ps.gravity = scene.physics.gravity;
-  ps.air_density = scene.physics.air_density;
-  ps.limb_restitution = scene.physics.limb_restitution;
-  for (const io::SceneHuman& h : scene.humans) {
-    auto body = load_render_body(h.model);
-    const ecs::Entity p = systems::spawn_person(w, body, RootTransform{h.position, h.heading});
-    const fs::path pos = posture.empty() ? h.posture : posture;
-    if (!pos.empty()) apply_posture(w, p, load_render_posture(pos, body->model));
-    rs.humans.push_back(p);
-  }
-  systems::attach_skeletons(w);
-  systems::update_skeletons(w);
-  for (const io::SceneBall& b : scene.balls) {
-    RigidBall rb;
-    rb.radius = b.radius;
-    rb.mass = b.mass;
-    rb.restitution = b.restitution;
-    rb.sliding_friction = b.sliding_friction;
-    rb.rolling_friction = b.rolling_friction;
-    rs.balls.push_back(systems::spawn_ball(w, rb, b.position, b.velocity));
-  }
+  SceneWorldOptions options;
+  options.posture_override = posture;
+  const SceneWorld sw = build_scene_world(*rs.world, scene, SceneLoaders{load_render_body, load_render_posture}, options);
+  rs.humans = sw.humans;
+  rs.balls = sw.balls;
   rs.stage.half_x = static_cast<float>(scene.room.half_x);
   rs.stage.half_z = static_cast<float>(scene.room.half_z);
   rs.stage.height = static_cast<float>(scene.room.height);

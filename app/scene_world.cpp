@@ -30,7 +30,13 @@ void apply_posture(ecs::World& w, ecs::Entity person, const Posture& posture) {
   }
 }
 
-SceneWorld build_scene_world(ecs::World& w, const io::Scene& scene, BodyCache& cache, bool log_apex) {
+SceneLoaders file_loaders(BodyCache& cache) {
+  return SceneLoaders{[&cache](const std::filesystem::path& p) { return cache.get(p); },
+                      [](const std::filesystem::path& p, const BodyModel& body) { return io::read_posture(p, &body); }};
+}
+
+SceneWorld build_scene_world(ecs::World& w, const io::Scene& scene, const SceneLoaders& load,
+                             const SceneWorldOptions& options) {
   SceneWorld out;
   systems::add_room(w, scene.room.half_x, scene.room.half_z, scene.room.restitution, scene.room.friction);
   PhysicsSettings& ps = w.emplace_resource<PhysicsSettings>();
@@ -38,9 +44,10 @@ SceneWorld build_scene_world(ecs::World& w, const io::Scene& scene, BodyCache& c
   ps.air_density = scene.physics.air_density;
   ps.limb_restitution = scene.physics.limb_restitution;
   for (const io::SceneHuman& h : scene.humans) {
-    auto body = cache.get(h.model);
+    auto body = load.body(h.model);
     const ecs::Entity p = systems::spawn_person(w, body, RootTransform{h.position, h.heading});
-    if (!h.posture.empty()) apply_posture(w, p, io::read_posture(h.posture, &body->model));
+    const std::filesystem::path& posture = options.posture_override.empty() ? h.posture : options.posture_override;
+    if (!posture.empty()) apply_posture(w, p, load.posture(posture, body->model));
     out.humans.push_back(p);
   }
   systems::attach_skeletons(w);
@@ -52,7 +59,7 @@ SceneWorld build_scene_world(ecs::World& w, const io::Scene& scene, BodyCache& c
     rb.restitution = b.restitution;
     rb.sliding_friction = b.sliding_friction;
     rb.rolling_friction = b.rolling_friction;
-    out.balls.push_back(systems::spawn_ball(w, rb, b.position, b.velocity, log_apex));
+    out.balls.push_back(systems::spawn_ball(w, rb, b.position, b.velocity, options.log_apex));
   }
   return out;
 }

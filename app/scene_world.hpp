@@ -4,6 +4,7 @@
 // renderer and viewer once they load scenes).
 #pragma once
 #include <filesystem>
+#include <functional>
 #include <map>
 #include <memory>
 #include <vector>
@@ -29,9 +30,24 @@ struct SceneWorld {
   std::vector<ecs::Entity> balls;   ///< ball entities, in scene order
 };
 
+/// How a scene's files become assets; the renderer substitutes loaders that can
+/// also generate the shipped bodies and keyframes.
+struct SceneLoaders {
+  std::function<std::shared_ptr<const BodyAsset>(const std::filesystem::path&)> body;
+  std::function<Posture(const std::filesystem::path&, const BodyModel&)> posture;
+};
+/// Loaders that read files: bodies through `cache`, postures with io::read_posture.
+SceneLoaders file_loaders(BodyCache& cache);
+
+struct SceneWorldOptions {
+  bool log_apex = false;                  ///< give every ball an ApexLog
+  std::filesystem::path posture_override; ///< when set, applied to every human instead of theirs
+};
+
 /// Populates w from the scene (w should be empty). Throws on unreadable models or
 /// postures, with the file named.
-SceneWorld build_scene_world(ecs::World& w, const io::Scene& scene, BodyCache& cache, bool log_apex = false);
+SceneWorld build_scene_world(ecs::World& w, const io::Scene& scene, const SceneLoaders& load,
+                             const SceneWorldOptions& options = {});
 
 /// Applies a posture's angles (clamped to the limits) to a person's joints.
 void apply_posture(ecs::World& w, ecs::Entity person, const Posture& posture);
