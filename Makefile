@@ -1,7 +1,7 @@
 # simhuman: a thin driver over CMake. Every target first installs any missing Debian
 # packages (scripts/deps.sh), then configures and builds in its own build directory.
 #
-#   make demo        Release build in build/, then runs build/app/simhuman demo
+#   make demo        Release build in build/, simhuman demo, then the room (viewer or PNG + MP4)
 #   make test        Release build of everything in build/, then the whole ctest suite
 #   make bench       Release build in build/, then the headline benchmarks
 #   make test-asan   AddressSanitizer + UBSan build in build-asan/, whole ctest suite
@@ -48,9 +48,17 @@ configure: deps
 build: configure
 	$(CMAKE) --build $(BUILD) -j $(JOBS)
 
+# The main job: the ECS crowd check, then the shipped room — in the viewer when
+# there is a display, else rendered to build/room.png and a short video build/room.mp4.
 demo: configure
 	$(CMAKE) --build $(BUILD) -j $(JOBS) --target simhuman
 	$(BUILD)/app/simhuman demo $(DEMO_ARGS)
+	@if [ -n "$$DISPLAY" ]; then \
+	  $(BUILD)/app/simhuman view data/scenes/room.json; \
+	else \
+	  $(BUILD)/app/simhuman render data/scenes/room.json --out $(BUILD)/room.png && \
+	  $(BUILD)/app/simhuman render data/scenes/room.json --camera trace --video $(BUILD)/room.mp4 --seconds 4 --fps 15; \
+	fi
 
 test: build
 	$(CTEST) --test-dir $(BUILD) --output-on-failure -j $(CTEST_JOBS)
