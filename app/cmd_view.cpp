@@ -46,6 +46,8 @@ void key_callback(GLFWwindow* win, int key, int, int action, int) {
   if (!ui || ImGui::GetIO().WantCaptureKeyboard) return;
   if (action != GLFW_PRESS && action != GLFW_REPEAT) return;
   if (key >= GLFW_KEY_A && key <= GLFW_KEY_Z) app::handle_key(*ui->viewer, static_cast<char>('a' + (key - GLFW_KEY_A)));
+  if (key == GLFW_KEY_APOSTROPHE) app::handle_key(*ui->viewer, '\'');
+  if (key == GLFW_KEY_SLASH) app::handle_key(*ui->viewer, '/');
 }
 
 void scroll_callback(GLFWwindow* win, double, double dy) {

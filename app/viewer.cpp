@@ -61,8 +61,30 @@ bool handle_key(Viewer& v, char key) {
     case 's': case 'S': rotate_active(v, 1, +1); return true;
     case 'z': case 'Z': rotate_active(v, 2, -1); return true;
     case 'x': case 'X': rotate_active(v, 2, +1); return true;
+    case '\'': throw_ball_up(v); return true;
+    case '/': drop_ball(v); return true;
     default: return false;
   }
+}
+
+bool throw_ball_up(Viewer& v) {
+  if (v.scene.balls.empty()) return false;
+  BallState& b = v.scene.world->get<BallState>(v.scene.balls[0]);
+  b.velocity = glm::dvec3(0.0, 4.0, 0.0);
+  b.resting = false;
+  v.animating = true;
+  v.message = "ball thrown up at 4 m/s";
+  return true;
+}
+
+bool drop_ball(Viewer& v) {
+  if (v.scene.balls.empty()) return false;
+  BallState& b = v.scene.world->get<BallState>(v.scene.balls[0]);
+  b.position.y = 1.5 + v.scene.world->get<RigidBall>(v.scene.balls[0]).radius;
+  b.velocity = glm::dvec3(0.0);
+  b.resting = false;
+  v.message = "ball dropped from 1.5 m";
+  return true;
 }
 
 void drag(Viewer& v, float dx, float dy, int button) {

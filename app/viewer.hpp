@@ -33,8 +33,13 @@ void open_file(Viewer& v, const std::filesystem::path& path);
 /// Rotates the active part about axis (0 x, 1 y, 2 z) by sign * key_step, clamped
 /// to its limits. Returns false when nothing moved (at a limit, fixed, no human).
 bool rotate_active(Viewer& v, int axis, float sign);
-/// Q W A S Z X (either case) as above; returns true if the key is one of them.
+/// Q W A S Z X (either case) as above, and the ball keys: ' throws the first ball
+/// straight up (4 m/s, starting the animation), / drops it from 1.5 m where it is.
+/// Returns true if the key is one of them.
 bool handle_key(Viewer& v, char key);
+/// The ball keys as functions; false when the scene has no ball.
+bool throw_ball_up(Viewer& v);
+bool drop_ball(Viewer& v);
 /// Mouse: button 0 rotates the camera by the drag (pixels), button 1 zooms.
 void drag(Viewer& v, float dx, float dy, int button);
 /// Mouse wheel: zoom in for positive steps.

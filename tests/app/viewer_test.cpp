@@ -124,6 +124,20 @@ TEST_F(ViewerTest, AnimationMovesLimbsAndBalls) {
   EXPECT_FALSE(v.animating);
 }
 
+TEST_F(ViewerTest, BallKeysThrowAndDropTheBall) {
+  app::Viewer v = app::make_viewer(dir_ / "scene.json");
+  ASSERT_FALSE(v.scene.balls.empty());
+  auto ball = [&]() -> BallState& { return v.scene.world->get<BallState>(v.scene.balls[0]); };
+  EXPECT_TRUE(app::handle_key(v, '/'));
+  EXPECT_NEAR(ball().position.y, 1.5 + v.scene.world->get<RigidBall>(v.scene.balls[0]).radius, 1e-9);
+  EXPECT_EQ(ball().velocity, glm::dvec3(0.0));
+  EXPECT_TRUE(app::handle_key(v, '\''));
+  EXPECT_TRUE(v.animating) << "throwing starts the animation";
+  const double y0 = ball().position.y;
+  for (int i = 0; i < 6; ++i) app::tick(v, 1.0 / 30);
+  EXPECT_GT(ball().position.y, y0) << "the ball rises after the throw";
+}
+
 TEST_F(ViewerTest, OpenReplacesTheScene) {
   app::Viewer v = app::make_viewer(dir_ / "scene.json");
   app::open_file(v, dir_ / "tube.dat");
