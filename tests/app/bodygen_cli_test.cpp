@@ -1,8 +1,5 @@
 // `simhuman bodygen`: writes a loadable body (.wrl + .dat) and postures; bad flags
 // are usage errors.
-#include <sys/wait.h>
-#include <unistd.h>
-
 #include <gtest/gtest.h>
 
 #include <cstdlib>
@@ -13,29 +10,22 @@
 
 #include <nlohmann/json.hpp>
 
+#include "run_simhuman.hpp"
+
 namespace {
 namespace fs = std::filesystem;
-
-std::pair<int, std::string> simhuman(const std::string& args) {
-  const fs::path out = fs::temp_directory_path() / ("simhuman-bodygen-test-" + std::to_string(::getpid()) + ".txt");
-  const int rc = std::system((std::string(SIMHUMAN_EXE) + " " + args + " > " + out.string() + " 2>&1").c_str());
-  std::ifstream in(out);
-  std::stringstream s;
-  s << in.rdbuf();
-  fs::remove(out);
-  return {WIFEXITED(rc) ? WEXITSTATUS(rc) : -1, s.str()};
-}
+using simhuman::testing_cli::run_simhuman;
 }  // namespace
 
 TEST(BodygenCommand, WritesABodyThatInfoLoads) {
   const fs::path dir = fs::temp_directory_path() / ("simhuman-bodygen-" + std::to_string(::getpid()));
   fs::create_directories(dir);
-  const auto [rc, text] = simhuman("bodygen --sex female --height 1.62 --bmi 21 --seed 7 --lod reduced --out " +
+  const auto [rc, text] = run_simhuman("bodygen --sex female --height 1.62 --bmi 21 --seed 7 --lod reduced --out " +
                                    (dir / "ann").string() + " --postures " + (dir / "pos").string());
   ASSERT_EQ(rc, 0) << text;
   EXPECT_TRUE(fs::exists(dir / "ann.wrl"));
   EXPECT_TRUE(fs::exists(dir / "pos" / "walk1.pos"));
-  const auto [rc2, json_text] = simhuman("info --json " + (dir / "ann.dat").string());
+  const auto [rc2, json_text] = run_simhuman("info --json " + (dir / "ann.dat").string());
   ASSERT_EQ(rc2, 0) << json_text;
   const auto j = nlohmann::json::parse(json_text.substr(json_text.find('{')));
   EXPECT_EQ(j["segments"].size(), 19u);
@@ -47,7 +37,7 @@ TEST(BodygenCommand, WritesABodyThatInfoLoads) {
 }
 
 TEST(BodygenCommand, BadValuesAreUsageErrors) {
-  EXPECT_EQ(simhuman("bodygen --sex robot --out /tmp/x").first, 2);
-  EXPECT_EQ(simhuman("bodygen --height 9 --out /tmp/x").first, 2);
-  EXPECT_EQ(simhuman("bodygen --bmi nan --out /tmp/x").first, 2);
+  EXPECT_EQ(run_simhuman("bodygen --sex robot --out /tmp/x").first, 2);
+  EXPECT_EQ(run_simhuman("bodygen --height 9 --out /tmp/x").first, 2);
+  EXPECT_EQ(run_simhuman("bodygen --bmi nan --out /tmp/x").first, 2);
 }

@@ -2,9 +2,6 @@
 // bad scenes fail with the file and line named.
 #include <gtest/gtest.h>
 
-#include <sys/wait.h>
-#include <unistd.h>
-
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -14,19 +11,11 @@
 
 #include <nlohmann/json.hpp>
 
+#include "run_simhuman.hpp"
+
 namespace {
 namespace fs = std::filesystem;
-
-// Runs the simhuman executable with a shell command tail; returns exit status and stdout+stderr.
-std::pair<int, std::string> simhuman(const std::string& args) {
-  const fs::path out = fs::temp_directory_path() / ("simhuman-sim-test-" + std::to_string(::getpid()) + ".txt");
-  const int rc = std::system((std::string(SIMHUMAN_EXE) + " " + args + " > " + out.string() + " 2>&1").c_str());
-  std::ifstream in(out);
-  std::stringstream s;
-  s << in.rdbuf();
-  fs::remove(out);
-  return {WIFEXITED(rc) ? WEXITSTATUS(rc) : -1, s.str()};
-}
+using simhuman::testing_cli::run_simhuman;
 
 fs::path write(const std::string& name, const std::string& text) {
   const fs::path p = fs::temp_directory_path() / name;
@@ -40,7 +29,7 @@ TEST(SimCommand, ApexHeightsFallByRestitutionSquared) {
     "room": {"half_x": 3, "half_z": 3, "restitution": 1.0},
     "balls": [{"position": [0, 1.61, 0], "restitution": 0.7}]
   })");
-  const auto [rc, text] = simhuman("sim " + scene.string() + " --seconds 8 --json");
+  const auto [rc, text] = run_simhuman("sim " + scene.string() + " --seconds 8 --json");
   ASSERT_EQ(rc, 0) << text;
   const auto j = nlohmann::json::parse(text);
   ASSERT_EQ(j["balls"].size(), 1u);
@@ -56,7 +45,7 @@ TEST(SimCommand, ApexHeightsFallByRestitutionSquared) {
 
 // The README's physics check on the shipped room (two humans standing, one ball).
 TEST(SimCommand, ShippedRoomSceneBouncesByEffectiveRestitutionSquared) {
-  const auto [rc, text] = simhuman("sim " SIMHUMAN_SOURCE_DIR "/data/scenes/room.json --seconds 30 --json");
+  const auto [rc, text] = run_simhuman("sim " SIMHUMAN_SOURCE_DIR "/data/scenes/room.json --seconds 30 --json");
   ASSERT_EQ(rc, 0) << text;
   const auto j = nlohmann::json::parse(text);
   EXPECT_EQ(j["humans"].get<int>(), 2);
@@ -70,11 +59,11 @@ TEST(SimCommand, ShippedRoomSceneBouncesByEffectiveRestitutionSquared) {
 
 TEST(SimCommand, BadSceneNamesFileAndLine) {
   const fs::path scene = write("simhuman-sim-bad.json", "{\n  \"balls\": [{\"radius\": 0}]\n}\n");
-  const auto [rc, text] = simhuman("sim " + scene.string());
+  const auto [rc, text] = run_simhuman("sim " + scene.string());
   EXPECT_EQ(rc, 1);
   EXPECT_NE(text.find("simhuman-sim-bad.json:2:"), std::string::npos) << text;
   EXPECT_NE(text.find("radius"), std::string::npos) << text;
   fs::remove(scene);
-  EXPECT_EQ(simhuman("sim /nonexistent.json").first, 2) << "a missing file is a usage error";
-  EXPECT_EQ(simhuman("sim " + scene.string() + " --dt -1").first, 2);
+  EXPECT_EQ(run_simhuman("sim /nonexistent.json").first, 2) << "a missing file is a usage error";
+  EXPECT_EQ(run_simhuman("sim " + scene.string() + " --dt -1").first, 2);
 }
