@@ -57,6 +57,14 @@ struct LimbPose {
   glm::dmat4 current{1.0};
   glm::dmat4 inverse{1.0};  ///< inverse of current
   bool fresh = true;        ///< no previous matrix yet: the limb counts as still
+  ecs::Entity person;       ///< the person whose joint this is (from Joint::person), null if none
+};
+
+/// On a ball: it passes through this person's bounding cylinders. A thrown ball
+/// carries it while it leaves the thrower's hand, so the release does not bounce
+/// it off the thrower's own forearm; the thrower's agent removes it.
+struct IgnorePerson {
+  ecs::Entity person;
 };
 
 /// World physics settings (a resource).

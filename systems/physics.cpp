@@ -89,6 +89,7 @@ struct Plane {
 struct Limb {
   const LimbPose* pose;
   const BoundingCylinder* cyl;
+  ecs::Entity person;
 };
 
 // A contact found on the step's path.
@@ -204,10 +205,11 @@ struct BallCounters {
 // Earliest limb contact on the parabola within [0, h] (conservative advancement on
 // the cylinder's distance function, which is 1-Lipschitz, so no contact is skipped).
 void limb_hits(const StepContext& c, const std::vector<std::uint32_t>& candidates, const glm::dvec3& p0,
-               const glm::dvec3& v0, const glm::dvec3& a, double r, double h, Hit& best) {
+               const glm::dvec3& v0, const glm::dvec3& a, double r, double h, ecs::Entity ignore, Hit& best) {
   const double vmax = glm::length(v0) + glm::length(a) * h + 1e-12;
   for (std::uint32_t li : candidates) {
     const Limb& l = c.limbs[li];
+    if (ignore != ecs::null_entity && l.person == ignore) continue;
     double t = 0;
     for (int it = 0; it < 200 && t <= std::min(h, best.t); ++it) {
       const glm::dvec3 q = transform_point(l.pose->inverse, at(p0, v0, a, t));
@@ -237,8 +239,8 @@ void limb_hits(const StepContext& c, const std::vector<std::uint32_t>& candidate
   }
 }
 
-void step_ball(const StepContext& c, BallState& b, const RigidBall& ball, ApexLog* apex, BallCounters& count,
-               std::vector<std::uint32_t>& candidates) {
+void step_ball(const StepContext& c, BallState& b, const RigidBall& ball, ApexLog* apex, ecs::Entity ignore,
+               BallCounters& count, std::vector<std::uint32_t>& candidates) {
   const double r = ball.radius;
   double h = c.tick_dt;
   b.resting = false;
@@ -292,7 +294,7 @@ void step_ball(const StepContext& c, BallState& b, const RigidBall& ball, ApexLo
       const glm::dvec3 p_end = at(b.position, b.velocity, a, h);
       const glm::dvec3 lo = glm::min(b.position, p_end) - glm::dvec3(r), hi = glm::max(b.position, p_end) + glm::dvec3(r);
       c.grid.query(lo, hi, c.limbs.size(), candidates);
-      limb_hits(c, candidates, b.position, b.velocity, a, r, h, best);
+      limb_hits(c, candidates, b.position, b.velocity, a, r, h, ignore, best);
     }
     const double t = std::min(best.t, h);
     // Apex of the flight within [0, t]: vertical speed crossing zero under gravity.
@@ -315,6 +317,7 @@ void step_ball(const StepContext& c, BallState& b, const RigidBall& ball, ApexLo
       // A limb may have moved into the ball: put the ball back on its surface.
       for (std::uint32_t li : candidates) {
         const Limb& l = c.limbs[li];
+        if (ignore != ecs::null_entity && l.person == ignore) continue;
         glm::dvec3 n_local;
         const double d = cylinder_distance(*l.cyl, transform_point(l.pose->inverse, b.position), &n_local) - r;
         if (d < 0) b.position -= d * glm::normalize(transform_dir(l.pose->current, n_local));
@@ -413,7 +416,8 @@ ecs::Entity spawn_ball(ecs::World& w, const RigidBall& ball, glm::dvec3 position
 }
 
 void track_limbs_system(ecs::Query<LimbPose, const JointTransform> limbs,
-                        ecs::Query<const BoundingCylinder, const JointTransform> cylinders, ecs::Commands cmd) {
+                        ecs::Query<const BoundingCylinder, const JointTransform> cylinders,
+                        ecs::Query<const Joint> owners, ecs::Commands cmd) {
   limbs.par_each([](LimbPose& p, const JointTransform& t) {
     p.previous = p.fresh ? glm::dmat4(t.world) : p.current;
     p.current = glm::dmat4(t.world);
@@ -422,7 +426,8 @@ void track_limbs_system(ecs::Query<LimbPose, const JointTransform> limbs,
   });
   cylinders.each(ecs::exclude<LimbPose>, [&](ecs::Entity e, const BoundingCylinder&, const JointTransform& t) {
     const glm::dmat4 m(t.world);
-    cmd->add(e, LimbPose{m, m, glm::inverse(m), true});
+    const Joint* j = owners.try_get<const Joint>(e);
+    cmd->add(e, LimbPose{m, m, glm::inverse(m), true, j ? j->person : ecs::null_entity});
   });
 }
 
@@ -440,7 +445,7 @@ void follow_grasp_system(ecs::Query<BallState, const Grasped> balls, ecs::Query<
 }
 
 void physics_system(ecs::Query<BallState, const RigidBall> balls, ecs::Query<ApexLog> apex,
-                    ecs::Query<const PlaneCollider> planes, ecs::Query<const LimbPose, const BoundingCylinder> limbs,
+                    ecs::Query<const IgnorePerson> ignore, ecs::Query<const PlaneCollider> planes, ecs::Query<const LimbPose, const BoundingCylinder> limbs,
                     ecs::Res<const PhysicsSettings> settings, ecs::Res<PhysicsStats> stats,
                     ecs::Res<const ecs::Time> time) {
   std::vector<Plane> pl;
@@ -448,7 +453,7 @@ void physics_system(ecs::Query<BallState, const RigidBall> balls, ecs::Query<Ape
     pl.push_back({glm::normalize(p.normal), p.offset, p.restitution, p.friction});
   });
   std::vector<Limb> lb;
-  limbs.each([&](const LimbPose& p, const BoundingCylinder& c) { lb.push_back({&p, &c}); });
+  limbs.each([&](const LimbPose& p, const BoundingCylinder& c) { lb.push_back({&p, &c, p.person}); });
   Grid grid(settings->broad_phase_cell);
   for (std::uint32_t i = 0; i < lb.size(); ++i) {
     glm::dvec3 lo, hi;
@@ -460,7 +465,8 @@ void physics_system(ecs::Query<BallState, const RigidBall> balls, ecs::Query<Ape
   balls.par_each(ecs::exclude<Grasped>, [&](ecs::Entity e, BallState& b, const RigidBall& ball) {
     thread_local std::vector<std::uint32_t> candidates;
     BallCounters count;
-    step_ball(ctx, b, ball, apex.try_get<ApexLog>(e), count, candidates);
+    const IgnorePerson* skip = ignore.try_get<const IgnorePerson>(e);
+    step_ball(ctx, b, ball, apex.try_get<ApexLog>(e), skip ? skip->person : ecs::null_entity, count, candidates);
     if (count.plane) plane_n += count.plane;
     if (count.limb) limb_n += count.limb;
     if (count.limit) limit_n += count.limit;
@@ -490,12 +496,13 @@ void step_physics(ecs::World& w, double dt, ecs::ThreadPool* pool) {
   t.dt = dt;
   ecs::CommandBuffer cmd;
   track_limbs_system(ecs::Query<LimbPose, const JointTransform>(w, pool),
-                     ecs::Query<const BoundingCylinder, const JointTransform>(w, pool), ecs::Commands(cmd));
+                     ecs::Query<const BoundingCylinder, const JointTransform>(w, pool),
+                     ecs::Query<const Joint>(w, pool), ecs::Commands(cmd));
   cmd.apply(w);
   follow_grasp_system(ecs::Query<BallState, const Grasped>(w, pool), ecs::Query<const JointTransform>(w, pool),
                       ecs::Res<const ecs::Time>(t));
   physics_system(ecs::Query<BallState, const RigidBall>(w, pool), ecs::Query<ApexLog>(w, pool),
-                 ecs::Query<const PlaneCollider>(w, pool), ecs::Query<const LimbPose, const BoundingCylinder>(w, pool),
+                 ecs::Query<const IgnorePerson>(w, pool), ecs::Query<const PlaneCollider>(w, pool), ecs::Query<const LimbPose, const BoundingCylinder>(w, pool),
                  ecs::Res<const PhysicsSettings>(w.resource<PhysicsSettings>()),
                  ecs::Res<PhysicsStats>(w.resource<PhysicsStats>()), ecs::Res<const ecs::Time>(t));
 }

@@ -16,11 +16,13 @@
 //   track_limbs_system   LimbPose <- JointTransform (adds LimbPose where missing)
 //   follow_grasp_system  a Grasped ball follows its joint
 //   physics_system       the step above for every free ball, then ball-ball contacts
+//                        (a ball with IgnorePerson skips that person's cylinders)
 #pragma once
 #include <cstdint>
 #include <span>
 
 #include "components/bounding_cylinder.hpp"
+#include "components/joint.hpp"
 #include "components/physics.hpp"
 #include "components/transform.hpp"
 #include "ecs/resources.hpp"
@@ -50,10 +52,12 @@ struct PhysicsStats {
 };
 
 void track_limbs_system(ecs::Query<LimbPose, const JointTransform> limbs,
-                        ecs::Query<const BoundingCylinder, const JointTransform> cylinders, ecs::Commands cmd);
+                        ecs::Query<const BoundingCylinder, const JointTransform> cylinders,
+                        ecs::Query<const Joint> owners, ecs::Commands cmd);
 void follow_grasp_system(ecs::Query<BallState, const Grasped> balls, ecs::Query<const JointTransform> joints,
                          ecs::Res<const ecs::Time> time);
 void physics_system(ecs::Query<BallState, const RigidBall> balls, ecs::Query<ApexLog> apex,
+                    ecs::Query<const IgnorePerson> ignore,
                     ecs::Query<const PlaneCollider> planes, ecs::Query<const LimbPose, const BoundingCylinder> limbs,
                     ecs::Res<const PhysicsSettings> settings, ecs::Res<PhysicsStats> stats,
                     ecs::Res<const ecs::Time> time);

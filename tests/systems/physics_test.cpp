@@ -243,3 +243,31 @@ TEST(Physics, BadBallsAreRefused) {
   EXPECT_THROW(systems::spawn_ball(w, b, {0, 1, 0}), Error);
   EXPECT_THROW(systems::spawn_ball(w, RigidBall{}, {0, std::nan(""), 0}), Error);
 }
+
+TEST(Physics, IgnorePersonPassesThroughThatPersonsLimbsOnly) {
+  // Two identical horizontal bars under two falling balls; both bars belong to
+  // "persons" (Joint::person). The ball marked IgnorePerson for the first person
+  // falls through its bar to the floor; the other ball bounces off its bar.
+  World w;
+  systems::add_room(w, 5, 5);
+  const Entity alice = w.create(), bob = w.create();
+  auto bar = [&](Entity person, float x) {
+    const Entity j = add_limb(w, BoundingCylinder{0, {x, 1.0f, 0}, 0.6f, 0.05f}, glm::mat4(1.0f));
+    Joint joint;
+    joint.person = person;
+    w.add<Joint>(j, joint);
+  };
+  bar(alice, -1);
+  bar(bob, 1);
+  const Entity through = systems::spawn_ball(w, RigidBall{}, {-1, 1.6, 0});
+  const Entity blocked = systems::spawn_ball(w, RigidBall{}, {1, 1.6, 0});
+  w.add<IgnorePerson>(through, alice);
+  double min_through = 10, min_blocked = 10;
+  for (int i = 0; i < 60; ++i) {
+    systems::step_physics(w, kDt);
+    min_through = std::min(min_through, w.get<BallState>(through).position.y);
+    min_blocked = std::min(min_blocked, w.get<BallState>(blocked).position.y);
+  }
+  EXPECT_LT(min_through, 0.5) << "fell past alice's bar";
+  EXPECT_GT(min_blocked, 1.0 + 0.05 + 0.11 - 1e-3) << "stopped by bob's bar";
+}
