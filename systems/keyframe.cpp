@@ -1,0 +1,274 @@
+// Keyframe interpolation and the keyframe player system (systems/keyframe.hpp).
+//
+// The angle <-> quaternion conversions are done in double: the decomposition reads
+// small differences of matrix entries near gimbal lock, and float there would turn
+// rounding into visible twitches of rx and rz.
+#include "systems/keyframe.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <utility>
+
+#include <glm/gtc/quaternion.hpp>
+#include <glm/mat3x3.hpp>
+
+#include "ecs/error.hpp"
+#include "ecs/world.hpp"
+
+namespace simhuman::systems {
+
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+constexpr double kTwoPi = 2 * std::numbers::pi;
+// Below this |cos ry| the rotation is treated as gimbal-locked: rx and rz are then
+// only determined as a sum (or difference), and the matrix entries they would be read
+// from are as small as float rounding (~1e-7), so rx is taken from `near` instead.
+constexpr double kGimbalLock = 1e-5;
+
+// x + 2πk for the integer k that brings it nearest to `near`.
+double shift_near(double x, double near) { return x + kTwoPi * std::round((near - x) / kTwoPi); }
+
+// Rx(a)·Ry(b)·Rz(c) = R; R(r, c) is row r, column c (glm stores columns: m[c][r]).
+struct Rot {
+  glm::dmat3 m;
+  double operator()(int r, int c) const { return m[c][r]; }
+};
+
+// Given rx = a, the b and c that best reproduce R (exact when a is one of R's rx):
+// Rx(−a)·R = Ry(b)·Rz(c), whose row 1 is (sin c, cos c, 0) and column 2 is (sin b, 0, cos b).
+glm::dvec3 solve_given_x(const Rot& R, double a, glm::dvec3 near) {
+  const double ca = std::cos(a), sa = std::sin(a);
+  // Row 1 and row 2 of Rx(−a) are (0, ca, sa) and (0, −sa, ca).
+  const double m10 = ca * R(1, 0) + sa * R(2, 0);
+  const double m11 = ca * R(1, 1) + sa * R(2, 1);
+  const double m02 = R(0, 2);
+  const double m22 = -sa * R(1, 2) + ca * R(2, 2);
+  const double b = std::atan2(m02, m22);
+  const double c = std::atan2(m10, m11);
+  return {a, shift_near(b, near.y), shift_near(c, near.z)};
+}
+
+double distance2(glm::dvec3 a, glm::dvec3 b) {
+  const glm::dvec3 d = a - b;
+  return d.x * d.x + d.y * d.y + d.z * d.z;
+}
+
+std::string pose_label(const PoseKey* pose) { return pose ? "'" + pose->name + "'" : "(null)"; }
+
+// Why `clip` cannot play on a body of `joints` joints, or "" when it can.
+// Checked every tick, so the common case builds no strings.
+bool clip_ok(const KeyframeClip* clip, std::size_t joints) {
+  if (!clip || clip->keys.empty()) return false;
+  for (const KeyframeClip::Key& k : clip->keys)
+    if (!k.pose || k.pose->angles.size() != joints || k.pose->mask.size() != joints || !std::isfinite(k.duration) ||
+        k.duration < 0)
+      return false;
+  return true;
+}
+
+std::string clip_problem(const KeyframeClip* clip, std::size_t joints) {
+  if (!clip) return "the clip is null";
+  if (clip_ok(clip, joints)) return {};
+  const std::string name = "clip '" + clip->name + "'";
+  if (clip->keys.empty()) return name + " has no keys (expected at least one)";
+  for (std::size_t i = 0; i < clip->keys.size(); ++i) {
+    const KeyframeClip::Key& k = clip->keys[i];
+    const std::string key = name + " key " + std::to_string(i);
+    if (!k.pose) return key + " has no pose";
+    if (k.pose->angles.size() != joints || k.pose->mask.size() != joints)
+      return key + " pose " + pose_label(k.pose.get()) + " has " + std::to_string(k.pose->angles.size()) +
+             " angles and " + std::to_string(k.pose->mask.size()) + " mask entries, expected " +
+             std::to_string(joints) + " (one per joint of the body)";
+    if (!std::isfinite(k.duration) || k.duration < 0)
+      return key + " has duration " + std::to_string(k.duration) + " (expected a finite number of seconds >= 0)";
+  }
+  return {};
+}
+
+}  // namespace
+
+float ease(Easing e, float t) {
+  // Written so that NaN goes to 0 and the end points are exact.
+  if (!(t > 0)) return 0;
+  if (!(t < 1)) return 1;
+  switch (e) {
+    case Easing::linear: return t;
+    case Easing::ease_in_out: return t * t * (3 - 2 * t);
+    case Easing::ease_in: return t * t;
+    case Easing::ease_out: return 1 - (1 - t) * (1 - t);
+  }
+  return t;
+}
+
+glm::quat joint_rotation(glm::vec3 a) {
+  const glm::dquat q = glm::angleAxis(double(a.x), glm::dvec3(1, 0, 0)) *
+                       glm::angleAxis(double(a.y), glm::dvec3(0, 1, 0)) *
+                       glm::angleAxis(double(a.z), glm::dvec3(0, 0, 1));
+  return glm::quat(q);
+}
+
+glm::vec3 rotation_angles(const glm::quat& q, glm::vec3 near_f) {
+  const glm::dvec3 near(near_f);
+  glm::dquat dq(q);
+  const double len = glm::length(dq);
+  if (!(len > 0) || !std::isfinite(len)) throw std::invalid_argument("rotation_angles: expected a non-zero finite quaternion");
+  dq /= len;
+  const Rot R{glm::mat3_cast(dq)};
+  // Column 2 of Rx(a)·Ry(b)·Rz(c) is (sin b, −sin a cos b, cos a cos b).
+  const double cb = std::hypot(R(1, 2), R(2, 2));
+  // The two branches differ by π in rx: (a, b, c) and (a + π, π − b, c + π).
+  double a0 = cb < kGimbalLock ? near.x : std::atan2(-R(1, 2), R(2, 2));
+  a0 = shift_near(a0, near.x);
+  const double a1 = shift_near(a0 + kPi, near.x);
+  const glm::dvec3 s0 = solve_given_x(R, a0, near);
+  const glm::dvec3 s1 = solve_given_x(R, a1, near);
+  return glm::vec3(distance2(s1, near) < distance2(s0, near) ? s1 : s0);
+}
+
+glm::vec3 interpolate_joint(glm::vec3 from, glm::vec3 to, float t, Interpolation how) {
+  // The end points are returned as given, not as a round trip through a quaternion.
+  if (!(t > 0)) return from;
+  if (!(t < 1)) return to;
+  const glm::vec3 lerp = from + t * (to - from);
+  if (how == Interpolation::euler_linear) return lerp;
+  const glm::quat qa = joint_rotation(from);
+  glm::quat qb = joint_rotation(to);
+  // q and −q are the same rotation: take the one on qa's side so the arc is the short one.
+  if (glm::dot(qa, qb) < 0) qb = -qb;
+  const glm::quat q = glm::normalize(glm::slerp(qa, qb, t));
+  return rotation_angles(q, lerp);
+}
+
+void interpolate_pose(std::span<const glm::vec3> from, std::span<const glm::vec3> to, float t, Interpolation how,
+                      std::span<glm::vec3> out) {
+  if (from.size() != to.size() || from.size() != out.size())
+    throw std::invalid_argument("interpolate_pose: expected from, to and out of one size, got " +
+                                std::to_string(from.size()) + ", " + std::to_string(to.size()) + " and " +
+                                std::to_string(out.size()));
+  for (std::size_t i = 0; i < from.size(); ++i) out[i] = interpolate_joint(from[i], to[i], t, how);
+}
+
+std::shared_ptr<const PoseKey> make_pose(const BodyModel& body, const Posture& posture) {
+  auto pose = std::make_shared<PoseKey>();
+  pose->name = posture.name;
+  pose->angles.assign(body.joints.size(), glm::vec3(0.0f));
+  pose->mask.assign(body.joints.size(), 0);
+  for (const JointAngles& ja : posture.joints) {
+    const int j = body.find_joint(ja.joint);
+    if (j < 0)
+      throw std::invalid_argument("make_pose: posture '" + posture.name + "' sets joint '" + ja.joint +
+                                  "', which body '" + body.name + "' does not have");
+    if (!std::isfinite(ja.angles.x) || !std::isfinite(ja.angles.y) || !std::isfinite(ja.angles.z))
+      throw std::invalid_argument("make_pose: posture '" + posture.name + "' joint '" + ja.joint +
+                                  "' has a non-finite angle (expected finite radians)");
+    pose->angles[static_cast<std::size_t>(j)] = ja.angles;
+    pose->mask[static_cast<std::size_t>(j)] = 1;
+  }
+  return pose;
+}
+
+void play_clip(ecs::World& w, ecs::Entity person, std::shared_ptr<const KeyframeClip> clip, Interpolation how,
+               float speed) {
+  const Person* p = w.try_get<Person>(person);
+  if (!p) {
+    std::ostringstream os;
+    os << "play_clip: " << person << " is not a person (expected an entity with a Person)";
+    throw ecs::Error(os.str());
+  }
+  if (!p->body) throw ecs::Error("play_clip: the person has no BodyAsset");
+  const std::string problem = clip_problem(clip.get(), p->body->model.joints.size());
+  if (!problem.empty()) throw std::invalid_argument("play_clip: " + problem);
+  if (!std::isfinite(speed) || speed < 0)
+    throw std::invalid_argument("play_clip: speed " + std::to_string(speed) + " (expected a finite rate >= 0)");
+  KeyframePlayer player;
+  player.clip = std::move(clip);
+  player.interpolation = how;
+  player.speed = speed;
+  player.start.reserve(p->joints.size());
+  for (ecs::Entity j : p->joints) player.start.push_back(w.get<Joint>(j).angles);
+  w.set<KeyframePlayer>(person, std::move(player));
+}
+
+void keyframe_system(ecs::Query<const Person, KeyframePlayer> players, ecs::Query<Joint> joints,
+                     ecs::Res<const ecs::Time> time) {
+  const double dt = time->dt;
+  // Each player writes only its own person's joints, so persons run in parallel.
+  players.par_each(
+      [&](const Person& person, KeyframePlayer& pl) {
+        const std::size_t nj = person.joints.size();
+        // A player added by hand (not by play_clip) starts from where the joints are now.
+        if (pl.start.size() != nj) {
+          pl.start.resize(nj);
+          for (std::size_t j = 0; j < nj; ++j) pl.start[j] = joints.get<Joint>(person.joints[j]).angles;
+        }
+        const KeyframeClip* clip = pl.clip.get();
+        if (!clip_ok(clip, nj)) throw ecs::Error("keyframe_system: " + clip_problem(clip, nj));
+        const auto& keys = clip->keys;
+        const std::size_t n = keys.size();
+        double total = 0;
+        for (const auto& k : keys) total += k.duration;
+
+        double t = std::max(0.0, double(pl.time) + dt * double(pl.speed));
+        // A looping clip keeps its time in [total, 2·total) after the first pass, so a
+        // clip that runs for hours keeps the float's precision.
+        if (pl.clip->loop && total > 0 && t >= 2 * total) t = total + std::fmod(t - total, total);
+        pl.time = static_cast<float>(t);
+
+        // Which key is approached, at which fraction, and whether this pass began at `start`.
+        bool first_pass = true;
+        std::size_t key = n - 1;
+        float fraction = 1;
+        bool hold = false;
+        if (t >= total) {
+          if (clip->loop && total > 0) {
+            first_pass = false;
+            t = std::fmod(t, total);
+          } else {
+            hold = true;  // past the end (or a clip of zero length): the last pose
+            pl.finished = !clip->loop;
+          }
+        }
+        if (!hold) {
+          double acc = 0;
+          std::size_t i = 0;
+          // Zero-duration keys are passed as soon as they are reached: they jump.
+          while (i + 1 < n && t >= acc + keys[i].duration) acc += keys[i++].duration;
+          key = i;
+          const double d = keys[i].duration;
+          fraction = d > 0 ? static_cast<float>(std::clamp((t - acc) / d, 0.0, 1.0)) : 1.0f;
+          pl.finished = false;
+        }
+        pl.key = static_cast<std::uint32_t>(key);
+        const PoseKey& target = *keys[key].pose;
+        const float u = ease(keys[key].easing, fraction);
+        for (std::size_t j = 0; j < nj; ++j) {
+          if (!target.mask[j]) continue;
+          // The joint starts from where the keys before left it: the latest earlier key
+          // that sets it (wrapping round on a loop), else the start pose.
+          glm::vec3 from = pl.start[j];
+          if (u < 1) {
+            std::size_t k = key;
+            for (std::size_t step = 0; step < n; ++step) {
+              if (k == 0) {
+                if (first_pass) break;
+                k = n;
+              }
+              --k;
+              if (keys[k].pose->mask[j]) {
+                from = keys[k].pose->angles[j];
+                break;
+              }
+            }
+          }
+          joints.get<Joint>(person.joints[j]).set_angles(interpolate_joint(from, target.angles[j], u, pl.interpolation));
+        }
+      },
+      16);
+}
+
+}  // namespace simhuman::systems
