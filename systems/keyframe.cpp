@@ -90,6 +90,36 @@ std::string clip_problem(const KeyframeClip* clip, std::size_t joints) {
   return {};
 }
 
+// Where a clip is at time t: the key approached, counted over passes (pass·n + key),
+// and the fraction of that key's duration done.
+struct Place {
+  std::size_t counter = 0;
+  float fraction = 1;
+  bool hold = false;  ///< past the end of a clip that does not loop (or of one of zero length)
+};
+
+Place locate(const KeyframeClip& clip, double total, double t) {
+  const std::size_t n = clip.keys.size();
+  std::size_t pass = 0;
+  if (t >= total) {
+    if (!clip.loop || !(total > 0)) return {n - 1, 1, true};
+    pass = static_cast<std::size_t>(std::floor(t / total));
+    t -= double(pass) * total;
+    if (t >= total) {  // rounding in the division
+      ++pass;
+      t -= total;
+    }
+    t = std::max(t, 0.0);
+  }
+  double acc = 0;
+  std::size_t i = 0;
+  // Zero-duration keys are passed as soon as they are reached: they jump.
+  while (i + 1 < n && t >= acc + clip.keys[i].duration) acc += clip.keys[i++].duration;
+  const double d = clip.keys[i].duration;
+  const float fraction = d > 0 ? static_cast<float>(std::clamp((t - acc) / d, 0.0, 1.0)) : 1.0f;
+  return {pass * n + i, fraction, false};
+}
+
 }  // namespace
 
 float ease(Easing e, float t) {
@@ -136,6 +166,14 @@ glm::vec3 interpolate_joint(glm::vec3 from, glm::vec3 to, float t, Interpolation
   if (!(t < 1)) return to;
   const glm::vec3 lerp = from + t * (to - from);
   if (how == Interpolation::euler_linear) return lerp;
+  // Both rotations about one and the same axis, less than half a turn apart: the
+  // shortest arc is the plain angle lerp (exactly what the slerp below would give, up
+  // to rounding), and most joints of a walk are such hinges or do not move at all.
+  for (int axis = 0; axis < 3; ++axis) {
+    const int b = (axis + 1) % 3, c = (axis + 2) % 3;
+    if (from[b] == 0 && from[c] == 0 && to[b] == 0 && to[c] == 0 && std::abs(to[axis] - from[axis]) <= kPi)
+      return lerp;
+  }
   const glm::quat qa = joint_rotation(from);
   glm::quat qb = joint_rotation(to);
   // q and −q are the same rotation: take the one on qa's side so the arc is the short one.
@@ -212,43 +250,43 @@ void keyframe_system(ecs::Query<const Person, KeyframePlayer> players, ecs::Quer
         const std::size_t n = keys.size();
         double total = 0;
         for (const auto& k : keys) total += k.duration;
+        const bool loops = clip->loop && total > 0;
 
+        // Nothing has been applied at time 0, so keys of zero duration at the start
+        // count as still ahead.
+        const std::size_t before = pl.time > 0 ? locate(*clip, total, pl.time).counter : 0;
         double t = std::max(0.0, double(pl.time) + dt * double(pl.speed));
         // A looping clip keeps its time in [total, 2·total) after the first pass, so a
         // clip that runs for hours keeps the float's precision.
-        if (pl.clip->loop && total > 0 && t >= 2 * total) t = total + std::fmod(t - total, total);
+        std::size_t dropped_passes = 0;
+        if (loops && t >= 2 * total) {
+          const double wrapped = total + std::fmod(t - total, total);
+          dropped_passes = static_cast<std::size_t>(std::llround((t - wrapped) / total));
+          t = wrapped;
+        }
         pl.time = static_cast<float>(t);
+        const Place now = locate(*clip, total, pl.time);
+        const std::size_t key = now.counter % n;
+        pl.key = static_cast<std::uint32_t>(key);
+        pl.finished = now.hold && !clip->loop;
+        const PoseKey& target = *keys[key].pose;
 
-        // Which key is approached, at which fraction, and whether this pass began at `start`.
-        bool first_pass = true;
-        std::size_t key = n - 1;
-        float fraction = 1;
-        bool hold = false;
-        if (t >= total) {
-          if (clip->loop && total > 0) {
-            first_pass = false;
-            t = std::fmod(t, total);
-          } else {
-            hold = true;  // past the end (or a clip of zero length): the last pose
-            pl.finished = !clip->loop;
+        // Keys passed since the last step (several when they are short or of zero
+        // duration) end at their poses; this step's segment may not touch their joints.
+        const std::size_t reached = now.counter + dropped_passes * n;
+        if (reached > before) {
+          for (std::size_t c = std::max(before, reached >= n ? reached - n : 0); c < reached; ++c) {
+            const PoseKey& passed = *keys[c % n].pose;
+            for (std::size_t j = 0; j < nj; ++j)
+              if (passed.mask[j] && !target.mask[j]) joints.get<Joint>(person.joints[j]).set_angles(passed.angles[j]);
           }
         }
-        if (!hold) {
-          double acc = 0;
-          std::size_t i = 0;
-          // Zero-duration keys are passed as soon as they are reached: they jump.
-          while (i + 1 < n && t >= acc + keys[i].duration) acc += keys[i++].duration;
-          key = i;
-          const double d = keys[i].duration;
-          fraction = d > 0 ? static_cast<float>(std::clamp((t - acc) / d, 0.0, 1.0)) : 1.0f;
-          pl.finished = false;
-        }
-        pl.key = static_cast<std::uint32_t>(key);
-        const PoseKey& target = *keys[key].pose;
-        const float u = ease(keys[key].easing, fraction);
+
+        const bool first_pass = now.counter < n;
+        const float u = ease(keys[key].easing, now.fraction);
         for (std::size_t j = 0; j < nj; ++j) {
           if (!target.mask[j]) continue;
-          // The joint starts from where the keys before left it: the latest earlier key
+          // The joint leaves from where the keys before left it: the latest earlier key
           // that sets it (wrapping round on a loop), else the start pose.
           glm::vec3 from = pl.start[j];
           if (u < 1) {
