@@ -50,7 +50,9 @@ struct KeyframeClip {
 struct KeyframePlayer {
   std::shared_ptr<const KeyframeClip> clip;
   Interpolation interpolation = Interpolation::quaternion;
-  float time = 0;                   ///< seconds since the clip started
+  /// Seconds since the clip started. After its first pass a looping clip of length L
+  /// keeps this in [L, 2L), so the float does not lose precision over hours.
+  float time = 0;
   float speed = 1;                  ///< playback rate (1 = the durations as written)
   std::vector<glm::vec3> start;     ///< the joint angles when the clip started (filled by the system)
   std::uint32_t key = 0;            ///< index of the key being approached

@@ -26,8 +26,9 @@ namespace {
 constexpr double kPi = std::numbers::pi;
 constexpr double kTwoPi = 2 * std::numbers::pi;
 // Below this |cos ry| the rotation is treated as gimbal-locked: rx and rz are then
-// only determined as a sum (or difference), and the matrix entries they would be read
-// from are as small as float rounding (~1e-7), so rx is taken from `near` instead.
+// only determined as a sum (or difference), the matrix entries rx would be read from
+// are within a factor 100 of float rounding (~1e-7), so rx is taken from `near`
+// instead (and rz solved for it); the rotation that gives is off by < 1e-5·|Δrx|.
 constexpr double kGimbalLock = 1e-5;
 
 // x + 2πk for the integer k that brings it nearest to `near`.
@@ -39,18 +40,15 @@ struct Rot {
   double operator()(int r, int c) const { return m[c][r]; }
 };
 
-// Given rx = a, the b and c that best reproduce R (exact when a is one of R's rx):
-// Rx(−a)·R = Ry(b)·Rz(c), whose row 1 is (sin c, cos c, 0) and column 2 is (sin b, 0, cos b).
-glm::dvec3 solve_given_x(const Rot& R, double a, glm::dvec3 near) {
-  const double ca = std::cos(a), sa = std::sin(a);
+// Given rx = a (as its cosine and sine), the b and c that best reproduce R (exact when
+// a is one of R's rx): Rx(−a)·R = Ry(b)·Rz(c), whose row 1 is (sin c, cos c, 0) and
+// column 2 is (sin b, 0, cos b).
+glm::dvec2 solve_given_x(const Rot& R, double ca, double sa) {
   // Row 1 and row 2 of Rx(−a) are (0, ca, sa) and (0, −sa, ca).
   const double m10 = ca * R(1, 0) + sa * R(2, 0);
   const double m11 = ca * R(1, 1) + sa * R(2, 1);
-  const double m02 = R(0, 2);
   const double m22 = -sa * R(1, 2) + ca * R(2, 2);
-  const double b = std::atan2(m02, m22);
-  const double c = std::atan2(m10, m11);
-  return {a, shift_near(b, near.y), shift_near(c, near.z)};
+  return {std::atan2(R(0, 2), m22), std::atan2(m10, m11)};
 }
 
 double distance2(glm::dvec3 a, glm::dvec3 b) {
@@ -146,17 +144,27 @@ glm::vec3 rotation_angles(const glm::quat& q, glm::vec3 near_f) {
   const glm::dvec3 near(near_f);
   glm::dquat dq(q);
   const double len = glm::length(dq);
-  if (!(len > 0) || !std::isfinite(len)) throw std::invalid_argument("rotation_angles: expected a non-zero finite quaternion");
+  if (!(len > 0) || !std::isfinite(len))
+    throw std::invalid_argument("rotation_angles: expected a non-zero finite quaternion");
   dq /= len;
   const Rot R{glm::mat3_cast(dq)};
   // Column 2 of Rx(a)·Ry(b)·Rz(c) is (sin b, −sin a cos b, cos a cos b).
-  const double cb = std::hypot(R(1, 2), R(2, 2));
-  // The two branches differ by π in rx: (a, b, c) and (a + π, π − b, c + π).
-  double a0 = cb < kGimbalLock ? near.x : std::atan2(-R(1, 2), R(2, 2));
-  a0 = shift_near(a0, near.x);
-  const double a1 = shift_near(a0 + kPi, near.x);
-  const glm::dvec3 s0 = solve_given_x(R, a0, near);
-  const glm::dvec3 s1 = solve_given_x(R, a1, near);
+  const double cb = std::sqrt(R(1, 2) * R(1, 2) + R(2, 2) * R(2, 2));
+  double a0, ca, sa;
+  if (cb < kGimbalLock) {
+    a0 = near.x;
+    ca = std::cos(a0);
+    sa = std::sin(a0);
+  } else {
+    a0 = std::atan2(-R(1, 2), R(2, 2));
+    ca = R(2, 2) / cb;
+    sa = -R(1, 2) / cb;
+  }
+  const glm::dvec2 bc = solve_given_x(R, ca, sa);
+  // The two branches: (a, b, c) and (a + π, π − b, c + π), each turned by whole turns
+  // to lie nearest `near`.
+  const glm::dvec3 s0{shift_near(a0, near.x), shift_near(bc.x, near.y), shift_near(bc.y, near.z)};
+  const glm::dvec3 s1{shift_near(a0 + kPi, near.x), shift_near(kPi - bc.x, near.y), shift_near(bc.y + kPi, near.z)};
   return glm::vec3(distance2(s1, near) < distance2(s0, near) ? s1 : s0);
 }
 
@@ -303,7 +311,8 @@ void keyframe_system(ecs::Query<const Person, KeyframePlayer> players, ecs::Quer
               }
             }
           }
-          joints.get<Joint>(person.joints[j]).set_angles(interpolate_joint(from, target.angles[j], u, pl.interpolation));
+          const glm::vec3 a = interpolate_joint(from, target.angles[j], u, pl.interpolation);
+          joints.get<Joint>(person.joints[j]).set_angles(a);
         }
       },
       16);

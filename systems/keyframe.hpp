@@ -34,9 +34,15 @@ glm::quat joint_rotation(glm::vec3 angles);
 /// Angles (rx, ry, rz) with joint_rotation(angles) == q, choosing among the
 /// equivalent solutions (±2π on any axis, and the (π + rx, π − ry, π + rz) branch)
 /// the one nearest `near`, so a sequence of rotations gives continuous angles.
+/// At gimbal lock (|cos ry| < 1e-5, where only rx ± rz is determined) rx = near.x and
+/// rz takes the rest. Throws std::invalid_argument for a zero or non-finite q.
 glm::vec3 rotation_angles(const glm::quat& q, glm::vec3 near);
 
 /// One joint at fraction t ∈ [0, 1] (already eased or not: this does not ease).
+/// Returns `from` exactly for t <= 0 and `to` exactly for t >= 1. The quaternion
+/// result is decomposed nearest the Euler lerp, so across a segment it is continuous
+/// as a rotation; its angles may still step by 2π where the short arc crosses ±π
+/// (e.g. rz 3.1 -> −3.1 goes 3.1 … π, −π … −3.1).
 glm::vec3 interpolate_joint(glm::vec3 from, glm::vec3 to, float t, Interpolation how);
 
 /// A whole pose: out[i] = interpolate_joint(from[i], to[i], t, how) for every i.
@@ -57,6 +63,14 @@ void play_clip(ecs::World& w, ecs::Entity person, std::shared_ptr<const Keyframe
 /// Advances every player by the step's dt and writes the interpolated angles of the
 /// joints its current key sets (clamped to their limits). A finished, non-looping
 /// clip holds its last pose (the player stays, with finished = true).
+///
+/// A joint the current key sets leaves from the pose of the latest earlier key that
+/// sets it (on a loop wrapping round to the keys of the previous pass), else from the
+/// player's start, so partial-mask keys never make a joint jump. Keys passed within
+/// one step (zero-duration keys, or keys shorter than dt·speed) are applied, once, to
+/// their joints that the current key does not set. A player without a start (added
+/// by hand rather than by play_clip) takes the joints' angles on its first step.
+/// Throws ecs::Error for a clip play_clip would refuse.
 void keyframe_system(ecs::Query<const Person, KeyframePlayer> players, ecs::Query<Joint> joints,
                      ecs::Res<const ecs::Time> time);
 

@@ -432,11 +432,11 @@ TEST_P(KeyframeSystem, LoopingWrapsFromTheLastKeyToTheFirst) {
   EXPECT_GE(pl.time, 1.0f);
   EXPECT_LT(pl.time, 2.0f);
   EXPECT_EQ(pl.key, 1u);
-  for (std::size_t j = 0; j < n; ++j)
-    EXPECT_LT(angle_between(systems::joint_rotation(s.angles(p, j)),
-                            glm::slerp(systems::joint_rotation(w1.angles[j]), systems::joint_rotation(w2.angles[j]), 0.5f)),
-              2e-3f)
-        << man()->model.joints[j].name;
+  for (std::size_t j = 0; j < n; ++j) {
+    const glm::quat mid =
+        glm::slerp(systems::joint_rotation(w1.angles[j]), systems::joint_rotation(w2.angles[j]), 0.5f);
+    EXPECT_LT(angle_between(systems::joint_rotation(s.angles(p, j)), mid), 2e-3f) << man()->model.joints[j].name;
+  }
 }
 
 TEST_P(KeyframeSystem, WritesOnlyMaskedJointsWithinLimits) {
@@ -531,4 +531,35 @@ TEST(KeyframeSystemKeys, SchedulerRunsManyPersonsInParallelLikeOneByOne) {
   for (std::size_t i = 0; i < pa.size(); ++i)
     for (std::size_t j = 0; j < man()->model.joints.size(); ++j)
       EXPECT_EQ(a.get<Joint>(a.get<Person>(pa[i]).joints[j]).angles, b.angles(pb[i], j));
+}
+
+TEST(KeyframeSystemKeys, SpeedHandAddedPlayersAndBadClips) {
+  Stage s;
+  const ecs::Entity p = systems::spawn_person(s.w, man());
+  const auto clip = walk_clip(false);
+  const PoseKey& w1 = *clip->keys[0].pose;
+  systems::play_clip(s.w, p, clip, Interpolation::quaternion, 2);
+  s.step(15);  // double speed: walk1 after a quarter second
+  for (std::size_t j = 0; j < w1.angles.size(); ++j) expect_vec_near(s.angles(p, j), w1.angles[j], 1e-5f);
+
+  // A player put on by hand (no start) leaves from where the joints are.
+  const ecs::Entity q = systems::spawn_person(s.w, man());
+  const std::size_t thigh = static_cast<std::size_t>(man()->model.find_joint("Left_Thigh"));
+  s.w.get<Joint>(s.w.get<Person>(q).joints[thigh]).angles = {-0.8f, 0, 0};
+  KeyframePlayer hand;
+  hand.clip = clip;
+  hand.interpolation = Interpolation::euler_linear;
+  s.w.add<KeyframePlayer>(q, hand);
+  s.step();
+  const KeyframePlayer& pl = s.w.get<KeyframePlayer>(q);
+  ASSERT_EQ(pl.start.size(), man()->model.joints.size());
+  EXPECT_EQ(pl.start[thigh], glm::vec3(-0.8f, 0, 0));
+  expect_vec_near(s.angles(q, thigh), glm::vec3(-0.8f, 0, 0) + (w1.angles[thigh] - glm::vec3(-0.8f, 0, 0)) / 30.0f,
+                  1e-5f);
+
+  // A clip broken behind play_clip's back is refused by the system, not played.
+  auto broken = std::make_shared<KeyframeClip>(*clip);
+  broken->keys.clear();
+  s.w.get<KeyframePlayer>(q).clip = broken;
+  EXPECT_THROW(s.step(), ecs::Error);
 }
