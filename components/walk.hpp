@@ -1,0 +1,172 @@
+// Walking (dissertation, Design §4.4 and Fig. 4.8): the walk state machine's data.
+//
+// A GaitAsset is shared by every human of one body (like BodyAsset): the walk and
+// side-step key poses, the leg joints, and the soles' contact points. A Walker is
+// one human's walking state: its inputs (a command and a turn request), its
+// parameters (step length, cadence) and where it is in the state machine. The
+// walk system (systems/walk.hpp) advances Walkers, writes the leg (and arm) joint
+// angles and moves the RootTransform so that the planted foot does not slide.
+// FootSkate measures, independently, how far the planted foot did slide.
+//
+// Fig. 4.8 as implemented (each arrow is taken at a footfall, i.e. at the end of a
+// step, except those out of stationary, which are taken at once):
+//
+//   stationary --forward/backward--> starting --> left_forward <--> right_forward
+//   left_forward / right_forward --stop--> stopping --> stationary
+//   left_forward / right_forward --turn--> rotate_left_leg / rotate_right_leg
+//       (the walk cycle goes on; the body turns about the planted foot)
+//   stationary --turn--> rotate_left_leg <--> rotate_right_leg --> stopping --> stationary
+//   stationary --side_left/right--> side_left / side_right (two half steps) --> stationary
+#pragma once
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include <glm/vec2.hpp>
+#include <glm/vec3.hpp>
+
+#include "components/keyframe.hpp"
+
+namespace simhuman {
+
+/// What a Walker is asked to do (the user's cursor keys, an agent's decision).
+enum class WalkCommand : std::uint8_t {
+  stop,        ///< stand still (after the current step)
+  forward,     ///< walk along the heading
+  backward,    ///< walk backwards: the walk cycle run in reverse
+  side_left,   ///< side steps towards the body's left (+X in model space)
+  side_right,  ///< side steps towards the body's right (−X)
+};
+
+/// The states of Fig. 4.8. A state lasts one step (starting and stopping one step
+/// time too, a side step is two half steps) unless it is stationary.
+enum class WalkState : std::uint8_t {
+  stationary,        ///< both feet on the floor, nothing to do; the joints are left alone
+  starting,          ///< rest -> first walk key: the first foot steps out (left going forwards, right backwards)
+  left_forward,      ///< the left foot is planted: walk1 -> walk2 forwards (walk2 -> walk1 backwards)
+  right_forward,     ///< the right foot is planted: walk2 -> walk1 forwards (walk1 -> walk2 backwards)
+  stopping,          ///< to the rest pose; the planted foot stays, the other is brought alongside
+  rotate_left_leg,   ///< the body turns about the planted left foot (Fig. 4.7); walking, the cycle goes on
+  rotate_right_leg,  ///< the same about the right foot
+  side_left,         ///< a side step to the left: rest -> side1 (left steps out), then side1 -> side2 -> rest
+  side_right,        ///< the mirror image: rest -> side1' (right steps out), then -> side2' -> rest
+};
+
+enum class Foot : std::uint8_t { none, left, right };
+
+/// One leg of a GaitAsset: its joints and the sole of its foot.
+struct GaitLeg {
+  std::uint16_t thigh = 0, shin = 0, foot = 0;  ///< joint indices (BodyModel order)
+  /// Joints from the root down to the foot (the root joint, usually Hip, first):
+  /// the chain the root motion's forward kinematics runs over.
+  std::vector<std::uint16_t> chain;
+  /// Contact points of the sole, model space (rest pose), metres, on the lowest
+  /// vertices of the foot mesh: heel = the back of the flat sole, ball = its front
+  /// (under the metatarsal heads), toe = the tip of the shoe.
+  glm::vec3 heel{0.0f}, ball{0.0f}, toe{0.0f};
+  /// The sole's profile from the back of the heel to the toe tip: the lower convex
+  /// hull of the foot mesh seen from the side (includes heel, ball and toe). The
+  /// foot rolls over these points; the lowest one is the contact.
+  std::vector<glm::vec3> sole;
+};
+
+/// The walking assets of one body, shared and immutable (systems::make_gait).
+struct GaitAsset {
+  std::size_t joint_count = 0;                  ///< joints of the body
+  std::shared_ptr<const PoseKey> rest, walk1, walk2, side1, side2;  ///< the keys as given (radians)
+  /// Derived keys (systems::make_gait): side1 levelled so both soles touch the
+  /// floor, and side1/side2 mirrored (Left <-> Right) for side steps to the right.
+  std::vector<glm::vec3> side1_level, side1_right, side2_right;
+  std::uint16_t hip = 0;                        ///< the root joint of the legs (Hip)
+  std::array<GaitLeg, 2> legs;                  ///< [0] left, [1] right
+  /// 1 for the joints the walker always writes: the root joint, thighs, shins, feet.
+  std::vector<std::uint8_t> leg_mask;
+  std::vector<glm::vec3> centres;               ///< joint rest centres, model space, m
+  std::vector<glm::vec3> min, max;              ///< joint limits, radians
+  float leg_length = 0;                         ///< hip joint centre above the floor (rest), m
+  float foot_length = 0;                        ///< heel to toe tip, m
+  float max_pivot = 0;                          ///< most the body turns in one rotate state, radians
+};
+
+/// The walk keys of one walker, derived from its GaitAsset for its step length
+/// (systems::gait_keys): walk1 and walk2 with the leg swing scaled so that one
+/// step carries the body `step_length` forwards, and levelled so that in each key
+/// the front heel and the back toe touch the floor together.
+struct GaitKeys {
+  float step_length = 0;                ///< m, what these keys were made for
+  float swing_scale = 1;                ///< the factor applied to the leg angles of walk1 / walk2
+  std::vector<glm::vec3> walk1, walk2;  ///< radians, one per joint
+  Foot front1 = Foot::left;             ///< the foot in front in walk1
+};
+
+/// The walk system's plan of the step under way (kept by systems::walk_system).
+struct WalkStep {
+  enum class Kind : std::uint8_t { none, start, cycle, stop, side_out, side_in, pivot };
+  /// Which pose a step goes to (or through).
+  enum class Key : std::uint8_t { none, rest, walk1, walk2, side1, side2, side1_right, side2_right };
+  Kind kind = Kind::none;
+  float duration = 0;                 ///< s
+  std::vector<glm::vec3> from;        ///< the untwisted pose at the step's start, radians, per joint
+  Key mid = Key::none, to = Key::none;
+  Easing stance = Easing::linear;     ///< time warp of the planted leg (and the arms)
+  float swing_slope0 = 0, swing_slope1 = 0;  ///< Hermite end slopes of the swinging leg's path
+  float lift = 0;                     ///< knee lift of the swinging leg at mid-swing, radians of knee flexion
+  float heading0 = 0;                 ///< heading at the step's start, radians
+  float pivot = 0;                    ///< heading change over the step, radians (rotate states)
+  glm::vec2 twist0{0.0f};             ///< each leg's twist at the step's start: [0] left, [1] right
+};
+
+/// On a person (systems::attach_walker): one human's walking.
+struct Walker {
+  // Inputs.
+  WalkCommand command = WalkCommand::stop;
+  float turn_request = 0;   ///< radians still to turn, + = to the left (heading increases)
+  /// When false the walker leaves arms and torso to other systems: it writes only
+  /// the root joint (Hip), the thighs, shins and feet.
+  bool drive_arms = true;
+
+  // Parameters.
+  float step_length = 0.7f;  ///< m: how far the body moves per step (heel strike to heel strike)
+  float cadence = 1.9f;      ///< steps per second
+  /// Walking speed, m/s.
+  float speed() const { return step_length * cadence; }
+
+  // State.
+  WalkState state = WalkState::stationary;
+  float phase = 0;             ///< 0..1, how far through the current state (step)
+  Foot planted = Foot::none;   ///< the stance foot; none when stationary (both feet down)
+  std::uint32_t steps = 0;     ///< steps finished (footfalls), any kind
+  std::uint32_t turns = 0;     ///< rotate states finished
+  /// Joint writes the limits clamped (Joint::set_angles returned false on a joint
+  /// that is not fixed). The walk keys stay within the limits, so this stays 0.
+  std::uint32_t clamped = 0;
+
+  // Kept by the walk system.
+  std::shared_ptr<const GaitAsset> gait;
+  std::shared_ptr<const GaitKeys> keys;
+  WalkStep step;
+  int direction = 1;                  ///< +1 walking forwards, −1 backwards
+  glm::vec2 twist{0.0f};              ///< each leg's current twist about the vertical (radians, [0] left)
+  std::vector<glm::vec3> base;        ///< the untwisted pose last written, radians, per joint
+  std::vector<glm::vec3> scratch;     ///< per-tick work space (angles), per joint
+};
+
+/// On a walking person: how far the planted foot slid. Measured by
+/// systems::foot_skate_system from the JointTransforms the skeleton system wrote,
+/// not from the walk system's own bookkeeping: per step, the largest horizontal
+/// travel of any sole point of the planted foot while that point was within
+/// `threshold` of the floor.
+struct FootSkate {
+  float threshold = 0.02f;   ///< m above the floor
+  float current = 0;         ///< m, the step under way
+  float max = 0;             ///< m, the largest over every finished step
+  std::uint32_t steps = 0;   ///< finished steps measured
+  // Kept by foot_skate_system.
+  std::uint32_t seen_steps = 0;      ///< Walker::steps when the current step began
+  Foot foot = Foot::none;            ///< the foot being measured
+  std::vector<float> travel;         ///< per sole point of that foot, m, this step
+  std::array<std::vector<glm::vec3>, 2> last;  ///< last world position of each sole point, per foot
+};
+
+}  // namespace simhuman

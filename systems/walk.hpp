@@ -1,0 +1,128 @@
+// The walk state machine (dissertation, Design §4.4, Figs. 4.7 and 4.8): walking
+// forwards and backwards, side steps and turning on the spot or while walking, by
+// keyframe interpolation between the walk keys, with the body moved by its planted
+// foot.
+//
+// How a step is made:
+// * Every step interpolates the joints from the pose the step began in to its
+//   target key (walk1 / walk2, side1 / side2, rest) with the dissertation's
+//   R + t·D (systems::interpolate_pose, Euler-linear, which keeps every angle
+//   inside the joint limits since both ends are). The planted leg and the arms move
+//   linearly in time while walking (eased in when starting, out when stopping); the
+//   swinging leg follows a Hermite curve whose end slopes make the foot leave and
+//   reach the floor with no speed over the ground, and its knee is lifted at
+//   mid-swing so the foot clears the floor.
+// * Root motion: after writing a tick's angles, the walker computes (forward
+//   kinematics of root joint -> thigh -> shin -> foot) the sole points of the
+//   planted foot in the old and the new pose and moves RootTransform so the lowest
+//   of them (the contact: the heel after heel strike, the toe at push-off) stays
+//   where it was on the floor; the height puts that contact on y = 0 (and no foot
+//   below it). So the body is carried forwards by rolling over the planted foot,
+//   and the speed is whatever the poses give: gait_keys scales the leg swing of
+//   walk1 / walk2 until one step carries the body exactly step_length.
+// * Turning (Fig. 4.7) starts only with a foot planted: at once when stationary,
+//   otherwise at the next footfall. During a rotate state the heading changes by
+//   up to GaitAsset::max_pivot (the thighs' axial range, 45° on the shipped bodies)
+//   while the planted thigh counter-rotates by the same angle about the vertical,
+//   so the planted foot stays exactly where and how it was on the floor: the body
+//   turns about it. The leg swinging meanwhile lands in the new direction; the
+//   planted leg untwists during its next swing. Bigger requests take more rotate
+//   states (90° takes two, one per leg — the dissertation's two states), equal
+//   shares each. On the spot the swinging foot is lifted and set down alongside,
+//   and after the last rotation a stopping step brings the other foot alongside.
+// * Commands are read at footfalls (stop, a new direction) or when stationary.
+//
+// Scheduling: walk_system runs in FixedUpdate before the skeleton system (which
+// turns the angles into JointTransforms); foot_skate_system after it. add_walking
+// registers both.
+//
+//   auto gait = systems::make_gait(body, rest, walk1, walk2, side1, side2);  // or io::load_gait
+//   systems::attach_walker(w, person, gait, 1.75f);
+//   systems::walk(w, person, WalkCommand::forward);
+//   systems::turn_by(w, person, glm::radians(90.0f));
+#pragma once
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <glm/vec3.hpp>
+
+#include "components/body_model.hpp"
+#include "components/joint.hpp"
+#include "components/person.hpp"
+#include "components/posture.hpp"
+#include "components/transform.hpp"
+#include "components/walk.hpp"
+#include "ecs/resources.hpp"
+#include "ecs/scheduler.hpp"
+#include "ecs/system.hpp"
+#include "ecs/world.hpp"
+
+namespace simhuman::systems {
+
+/// The GaitAsset of a body from its rest, walk and side-step postures. Finds the
+/// leg joints by name (Hip, Left_/Right_Thigh, _Shin, _Foot), the sole contact
+/// points from the foot meshes, and levels side1. Throws std::invalid_argument
+/// naming what is missing (a joint, a foot mesh) or a posture naming a joint the
+/// body lacks.
+std::shared_ptr<const GaitAsset> make_gait(const BodyModel& body, const Posture& rest, const Posture& walk1,
+                                           const Posture& walk2, const Posture& side1, const Posture& side2);
+
+/// The walk keys for a step length (m): walk1 / walk2 with the leg swing scaled so
+/// one step moves the body step_length (within 1 mm), levelled so front heel and
+/// back toe touch the floor together. Throws std::invalid_argument for a step
+/// length the body cannot make (not finite, or outside 0.2 .. 1.4 leg lengths).
+std::shared_ptr<const GaitKeys> gait_keys(const GaitAsset& gait, float step_length);
+
+/// How far (m, horizontally, model frame) the body moves while the `planted` foot
+/// rolls from pose `from` to pose `to` (the walk system's root motion, replayed):
+/// for one walk cycle step, the step length.
+glm::vec3 step_displacement(const GaitAsset& gait, const std::vector<glm::vec3>& from,
+                            const std::vector<glm::vec3>& to, Foot planted);
+
+/// Step length and cadence for a stature (m), from ANTHROPOMETRY.md §5.
+struct GaitSize {
+  float step_length = 0;  ///< m
+  float cadence = 0;      ///< steps per second
+};
+GaitSize gait_size(float stature);
+
+/// Gives a person a Walker (and a FootSkate) for the body's gait, sized for its
+/// stature (gait_size). Replaces an existing Walker. Throws std::invalid_argument
+/// for a stature outside 1.0 .. 2.5 m or a gait of another body (joint count), and
+/// ecs::Error if the entity is not a person.
+void attach_walker(ecs::World& w, ecs::Entity person, std::shared_ptr<const GaitAsset> gait, float stature);
+
+/// Sets the walker's command (taken up at the next footfall, or at once when stationary).
+void walk(ecs::World& w, ecs::Entity person, WalkCommand command);
+/// Adds `radians` to the walker's turn request (+ = to the left).
+/// Throws std::invalid_argument for a non-finite angle.
+void turn_by(ecs::World& w, ecs::Entity person, float radians);
+/// The walker's state. These three throw std::invalid_argument for an entity that
+/// is not alive or has no Walker.
+WalkState walk_state(const ecs::World& w, ecs::Entity person);
+
+/// "stationary", "starting", ... (the enumerator's name).
+const char* walk_state_name(WalkState s);
+
+/// One fixed step: advances every walker by Time::dt, writes its joints (set_angles)
+/// and moves its RootTransform. Walkers are processed in parallel when the query
+/// has a thread pool. FixedUpdate, before the skeleton system.
+void walk_system(ecs::Query<Walker, RootTransform, FootSkate, const Person> walkers, ecs::Query<Joint> joints,
+                 ecs::Res<const ecs::Time> time);
+
+/// Measures foot skate (FootSkate) from the JointTransforms. FixedUpdate, after the skeleton system.
+void foot_skate_system(ecs::Query<const Walker, FootSkate, const Person> walkers,
+                       ecs::Query<const JointTransform> transforms);
+
+/// Registers "walk" (before `skeleton`) and "walk.foot_skate" (after it) in FixedUpdate.
+void add_walking(ecs::Scheduler& s, const std::string& skeleton = "skeleton");
+
+/// Runs walk_system, update_skeletons and foot_skate_system once with dt (tests,
+/// tools). Creates the Time resource if missing and sets its dt.
+void step_walking(ecs::World& w, double dt);
+
+/// The sole points (GaitLeg::sole) of one foot in world space, from its JointTransform.
+std::vector<glm::vec3> sole_world(const ecs::World& w, ecs::Entity person, Foot foot);
+
+}  // namespace simhuman::systems
