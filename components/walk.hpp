@@ -111,6 +111,7 @@ struct WalkStep {
   Key mid = Key::none, to = Key::none;
   Easing stance = Easing::linear;     ///< time warp of the planted leg (and the arms)
   float swing_slope0 = 0, swing_slope1 = 0;  ///< Hermite end slopes of the swinging leg's path
+  float twist_slope0 = 0, twist_slope1 = 0;  ///< Hermite end slopes of its twist, radians per step
   float lift = 0;                     ///< knee lift of the swinging leg at mid-swing, radians of knee flexion
   float heading0 = 0;                 ///< heading at the step's start, radians
   float pivot = 0;                    ///< heading change over the step, radians (rotate states)
@@ -155,18 +156,20 @@ struct Walker {
 /// On a walking person: how far the planted foot slid. Measured by
 /// systems::foot_skate_system from the JointTransforms the skeleton system wrote,
 /// not from the walk system's own bookkeeping: per step, the largest horizontal
-/// travel of any sole point of the planted foot while that point was within
-/// `threshold` of the floor.
+/// travel of one of the planted foot's contact points (heel, ball, toe) while that
+/// point was within `threshold` of the floor, from the first pose after its
+/// footfall (the tick in which it lands still holds the end of its swing).
 struct FootSkate {
   float threshold = 0.02f;   ///< m above the floor
   float current = 0;         ///< m, the step under way
   float max = 0;             ///< m, the largest over every finished step
   std::uint32_t steps = 0;   ///< finished steps measured
   // Kept by foot_skate_system.
-  std::uint32_t seen_steps = 0;      ///< Walker::steps when the current step began
-  Foot foot = Foot::none;            ///< the foot being measured
-  std::vector<float> travel;         ///< per sole point of that foot, m, this step
-  std::array<std::vector<glm::vec3>, 2> last;  ///< last world position of each sole point, per foot
+  std::uint32_t seen_steps = 0;               ///< Walker::steps when the current step began
+  Foot foot = Foot::none;                     ///< the foot being measured
+  std::array<float, 3> travel{};              ///< heel, ball, toe: m, this step
+  std::array<std::array<glm::vec3, 3>, 2> last{};  ///< last world heel, ball, toe of each foot
+  std::array<bool, 2> have_last{};            ///< whether `last` holds a position yet
 };
 
 }  // namespace simhuman

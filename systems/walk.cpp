@@ -169,15 +169,19 @@ glm::vec3 twisted(glm::vec3 a, float twist) {
 }
 
 // Twists at phase t: the planted leg counter-rotates by the heading change so its
-// foot keeps its direction on the floor; the swinging leg untwists in the air.
+// foot keeps its direction on the floor; the swinging leg untwists in the air
+// along a Hermite curve (see fit_swing_slopes), within the thigh's axial range.
 glm::vec2 twists_at(const Walker& wk, float t) {
   const WalkStep& s = wk.step;
   glm::vec2 tw = s.twist0;
   if (wk.planted == Foot::none) return tw;
   const int st = leg_of(wk.planted), sw = 1 - st;
-  const float sm = smooth(t);
-  tw[st] = s.twist0[st] - s.pivot * sm;
-  tw[sw] = s.twist0[sw] * (1 - sm);
+  tw[st] = s.twist0[st] - s.pivot * smooth(t);
+  const float t2 = t * t, t3 = t2 * t;
+  const float range = wk.gait->max_pivot;
+  tw[sw] = std::clamp(s.twist0[sw] * (1 - (3 * t2 - 2 * t3)) + s.twist_slope0 * (t3 - 2 * t2 + t) +
+                          s.twist_slope1 * (t3 - t2),
+                      -range, range);
   return tw;
 }
 
@@ -200,16 +204,26 @@ bool within_limits(const GaitAsset& g, std::size_t j, glm::vec3 a) {
 
 // ---- step planning -----------------------------------------------------------------
 
-// The end slopes of the swinging leg's Hermite curve: the swinging foot's contact
-// point moves, relative to the root, exactly against the root's own motion at both
-// ends of the step, so it leaves and meets the floor at zero speed over the ground.
+glm::vec3 rotate_y(float a, glm::vec3 v) {
+  const float c = std::cos(a), sn = std::sin(a);
+  return {c * v.x + sn * v.z, v.y, -sn * v.x + c * v.z};
+}
+
+// The end slopes of the swinging leg's Hermite curves (its path and its twist):
+// at lift-off and at landing the swinging foot's contact point moves, relative to
+// the root, exactly against the root's own motion, so it leaves and meets the floor
+// with no speed over the ground. Forwards and backwards the path alone does it; when
+// the body moves at an angle to the swinging leg (a rotate state turns the pelvis
+// away from the planted foot's direction, along which the body keeps moving), the
+// twist turns the foot about the hip's vertical to follow the sideways part.
 void fit_swing_slopes(Walker& wk) {
   WalkStep& s = wk.step;
-  s.swing_slope0 = s.swing_slope1 = 0;
+  s.swing_slope0 = s.swing_slope1 = s.twist_slope0 = s.twist_slope1 = 0;
   if (wk.planted == Foot::none) return;
   const GaitAsset& g = *wk.gait;
   const int st = leg_of(wk.planted), sw = 1 - st;
   const std::size_t n = g.joint_count;
+  const glm::vec3 hip = g.centres[g.legs[sw].thigh];
   constexpr float h = 1e-3f;
   Pose a(n), b(n);
   auto stance_pose = [&](float t, Pose& out) {
@@ -219,24 +233,39 @@ void fit_swing_slopes(Walker& wk) {
   auto swing_pose = [&](float u, Pose& out) {
     for (std::size_t j = 0; j < n; ++j) out[j] = path_at(wk, u, j);
   };
-  auto slope = [&](float t0, float t1, bool at_start) {
+  // Returns (path slope, twist slope) at one end of the step.
+  auto fit = [&](bool at_start) {
+    const float t0 = at_start ? 0.0f : 1.0f - h, t1 = t0 + h;
     stance_pose(t0, a);
     stance_pose(t1, b);
-    const glm::vec3 v = root_shift(g, st, a, b) / (t1 - t0);  // root motion per unit phase
-    // The swing foot's contact: the point on the floor at lift-off / at landing.
+    // The root's motion per unit phase, in the pelvis frame: the planted leg walks in
+    // its own plane, turned by its twist.
+    const float stance_twist = at_start ? s.twist0[st] : s.twist0[st] - s.pivot;
+    const glm::vec3 v = rotate_y(stance_twist, root_shift(g, st, a, b) / h);
+    const float swing_twist = at_start ? s.twist0[sw] : 0.0f;
     swing_pose(at_start ? 0.0f : 1.0f, a);
     const std::size_t k = lowest_point(g, sw, foot_matrix(g, sw, a));
+    const glm::vec3 p = apply(foot_matrix(g, sw, a), g.legs[sw].sole[k]);
     swing_pose(t0, a);
     swing_pose(t1, b);
-    glm::vec3 dp = (apply(foot_matrix(g, sw, b), g.legs[sw].sole[k]) - apply(foot_matrix(g, sw, a), g.legs[sw].sole[k])) /
-                   (t1 - t0);
-    dp.y = 0;
-    const float d2 = glm::dot(dp, dp);
-    if (d2 < 1e-4f) return 0.0f;  // the foot hardly moves along the path (a step on the spot)
-    return std::clamp(-glm::dot(v, dp) / d2, -3.0f, 1.0f);
+    const glm::vec3 dp = rotate_y(swing_twist, (apply(foot_matrix(g, sw, b), g.legs[sw].sole[k]) -
+                                                apply(foot_matrix(g, sw, a), g.legs[sw].sole[k])) / h);
+    const glm::vec3 r = rotate_y(swing_twist, p - hip);
+    // dp·slope + (r.z, −r.x)·twist_rate = −v, in the floor plane.
+    const float ax = dp.x, az = dp.z, bx = r.z, bz = -r.x;
+    const float det = ax * bz - bx * az;
+    const float la = std::hypot(ax, az), lb = std::hypot(bx, bz);
+    if (la < 1e-2f) return glm::vec2(0.0f);  // the foot hardly moves along the path (a step on the spot)
+    if (std::abs(det) < 0.2f * la * lb) return glm::vec2(std::clamp(-(v.x * ax + v.z * az) / (la * la), -3.0f, 1.0f), 0.0f);
+    const float slope = (-v.x * bz + bx * v.z) / det;
+    const float twist = (-ax * v.z + v.x * az) / det;
+    return glm::vec2(std::clamp(slope, -3.0f, 1.0f), std::clamp(twist, -4.0f, 4.0f));
   };
-  s.swing_slope0 = slope(0, h, true);
-  s.swing_slope1 = slope(1 - h, 1, false);
+  const glm::vec2 f0 = fit(true), f1 = fit(false);
+  s.swing_slope0 = f0.x;
+  s.twist_slope0 = f0.y;
+  s.swing_slope1 = f1.x;
+  s.twist_slope1 = f1.y;
 }
 
 void begin_step(Walker& wk, const RootTransform& root, Kind kind, Foot planted, WalkState state, Key to, Key mid,
@@ -313,6 +342,7 @@ void begin_cycle(Walker& wk, const RootTransform& root, Foot planted) {
   if (turn_pending(wk)) {
     wk.step.pivot = take_pivot(wk, planted, true);
     wk.state = cycle_state(planted, true);
+    fit_swing_slopes(wk);
   }
 }
 
@@ -326,6 +356,7 @@ void begin_pivot(Walker& wk, const RootTransform& root, Foot planted) {
              planted == Foot::left ? WalkState::rotate_left_leg : WalkState::rotate_right_leg, Key::rest, Key::none,
              Easing::ease_in_out, kLiftPivot, 0);
   wk.step.pivot = take_pivot(wk, planted, false);
+  fit_swing_slopes(wk);
 }
 
 void begin_side_out(Walker& wk, const RootTransform& root, bool to_right) {
@@ -823,25 +854,28 @@ void foot_skate_system(ecs::Query<const Walker, FootSkate, const Person> walkers
           sk.seen_steps = wk.steps;
           sk.foot = wk.planted;
           sk.current = 0;
-          sk.travel.assign(g.legs[0].sole.size(), 0.0f);
+          sk.travel = {};
+          // The newly planted foot is measured from the first pose in which it is
+          // planted: during the tick that ended at its footfall it was still landing
+          // (its last approach belongs to the swing, not to the step on it).
+          if (sk.foot != Foot::none) sk.have_last[leg_of(sk.foot)] = false;
         }
         for (int l = 0; l < 2; ++l) {
           const GaitLeg& leg = g.legs[l];
           const JointTransform* jt = transforms.try_get<const JointTransform>(person.joints[leg.foot]);
           if (!jt) return;
-          std::vector<glm::vec3>& last = sk.last[l];
-          const bool measured = sk.foot != Foot::none && leg_of(sk.foot) == l && last.size() == leg.sole.size();
-          std::vector<glm::vec3> now(leg.sole.size());
-          for (std::size_t i = 0; i < leg.sole.size(); ++i) now[i] = apply(jt->world, leg.sole[i]);
-          if (measured) {
-            sk.travel.resize(leg.sole.size(), 0.0f);
+          const std::array<glm::vec3, 3> now{apply(jt->world, leg.heel), apply(jt->world, leg.ball),
+                                             apply(jt->world, leg.toe)};
+          if (sk.foot != Foot::none && leg_of(sk.foot) == l && sk.have_last[l]) {
             for (std::size_t i = 0; i < now.size(); ++i) {
-              if (now[i].y > sk.threshold || last[i].y > sk.threshold) continue;
-              sk.travel[i] += std::hypot(now[i].x - last[i].x, now[i].z - last[i].z);
+              const glm::vec3 was = sk.last[l][i];
+              if (now[i].y > sk.threshold || was.y > sk.threshold) continue;
+              sk.travel[i] += std::hypot(now[i].x - was.x, now[i].z - was.z);
               sk.current = std::max(sk.current, sk.travel[i]);
             }
           }
-          last = std::move(now);
+          sk.last[l] = now;
+          sk.have_last[l] = true;
         }
       },
       16);
