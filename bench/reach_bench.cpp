@@ -4,7 +4,8 @@
 // seed — each solved from the rest pose with up to 200 iterations. Counters:
 // success_rate (palm within 2 cm), iterations (mean sweeps per solve) and
 // us_per_solve (wall time per solve, including resetting the pose). The _Legs
-// variants use the knee-bending chain (feet pinned).
+// variants use the knee-bending chain (feet pinned and flat, body balanced) on
+// 200 random low targets in front of the body.
 //
 //   build/bench/simhuman-bench --benchmark_filter=ReachIK
 #include <benchmark/benchmark.h>
@@ -23,6 +24,7 @@ namespace {
 using namespace simhuman;
 
 constexpr int kTargets = 1000;
+constexpr int kLowTargets = 200;
 constexpr int kMaxIterations = 200;
 constexpr float kTolerance = 0.02f;
 
@@ -43,6 +45,16 @@ ReachCases make_cases(bool with_legs) {
   c.rest.world.resize(l.size());
   systems::compute_pose(l, c.rest, glm::mat4(1.0f));
   std::mt19937 rng(42);
+  if (with_legs) {
+    // The knee-bending chain keeps the body balanced over flat feet, which random
+    // angles do not: its targets are random points low in front instead (0.15-0.5 m
+    // above the floor, 0.25-0.45 m ahead of the ankles, on the right-hand side).
+    for (int i = 0; i < kLowTargets; ++i) {
+      auto u = [&](float a, float b) { return std::uniform_real_distribution<float>(a, b)(rng); };
+      c.targets.push_back({u(-0.25f, -0.05f), u(0.15f, 0.5f), u(0.25f, 0.45f)});
+    }
+    return c;
+  }
   for (int i = 0; i < kTargets; ++i) {
     SkeletonPose p = c.rest;
     for (const ChainLink& k : c.chain.links)
@@ -55,12 +67,7 @@ ReachCases make_cases(bool with_legs) {
         if (k.mirror >= 0) p.angles[std::size_t(k.mirror)][d] = a;
       }
     systems::compute_pose(l, p, glm::mat4(1.0f));
-    glm::vec3 target = systems::effector_position(l, p, c.chain);
-    if (c.chain.pin_feet)  // where the palm is once the root moves to keep the ankles put
-      for (std::size_t f : {c.chain.feet[0], c.chain.feet[1]})
-        target += 0.5f * glm::vec3(c.rest.world[f] * glm::vec4(l.centres[f], 1.0f) -
-                                   p.world[f] * glm::vec4(l.centres[f], 1.0f));
-    c.targets.push_back(target);
+    c.targets.push_back(systems::effector_position(l, p, c.chain));
   }
   return c;
 }

@@ -47,8 +47,20 @@ struct ReachChain {
   /// When legs are in the chain: the root translation is corrected so both feet
   /// (the centres of the `feet` joints, the ankles) keep their world position, i.e.
   /// bending the knees lowers the body. See ReachGoal::root_offset.
+  /// The feet are also kept flat (each foot joint is turned to hold the foot's
+  /// rest orientation, within its limits, so leaning a shin beyond the ankle's
+  /// range is penalised) and, when `masses` is filled, the body balanced: its
+  /// centre of mass stays above the support area of the feet. Solvers then write
+  /// the foot joints' angles too.
   bool pin_feet = false;
   std::uint16_t feet[2] = {0, 0};     ///< foot joint indices (left, right), used when pin_feet
+  /// pin_feet balance, one per joint (empty: no balance check): the centre of mass
+  /// of the segment the joint moves (rest pose, model space, metres) in xyz and
+  /// its share of the body's mass in w (Dempster via Winter, ANTHROPOMETRY.md §2).
+  std::vector<glm::vec4> masses;
+  /// pin_feet balance: where the centre of mass may be, horizontally (model x and
+  /// z), relative to the mean of the two ankles in the rest pose, metres.
+  glm::vec2 support_min{0.0f}, support_max{0.0f};
 };
 
 /// The outcome of a solve (or of one tick of reach_system).

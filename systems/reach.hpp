@@ -10,18 +10,35 @@
 //   Its per-DOF steps live in the ReachGoal, so reach_system continues the search
 //   tick after tick and follows a moving target.
 // * ccd — cyclic coordinate descent: each joint in turn (tip first) is rotated to
-//   point the effector at the target, the rotation is decomposed into the joint's
-//   x/y/z angles (systems::rotation_angles, nearest the current ones) and clamped.
+//   point the effector at the target, at most 1 rad per step (undamped, a limb
+//   swings the short way round into its limits and sticks: 97% of random targets
+//   against 99%), the rotation decomposed into the joint's x/y/z angles
+//   (systems::rotation_angles, nearest the current ones) and clamped.
 // * fabrik — FABRIK on the positions of the chain's joint centres and the effector
-//   point, converted back to angles joint by joint from the base (the smallest
-//   rotation taking the current bone direction to the solved one, decomposed and
-//   clamped like CCD); each iteration starts again from the clamped pose's actual
-//   positions, so limits are never left.
-// Legs in a pin_feet chain are not a positional chain (their far end, the feet, is
-// what stays put): turning a leg joint moves the upper body along an arc about the
-// point effector + (ankle − joint centre). CCD and FABRIK rotate those joints about
-// that virtual pivot (FABRIK before its arm pass); the adaptive search needs no
-// special case as it only compares distances.
+//   point, converted back to angles joint by joint from the base: the smallest
+//   rotation taking the current bone onto the solved one, then a twist about it
+//   that turns the next bone towards its solved direction (positions fix no twist,
+//   yet the elbow's hinge plane hangs on the shoulder's), decomposed on whichever
+//   Euler branch survives the limits best, and clamped. Each iteration starts from
+//   the clamped pose's actual positions, so limits are never left; when an
+//   iteration does not improve (the projection stalled the position solve, say an
+//   elbow that would have to bend backwards) a CCD sweep moves the pose on, and
+//   the best pose seen is kept. Without the twist 11% of random targets are
+//   reached, with it 78%, with the branch choice 94%, with the CCD sweeps 99%.
+// Chains that bend the legs (pin_feet) must also keep the person standing: both
+// ankles where they were (one root translation, the mean of the two corrections;
+// a difference between the feet is penalised), the soles flat (the foot joints
+// counter-rotate within their limits, a tilt left over is penalised), and the
+// centre of mass (Dempster's segment masses) above the soles. Balance is kept by
+// projection, the ankle strategy: when the centre of mass leaves the support area
+// the root joint (the Hip, first in the chain) leans the whole body about the
+// ankles until it is back. The searches minimise distance + 10 × the penalties.
+// The adaptive search tilts the pelvis over the legs (the Hip's x turn carries the
+// thighs back the other way), the hip bend a person stoops with, since leaning the
+// whole body is the balance's job. Legs are no rotation about a fixed centre once
+// the feet hold still, so CCD and FABRIK move the links that move the feet with
+// one adaptive sweep per iteration and turn only the others themselves, halving
+// a turn that would tip the body off balance.
 //
 // Every solver keeps each angle within the body's limits (for a mirrored link,
 // within both joints' limits), writes the chain's angles into pose.angles and
@@ -49,12 +66,15 @@
 namespace simhuman::systems {
 
 /// The dissertation's arm chain for one side: Abdomen (to bend the body), Chest
-/// (more bend and twist: the spine is two joints in this body, and the search
-/// reaches more of the space with both), <Side>_Shoulder, <Side>_Forearm; the
-/// effector is <Side>_Hand at the centre of the hand mesh's vertices (the palm).
-/// with_legs adds Left_Thigh (mirror Right_Thigh) and Left_Shin (mirror
-/// Right_Shin) and pins the feet (Left_Foot, Right_Foot), so the body bends its
-/// knees to reach low (a ball on the floor). Throws std::invalid_argument naming
+/// (the spine is two joints in this body: with both the adaptive search reaches
+/// 100% of random reachable targets against 99.0% with the abdomen alone, in 14.6
+/// sweeps against 17.5), <Side>_Shoulder, <Side>_Forearm; the effector is
+/// <Side>_Hand at the centre of the hand mesh's vertices (the palm).
+/// with_legs puts the Hip first (the pelvis tilts: a stoop), adds Left_Thigh
+/// (mirror Right_Thigh) and Left_Shin (mirror Right_Shin), pins the feet
+/// (Left_Foot, Right_Foot) and fills the balance model (segment masses, support
+/// area from the foot meshes), so the body bends at the hips and knees to reach
+/// low (a ball on the floor) while standing. Throws std::invalid_argument naming
 /// the missing joint (or the hand mesh) for a body without them.
 ReachChain arm_chain(const BodyModel& body, Side side, bool with_legs);
 
@@ -88,8 +108,8 @@ const char* reach_solver_name(ReachSolverKind kind);
 
 /// One fixed step of every active ReachGoal: gathers the person's joint angles,
 /// runs goal.iterations_per_tick sweeps of goal.solver (the adaptive state lives in
-/// the goal), writes the chain joints' angles back with Joint::set_angles and
-/// stores goal.result. Joints held fixed by the joint level of detail are not
+/// the goal), writes the chain joints' angles back with Joint::set_angles (for
+/// pin_feet chains the foot joints' too, kept flat) and stores goal.result. Joints held fixed by the joint level of detail are not
 /// turned. For pin_feet chains the feet anchors are taken on the first tick (from
 /// the feet's JointTransforms when they have them, else from the angles) and the
 /// root correction is left in goal.root_offset — RootTransform is only read here,

@@ -9,6 +9,7 @@
 
 #include <glm/geometric.hpp>
 #include <glm/gtc/matrix_transform.hpp>
+#include <glm/gtc/quaternion.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -127,14 +128,27 @@ TEST(ArmChain, DissertationJointsWithChestAndThePalmAsEffector) {
     EXPECT_EQ(c.effector_point.x > 0, side == Side::left);  // +X is the body's left
 
     const ReachChain low = systems::arm_chain(m, side, true);
-    ASSERT_EQ(low.links.size(), 6u);
-    EXPECT_EQ(m.joints[low.links[4].joint].name, "Left_Thigh");
-    EXPECT_EQ(m.joints[std::size_t(low.links[4].mirror)].name, "Right_Thigh");
-    EXPECT_EQ(m.joints[low.links[5].joint].name, "Left_Shin");
-    EXPECT_EQ(m.joints[std::size_t(low.links[5].mirror)].name, "Right_Shin");
+    ASSERT_EQ(low.links.size(), 7u);
+    EXPECT_EQ(m.joints[low.links[0].joint].name, "Hip");
+    EXPECT_EQ(m.joints[low.links[1].joint].name, "Abdomen");
+    EXPECT_EQ(m.joints[low.links[4].joint].name, s + "Forearm");
+    EXPECT_EQ(m.joints[low.links[5].joint].name, "Left_Thigh");
+    EXPECT_EQ(m.joints[std::size_t(low.links[5].mirror)].name, "Right_Thigh");
+    EXPECT_EQ(m.joints[low.links[6].joint].name, "Left_Shin");
+    EXPECT_EQ(m.joints[std::size_t(low.links[6].mirror)].name, "Right_Shin");
     EXPECT_TRUE(low.pin_feet);
     EXPECT_EQ(m.joints[low.feet[0]].name, "Left_Foot");
     EXPECT_EQ(m.joints[low.feet[1]].name, "Right_Foot");
+    // Balance data: Dempster's shares sum to the whole body; the support area is
+    // the soles', around the ankles.
+    ASSERT_EQ(low.masses.size(), m.joints.size());
+    float total = 0;
+    for (glm::vec4 w : low.masses) total += w.w;
+    EXPECT_NEAR(total, 1.0f, 1e-4f);
+    EXPECT_LT(low.support_min.x, -0.08f);
+    EXPECT_GT(low.support_max.x, 0.08f);
+    EXPECT_LT(low.support_min.y, 0.0f);
+    EXPECT_GT(low.support_max.y, 0.12f);  // the toes are in front of the ankles
   }
 }
 
@@ -190,31 +204,57 @@ TEST(ReachSolver, EachSolverReachesRandomReachableTargetsWithinLimits) {
   }
 }
 
-TEST(ReachSolver, KneeBendingChainReachesRandomTargetsWithFeetPinned) {
+namespace {
+
+// The knee-bending chain's posture rules, checked from the pose alone: ankles where
+// they started, soles flat (the foot's world rotation is the root's), the centre
+// of mass over the support area, every angle within limits.
+::testing::AssertionResult standing(const SkeletonLayout& l, const ReachChain& chain, const SkeletonPose& start,
+                                    const SkeletonPose& pose, const glm::mat4& root) {
+  glm::vec3 mid(0.0f);
+  for (std::size_t f : {chain.feet[0], chain.feet[1]}) {
+    const float moved = glm::length(ankle(l, pose, f) - ankle(l, start, f));
+    if (moved > 0.01f) return ::testing::AssertionFailure() << "ankle " << f << " moved " << moved << " m";
+    const glm::quat q = glm::quat_cast(glm::transpose(glm::mat3(root)) * glm::mat3(pose.world[f]));
+    const float tilt = 2 * std::acos(std::min(1.0f, std::abs(q.w)));
+    if (tilt > 0.03f) return ::testing::AssertionFailure() << "foot " << f << " tilted " << tilt << " rad";
+    mid += 0.5f * ankle(l, start, f);
+  }
+  glm::vec3 com(0.0f);
+  for (std::size_t j = 0; j < l.size(); ++j) com += chain.masses[j].w * point(pose.world[j], glm::vec3(chain.masses[j]));
+  const glm::vec3 rel = glm::transpose(glm::mat3(root)) * (com - mid);
+  if (rel.x < chain.support_min.x - 0.01f || rel.x > chain.support_max.x + 0.01f ||
+      rel.z < chain.support_min.y - 0.01f || rel.z > chain.support_max.y + 0.01f)
+    return ::testing::AssertionFailure() << "centre of mass at (" << rel.x << ", " << rel.z << ") off the feet";
+  return within_limits(l, pose.angles, chain);
+}
+
+}  // namespace
+
+// Measured (27 targets 0.15-0.45 m above the floor, 0.25-0.45 m in front of the
+// ankles, on the right-hand side): adaptive 27/27 for the man and the woman, CCD
+// 22 and 26, FABRIK 26 and 26; every pose standing (below).
+TEST(ReachSolver, KneeBendingChainReachesLowTargetsStandingBalanced) {
   for (const char* name : {"man", "woman"}) {
     const auto layout = systems::make_skeleton_layout(body(name)->model);
     const ReachChain chain = systems::arm_chain(body(name)->model, Side::right, true);
     for (ReachSolverKind kind : kSolvers) {
       auto solver = systems::make_reach_solver(kind);
-      std::mt19937 rng(11);
-      int reached = 0;
-      float worst_foot = 0;
-      for (int i = 0; i < 200; ++i) {
-        const glm::vec3 target = random_target(*layout, chain, kRoot, rng);
-        SkeletonPose pose = rest_pose(*layout, kRoot);
-        const SkeletonPose start = pose;
-        const ReachResult r = solver->solve(*layout, pose, kRoot, chain, target, 200, 0.02f);
-        reached += r.reached;
-        EXPECT_TRUE(within_limits(*layout, pose.angles, chain));
-        for (std::size_t f : {chain.feet[0], chain.feet[1]})
-          worst_foot = std::max(worst_foot, glm::length(ankle(*layout, pose, f) - ankle(*layout, start, f)));
-      }
-      EXPECT_GE(reached, 190) << name << " " << systems::reach_solver_name(kind) << ": " << reached << "/200";
-      // Both legs turn alike, so one root shift holds both ankles: exactly for
-      // bending (about x); where the thighs also turn about y or z the two ankles
-      // move a little differently and each is off by half that (up to 1.1 cm over
-      // these 200 random, often extreme, poses).
-      EXPECT_LT(worst_foot, 0.015f) << name << " " << systems::reach_solver_name(kind);
+      int reached = 0, n = 0;
+      for (float x : {-0.25f, -0.15f, -0.05f})
+        for (float y : {0.15f, 0.3f, 0.45f})
+          for (float z : {0.25f, 0.35f, 0.45f}) {
+            const glm::vec3 target = point(kRoot, {x, y, z});
+            SkeletonPose pose = rest_pose(*layout, kRoot);
+            const SkeletonPose start = pose;
+            const ReachResult r = solver->solve(*layout, pose, kRoot, chain, target, 400, 0.02f);
+            reached += r.reached;
+            ++n;
+            EXPECT_NEAR(r.distance, glm::length(systems::effector_position(*layout, pose, chain) - target), 1e-4f);
+            EXPECT_TRUE(standing(*layout, chain, start, pose, kRoot)) << name << " " << systems::reach_solver_name(kind);
+          }
+      EXPECT_GE(reached, kind == ReachSolverKind::adaptive ? 26 : 20)
+          << name << " " << systems::reach_solver_name(kind) << ": " << reached << "/" << n;
     }
   }
 }
@@ -289,7 +329,7 @@ TEST(ReachSolver, RejectsChainsAndPosesThatDoNotFit) {
   EXPECT_THROW(systems::validate_chain(*layout, bad), std::invalid_argument);
   // Mirrored joints must share some range on every axis.
   SkeletonLayout odd = *layout;
-  const auto right_thigh = static_cast<std::size_t>(good.links[4].mirror);
+  const auto right_thigh = static_cast<std::size_t>(good.links[5].mirror);
   odd.min[right_thigh].x = 1.0f;
   odd.max[right_thigh].x = 2.0f;
   EXPECT_NE(thrown_message([&] { systems::validate_chain(odd, good); }).find("common range"), std::string::npos);
@@ -388,10 +428,11 @@ TEST(ReachSystem, BendsTheKneesToReachNearTheFloorWithTheFeetKeptInPlace) {
     const Person& p = s.w.get<Person>(s.person);
     const glm::vec3 feet0[2] = {s.world_point(chain->feet[0], s.w.get<Joint>(p.joints[chain->feet[0]]).centre),
                                 s.world_point(chain->feet[1], s.w.get<Joint>(p.joints[chain->feet[1]]).centre)};
-    // 0.15 m above the floor, 0.35 m in front of the feet, on the right-hand side.
+    // 0.15 m above the floor, 0.3 m in front of the ankles (10 cm beyond the
+    // toes), on the right-hand side.
     const RootTransform& r0 = s.w.get<RootTransform>(s.person);
     const glm::vec3 fwd(std::sin(r0.heading), 0, std::cos(r0.heading)), left(std::cos(r0.heading), 0, -std::sin(r0.heading));
-    const glm::vec3 target = r0.translation + 0.35f * fwd - 0.12f * left + glm::vec3(0, 0.15f, 0);
+    const glm::vec3 target = r0.translation + 0.3f * fwd - 0.12f * left + glm::vec3(0, 0.15f, 0);
     const float root_y = r0.translation.y;
     systems::start_reach(s.w, s.person, target, chain);
     for (int i = 0; i < 240; ++i) s.tick(true);
@@ -402,29 +443,36 @@ TEST(ReachSystem, BendsTheKneesToReachNearTheFloorWithTheFeetKeptInPlace) {
       const std::size_t fj = chain->feet[f];
       EXPECT_LT(glm::length(s.world_point(fj, s.w.get<Joint>(p.joints[fj]).centre) - feet0[f]), 0.01f) << name;
     }
-    // The knees bent and the body went down.
-    EXPECT_LT(s.w.get<RootTransform>(s.person).translation.y, root_y - 0.05f) << name;
-    EXPECT_GT(s.w.get<Joint>(p.joints[chain->links[5].joint]).angles.x, 0.2f) << name;
-    EXPECT_EQ(s.w.get<Joint>(p.joints[chain->links[5].joint]).angles,
-              s.w.get<Joint>(p.joints[std::size_t(chain->links[5].mirror)]).angles);
+    // The knees bent and the body went down; the soles stayed flat.
+    EXPECT_LT(s.w.get<RootTransform>(s.person).translation.y, root_y - 0.01f) << name;
+    const std::size_t shin = chain->links[6].joint;
+    EXPECT_GT(s.w.get<Joint>(p.joints[shin]).angles.x, 0.1f) << name;
+    EXPECT_EQ(s.w.get<Joint>(p.joints[shin]).angles, s.w.get<Joint>(p.joints[std::size_t(chain->links[6].mirror)]).angles);
+    for (std::size_t f : {chain->feet[0], chain->feet[1]}) {
+      const glm::mat3 foot = glm::mat3(s.w.get<JointTransform>(p.joints[f]).world);
+      const glm::mat3 rootm = glm::mat3(systems::root_matrix(s.w.get<RootTransform>(s.person)));
+      const glm::quat q = glm::quat_cast(glm::transpose(rootm) * foot);
+      EXPECT_LT(2 * std::acos(std::min(1.0f, std::abs(q.w))), 0.03f) << name << ": foot tilted";
+    }
     EXPECT_TRUE(s.joints_within_limits());
   }
 }
 
 TEST(ReachSolver, KneeBendingChainReachesNearTheFloorWithEverySolver) {
-  const auto layout = systems::make_skeleton_layout(body("man")->model);
-  const ReachChain chain = systems::arm_chain(body("man")->model, Side::right, true);
-  const glm::vec3 target(-0.12f, 0.15f, 0.35f);
-  for (ReachSolverKind kind : kSolvers) {
-    SkeletonPose pose = rest_pose(*layout, glm::mat4(1.0f));
-    const SkeletonPose start = pose;
-    const ReachResult r =
-        systems::make_reach_solver(kind)->solve(*layout, pose, glm::mat4(1.0f), chain, target, 200, 0.02f);
-    EXPECT_TRUE(r.reached) << systems::reach_solver_name(kind) << ": " << r.distance;
-    EXPECT_LT(r.root_offset.y, -0.05f) << systems::reach_solver_name(kind);
-    for (std::size_t f : {chain.feet[0], chain.feet[1]})
-      EXPECT_LT(glm::length(ankle(*layout, pose, f) - ankle(*layout, start, f)), 0.01f);
-    EXPECT_TRUE(within_limits(*layout, pose.angles, chain));
+  for (const char* name : {"man", "woman"}) {
+    const auto layout = systems::make_skeleton_layout(body(name)->model);
+    const ReachChain chain = systems::arm_chain(body(name)->model, Side::right, true);
+    // 0.15 m above the floor, 0.3 m in front of the ankles (10 cm beyond the toes).
+    const glm::vec3 target(-0.12f, 0.15f, 0.3f);
+    for (ReachSolverKind kind : kSolvers) {
+      SkeletonPose pose = rest_pose(*layout, glm::mat4(1.0f));
+      const SkeletonPose start = pose;
+      const ReachResult r =
+          systems::make_reach_solver(kind)->solve(*layout, pose, glm::mat4(1.0f), chain, target, 400, 0.02f);
+      EXPECT_TRUE(r.reached) << name << " " << systems::reach_solver_name(kind) << ": " << r.distance;
+      EXPECT_LT(r.root_offset.y, -0.01f) << name << " " << systems::reach_solver_name(kind);  // the knees bent
+      EXPECT_TRUE(standing(*layout, chain, start, pose, glm::mat4(1.0f))) << name << " " << systems::reach_solver_name(kind);
+    }
   }
 }
 
