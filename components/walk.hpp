@@ -139,8 +139,9 @@ struct Walker {
   Foot planted = Foot::none;   ///< the stance foot; none when stationary (both feet down)
   std::uint32_t steps = 0;     ///< steps finished (footfalls), any kind
   std::uint32_t turns = 0;     ///< rotate states finished
-  /// Joint writes the limits clamped (Joint::set_angles returned false on a joint
-  /// that is not fixed). The walk keys stay within the limits, so this stays 0.
+  /// Joint angles the walker had to clamp to the joint limits (beyond rounding).
+  /// The walk keys and the paths between them stay within the limits, so this
+  /// stays 0; the root motion always uses the clamped pose either way.
   std::uint32_t clamped = 0;
 
   // Kept by the walk system.

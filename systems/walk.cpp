@@ -439,7 +439,24 @@ void move_root(const GaitAsset& g, int st, const Pose& old_pose, const Pose& new
   root.heading = new_heading;
 }
 
-void advance(Walker& wk, RootTransform& root, Pose& cur, double dt) {
+// Makes a computed pose what the joints will really hold: joints held fixed (the
+// joint level of detail) or left to other systems keep their angles, the others
+// are clamped to their limits (after snapping rounding; a real clamp is counted),
+// so the root motion is computed for exactly the pose the skeleton will show.
+void realisable(Walker& wk, const Pose& cur, const std::vector<std::uint8_t>& fixed, Pose& next) {
+  const GaitAsset& g = *wk.gait;
+  for (std::size_t j = 0; j < next.size(); ++j) {
+    if (fixed[j] || (!wk.drive_arms && !g.leg_mask[j])) {
+      next[j] = cur[j];
+      continue;
+    }
+    const glm::vec3 a = snap_to_limits(g, j, next[j]);
+    next[j] = glm::clamp(a, g.min[j], g.max[j]);
+    if (next[j] != a) ++wk.clamped;
+  }
+}
+
+void advance(Walker& wk, RootTransform& root, Pose& cur, const std::vector<std::uint8_t>& fixed, double dt) {
   const GaitAsset& g = *wk.gait;
   Pose& next = wk.scratch;
   next.resize(g.joint_count);
@@ -461,6 +478,7 @@ void advance(Walker& wk, RootTransform& root, Pose& cur, double dt) {
     wk.base = next;
     const glm::vec2 tw = twists_at(wk, t);
     apply_twists(g, tw, next);
+    realisable(wk, cur, fixed, next);
     move_root(g, leg_of(wk.planted), cur, next, s.heading0 + s.pivot * smooth(t), root);
     cur = next;
     wk.twist = tw;
@@ -825,15 +843,19 @@ void walk_system(ecs::Query<Walker, RootTransform, FootSkate, const Person> walk
         }
         const std::size_t n = person.joints.size();
         thread_local Pose cur;
+        thread_local std::vector<std::uint8_t> fixed;
         cur.resize(n);
-        for (std::size_t j = 0; j < n; ++j) cur[j] = joints.get<Joint>(person.joints[j]).angles;
-        advance(wk, root, cur, dt);
-        const GaitAsset& g = *wk.gait;
+        fixed.resize(n);
         for (std::size_t j = 0; j < n; ++j) {
-          if (!wk.drive_arms && !g.leg_mask[j]) continue;
+          const Joint& joint = joints.get<Joint>(person.joints[j]);
+          cur[j] = joint.angles;
+          fixed[j] = joint.fixed;
+        }
+        advance(wk, root, cur, fixed, dt);
+        // cur is realisable: within the limits, fixed and foreign joints as they were.
+        for (std::size_t j = 0; j < n; ++j) {
           Joint& joint = joints.get<Joint>(person.joints[j]);
-          if (joint.angles == cur[j]) continue;
-          if (!joint.set_angles(snap_to_limits(g, j, cur[j])) && !joint.fixed) ++wk.clamped;
+          if (joint.angles != cur[j]) joint.set_angles(cur[j]);
         }
       },
       16);

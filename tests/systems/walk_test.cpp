@@ -523,6 +523,22 @@ TEST(Walk, ArmsCanBeLeftToOtherSystems) {
   EXPECT_NE(d.w.get<Joint>(systems::find_joint(d.w, d.p, "Right_Shoulder")).angles, glm::vec3(0.0f));
 }
 
+TEST(Walk, FixedJointsOfALowerLevelOfDetailStillKeepThePlantedFootStill) {
+  for (int level : {1, 2}) {
+    SCOPED_TRACE(level);
+    Sim s("man");
+    systems::set_joint_lod(s.w, s.p, level);  // the feet (and more) are held still
+    systems::walk(s.w, s.p, WalkCommand::forward);
+    s.run(4);
+    systems::walk(s.w, s.p, WalkCommand::stop);
+    ASSERT_TRUE(s.settle());
+    EXPECT_GT(s.root().translation.z, 3.0f);
+    EXPECT_LT(s.skate().max, 0.01f) << "the root motion follows the pose the joints really hold";
+    EXPECT_EQ(s.w.get<Joint>(systems::find_joint(s.w, s.p, "Left_Foot")).angles, glm::vec3(0.0f));
+    EXPECT_GT(s.lowest_foot, -1e-3f);
+  }
+}
+
 TEST(Walk, AStepLengthChangeTakesEffectWhenStationary) {
   Sim s("man");
   s.walker().step_length = 0.5f;
