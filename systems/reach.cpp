@@ -2,10 +2,11 @@
 // over one shared evaluation of the chain, and the ECS system.
 //
 // The solvers work on a Problem: a scratch copy of the pose's angles and rigid
-// world transforms of only the joints that matter — the effector's ancestors and,
-// for pin_feet chains, the feet's — so a trial angle costs a handful of 3×3
-// products rather than a whole-body update. compute_pose writes the real pose once
-// at the end.
+// world transforms of only the joints that matter — the effector's ancestors (and,
+// for pin_feet chains, which weigh the whole body for balance, every joint) — with
+// each joint's own transform cached until its angles change, so a trial angle
+// costs a handful of 3×3 products rather than a whole-body update. compute_pose
+// writes the real pose once at the end.
 #include "systems/reach.hpp"
 
 #include <algorithm>
@@ -192,10 +193,6 @@ class Problem {
     return lean_ >= 0 && x.moves_feet && l_.parents[x.joint] == int(links[std::size_t(lean_)].joint);
   }
 
-  const SkeletonLayout& layout() const { return l_; }
-  const ReachChain& chain() const { return c_; }
-  const Rigid& root() const { return root_; }
-  const Rigid& world(std::size_t j) const { return world_[j]; }
   const Rigid& parent_world(std::size_t j) const {
     const int p = l_.parents[j];
     return p < 0 ? root_ : world_[static_cast<std::size_t>(p)];

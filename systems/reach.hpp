@@ -90,8 +90,9 @@ void validate_chain(const SkeletonLayout& layout, const ReachChain& chain);
 /// max_iterations sweeps or until the effector point is within `tolerance`
 /// (metres) of `target` (world), and leaves the result in pose. `root` is the
 /// person's model-to-world matrix (systems::root_matrix). For pin_feet chains the
-/// feet are held at their world positions in the incoming pose, and the root
-/// translation that does it is in the result (pose.world includes it). A solver
+/// feet are held at their world positions in the incoming pose (their joints'
+/// angles are written too, kept flat), and the root translation that does it is
+/// in the result (pose.world includes it). A solver
 /// object keeps no state between calls (the adaptive steps start at 0.1 rad).
 /// Throws std::invalid_argument for a chain that does not fit the layout or a
 /// non-finite target.
