@@ -3,14 +3,14 @@
 // the limits of the chain's joints, the palm placed by forward kinematics, fixed
 // seed — each solved from the rest pose with up to 200 iterations. Counters:
 // success_rate (palm within 2 cm), iterations (mean sweeps per solve) and
-// us_per_solve (wall time per solve, including resetting the pose). The _Legs
+// us_per_solve (CPU time per solve, including resetting the pose). The _Legs
 // variants use the knee-bending chain (feet pinned and flat, body balanced) on
 // 200 random low targets in front of the body.
 //
 //   build/bench/simhuman-bench --benchmark_filter=ReachIK
 #include <benchmark/benchmark.h>
 
-#include <chrono>
+#include <ctime>
 #include <random>
 #include <string>
 #include <vector>
@@ -72,6 +72,13 @@ ReachCases make_cases(bool with_legs) {
   return c;
 }
 
+// This thread's CPU time: on a shared machine wall time counts other builds too.
+double thread_seconds() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
+}
+
 const ReachCases& cases(bool with_legs) {
   static const ReachCases arm = make_cases(false);
   static const ReachCases legs = make_cases(true);
@@ -84,7 +91,7 @@ void BM_ReachIK(benchmark::State& state, ReachSolverKind kind, bool with_legs) {
   SkeletonPose pose = c.rest;
   double reached = 0, iterations = 0, solves = 0, seconds = 0;
   for (auto _ : state) {
-    const auto t0 = std::chrono::steady_clock::now();
+    const double t0 = thread_seconds();
     for (const glm::vec3& target : c.targets) {
       pose.angles = c.rest.angles;  // same sizes: no allocation
       pose.world = c.rest.world;
@@ -94,7 +101,7 @@ void BM_ReachIK(benchmark::State& state, ReachSolverKind kind, bool with_legs) {
       iterations += r.iterations;
       solves += 1;
     }
-    seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    seconds += thread_seconds() - t0;
   }
   state.counters["success_rate"] = reached / solves;
   state.counters["iterations"] = iterations / solves;
