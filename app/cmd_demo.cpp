@@ -1,216 +1,243 @@
-// `simhuman demo`: the main job for now. Until the bodies, renderer and agents land,
-// it runs the ECS on a crowd-sized scene: people (points walking at gait speed with
-// a wandering heading) and balls falling and bouncing in the dissertation's room,
-// scheduled over a thread pool with a fixed simulation step. It prints what the
-// scene did, a top-down map of the room, per-system timings, and proves the run is
-// deterministic by replaying it on one thread and comparing world hashes.
-#include <chrono>
+// `simhuman demo`: the dissertation's demonstration (Results §1.5). The room, a man
+// and a woman on opposite sides; one chases the ball and catches it, turns and
+// throws it to the other and walks back to its place; the other catches; for ever.
+//
+// With a display it opens the viewer in demo mode. Without one (or --headless) it
+// renders a video through EGL with the Trace camera on whoever is after the ball;
+// --no-render only simulates. Either way it reports the game: throws, catches,
+// drops, seconds per exchange, the largest foot skate, joint-limit violations and
+// whether the ball ever left the room (--json prints them as one JSON object).
 #include <cmath>
 #include <cstdio>
+#include <cerrno>
+#include <cstdlib>
+#include <cstring>
+#include <vector>
 #include <iostream>
 #include <memory>
 #include <string>
+#include <unistd.h>
+
+#include <nlohmann/json.hpp>
 
 #include "app/command.hpp"
-#include "components/motion.hpp"
-#include "ecs/scheduler.hpp"
-#include "systems/integrate.hpp"
+#include "app/render_scene.hpp"
+#include "app/scene_world.hpp"
+#include "app/simulation.hpp"
+#include "components/walk.hpp"
+#include "systems/agent.hpp"
+#include "systems/render/context.hpp"
+#include "systems/render/image.hpp"
 
 namespace {
 
 using namespace simhuman;
-using namespace simhuman::ecs;
+using app::RenderScene;
 
 struct DemoOptions {
-  int people = 2000;
-  int balls = 200;
-  double seconds = 10;
-  unsigned threads = 0;
-  std::uint64_t seed = 1;
-  bool verify = true;
-  bool timings = true;
+  std::string scene;
+  double seconds = -1;  // default: 600 simulated without rendering, 30 for a video
+  bool headless = false, no_render = false, json = false;
+  std::string video = "demo.mp4";
+  int width = 960, height = 540;
+  double fps = 25;
+  unsigned threads = 1;
 };
 
-/// A walking person reduced to a point: heading (radians about +Y, 0 = +Z) and
-/// speed (m/s). The heading drifts by a per-person random walk.
-struct Wander {
-  float heading = 0;
-  float speed = 1.4f;     ///< preferred walking speed, m/s (adult mean, see ANTHROPOMETRY.md)
-  std::uint32_t rng = 1;  ///< per-person xorshift state, so people turn independently in parallel
-};
-/// A ball: radius (m) and coefficient of restitution.
-struct Ball {
-  float radius = 0.11f;
-  float restitution = 0.75f;
-};
-/// The room (metres): floor at y = 0, walls at x = ±half_x and z = ±half_z.
-struct Room {
-  float half_x = 10, half_z = 10, height = 3;
-};
-struct DemoStats {
-  std::uint64_t wall_hits = 0;
-  std::uint64_t floor_bounces = 0;
+struct Report {
+  double seconds = 0;
+  PlayStats play;
+  double max_skate = 0;
+  std::uint64_t skate_steps = 0;
+  std::uint64_t limit_violations = 0;
+  bool ball_left_room = false;
+  std::uint64_t frames = 0;
 };
 
-float next_unit(std::uint32_t& s) {  // xorshift32 -> [-1, 1)
-  s ^= s << 13;
-  s ^= s >> 17;
-  s ^= s << 5;
-  return static_cast<float>(s >> 8) * (2.0f / 16777216.0f) - 1.0f;
+/// Everything the game needs, over a world built from the scene (a RenderScene's
+/// when rendering, so the renderer has its stage).
+struct Game {
+  RenderScene scene;  // world, stage, camera, humans, balls
+  std::unique_ptr<Simulation> sim;
+  double half_x = 4, half_z = 4;
+};
+
+Game make_game(const DemoOptions& o) {
+  const std::filesystem::path path =
+      o.scene.empty() ? app::data_dir() / "scenes" / "room.json" : std::filesystem::path(o.scene);
+  const io::Scene scene = io::read_scene(path);
+  Game g;
+  g.scene = app::build_render_scene(scene);
+  g.half_x = scene.room.half_x;
+  g.half_z = scene.room.half_z;
+  if (g.scene.humans.size() < 2 || g.scene.balls.empty())
+    throw std::runtime_error(path.string() + ": the demo needs two humans and a ball, the scene has " +
+                             std::to_string(g.scene.humans.size()) + " humans and " +
+                             std::to_string(g.scene.balls.size()) + " balls");
+  SimulationOptions so;
+  so.threads = o.threads;
+  so.data_dir = app::data_dir();
+  g.sim = std::make_unique<Simulation>(*g.scene.world, so);
+  for (ecs::Entity h : g.scene.humans) g.sim->make_actor(h);
+  g.sim->play_catch(g.scene.humans[0], g.scene.humans[1], g.scene.balls[0]);
+  return g;
 }
 
-void build_schedule(Scheduler& s) {
-  // People turn a little each step and walk along their heading.
-  s.add("wander", Stage::FixedUpdate, [](Query<Velocity, Wander> q, Res<const Time> t) {
-    const float dt = static_cast<float>(t->dt);
-    q.par_each([dt](Velocity& v, Wander& w) {
-      w.heading += 1.5f * dt * next_unit(w.rng) * 4.0f;
-      v.x = w.speed * std::sin(w.heading);
-      v.z = w.speed * std::cos(w.heading);
-      v.y = 0;
-    });
-  });
-  s.add("gravity", Stage::FixedUpdate, [](Query<Velocity, const Ball> q, Res<const Time> t) {
-    const float dt = static_cast<float>(t->dt);
-    q.par_each([dt](Velocity& v, const Ball&) { v.y -= 9.81f * dt; });
-  }).after("wander");
-  s.add("integrate", Stage::FixedUpdate, systems::integrate_positions_system).after("gravity");
-  // Walls turn people around and reflect balls; the floor bounces balls.
-  s.add("collide_room", Stage::FixedUpdate,
-        [](Query<Position, Velocity> q, Res<const Room> room, Res<DemoStats> stats) {
-          q.each([&](Entity e, Position& p, Velocity& v) {
-            const Ball* ball = q.world().try_get<Ball>(e);
-            const float r = ball ? ball->radius : 0.25f;
-            auto wall = [&](float& x, float& vx, float half) {
-              if (x > half - r && vx > 0) {
-                x = half - r;
-                vx = -vx;
-                ++stats->wall_hits;
-              } else if (x < -half + r && vx < 0) {
-                x = -half + r;
-                vx = -vx;
-                ++stats->wall_hits;
-              }
-            };
-            wall(p.x, v.x, room->half_x);
-            wall(p.z, v.z, room->half_z);
-            if (ball && p.y < ball->radius && v.y < 0) {
-              p.y = ball->radius;
-              // Count real bounces, not the resting contact of a ball that has settled.
-              if (v.y < -0.5f) ++stats->floor_bounces;
-              v.y = -v.y * ball->restitution;
-            }
-          });
-        })
-      .after("integrate")
-      .reads<Ball>();
-  // Keep walkers facing where the walls sent them.
-  s.add("face_velocity", Stage::FixedUpdate, [](Query<Wander, const Velocity> q) {
-    q.par_each([](Wander& w, const Velocity& v) {
-      if (v.x * v.x + v.z * v.z > 1e-6f) w.heading = std::atan2(v.x, v.z);
-    });
-  }).after("collide_room");
-}
-
-void populate(World& w, const DemoOptions& o) {
-  w.emplace_resource<Room>();
-  w.emplace_resource<DemoStats>();
-  Rng& rng = w.emplace_resource<Rng>(o.seed);
-  const Room& room = w.resource<Room>();
-  w.group<Position, Velocity>();
-  for (int i = 0; i < o.people; ++i) {
-    const Entity e = w.create(Position{float(rng.uniform(-room.half_x + 0.5, room.half_x - 0.5)), 0.f,
-                                       float(rng.uniform(-room.half_z + 0.5, room.half_z - 0.5))},
-                              Velocity{});
-    // Walking speed: mean 1.4 m/s, sd 0.2 m/s, clamped to a plausible range.
-    const float speed = static_cast<float>(std::clamp(rng.normal(1.4, 0.2), 0.8, 2.0));
-    w.add<Wander>(e, float(rng.uniform(0, 6.2831853)), speed, rng.next_u32() | 1u);
+/// Who the Trace camera follows: whoever chases, receives or holds the ball.
+ecs::Entity focus(const Game& g) {
+  const ecs::World& w = *g.scene.world;
+  const BallPlay* play = w.try_get<BallPlay>(g.scene.balls[0]);
+  if (play) {
+    for (ecs::Entity e : {play->chaser, play->receiver, play->holder})
+      if (e != ecs::null_entity && w.alive(e)) return e;
   }
-  for (int i = 0; i < o.balls; ++i) {
-    w.create(Position{float(rng.uniform(-5, 5)), float(rng.uniform(1, room.height)), float(rng.uniform(-5, 5))},
-             Velocity{float(rng.normal(0, 2)), float(rng.uniform(0, 3)), float(rng.normal(0, 2))}, Ball{});
-  }
+  return g.scene.humans[0];
 }
 
-struct RunResult {
-  std::uint64_t hash = 0;
-  double wall_seconds = 0;
-  std::uint64_t steps = 0;
-};
+void observe(Game& g, Report& r) {
+  ecs::World& w = *g.scene.world;
+  const BallState& b = w.get<BallState>(g.scene.balls[0]);
+  const double eps = 1e-3;
+  if (std::abs(b.position.x) > g.half_x + eps || std::abs(b.position.z) > g.half_z + eps || b.position.y < -eps ||
+      !std::isfinite(b.position.x + b.position.y + b.position.z))
+    r.ball_left_room = true;
+}
 
-RunResult run(const DemoOptions& o, unsigned threads, bool print) {
-  Scheduler sched({.threads = threads, .fixed_dt = 1.0 / 60});
-  build_schedule(sched);
-  World w;
-  populate(w, o);
-  sched.build();
-  const auto t0 = std::chrono::steady_clock::now();
-  // A fixed 1/30 s frame: two simulation steps a frame, as a 30 Hz display would drive it.
-  const int frames = static_cast<int>(std::lround(o.seconds * 30));
-  for (int f = 0; f < frames; ++f) sched.frame(w, 1.0 / 30);
-  RunResult r;
-  r.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  r.steps = w.resource<Time>().fixed_tick;
-  r.hash = w.hash<Position, Velocity, Wander>();
-  if (!print) return r;
-
-  const Room& room = w.resource<Room>();
-  const DemoStats& st = w.resource<DemoStats>();
-  std::printf("simulated %.1f s (%llu steps of 1/60 s) of %d people and %d balls in a %.0f x %.0f m room\n",
-              w.resource<Time>().sim_time, static_cast<unsigned long long>(r.steps), o.people, o.balls,
-              2 * room.half_x, 2 * room.half_z);
-  std::printf("wall contacts: %llu, ball bounces on the floor (impact > 0.5 m/s): %llu\n",
-              static_cast<unsigned long long>(st.wall_hits), static_cast<unsigned long long>(st.floor_bounces));
-  std::printf("wall-clock %.3f s on %u thread(s): %.1f x real time\n", r.wall_seconds, sched.pool().size(),
-              w.resource<Time>().sim_time / std::max(r.wall_seconds, 1e-9));
-  // Top-down map: people density ('.', ':', '*', '#'), balls 'o'.
-  constexpr int W = 40, H = 20;
-  int people[H][W] = {}, balls[H][W] = {};
-  w.each<const Position>([&](Entity e, const Position& p) {
-    const int cx = std::clamp(int((p.x + room.half_x) / (2 * room.half_x) * W), 0, W - 1);
-    const int cz = std::clamp(int((p.z + room.half_z) / (2 * room.half_z) * H), 0, H - 1);
-    (w.has<Ball>(e) ? balls : people)[cz][cx]++;
+void finish(Game& g, Report& r) {
+  ecs::World& w = *g.scene.world;
+  r.seconds = g.sim->time();
+  r.play = w.resource<PlayStats>();
+  r.limit_violations = w.resource<systems::LimitStats>().violations;
+  w.each<const FootSkate>([&](const FootSkate& s) {
+    r.max_skate = std::max(r.max_skate, static_cast<double>(s.max));
+    r.skate_steps += s.steps;
   });
-  std::printf("+%s+\n", std::string(W, '-').c_str());
-  for (int z = 0; z < H; ++z) {
-    std::string line;
-    for (int x = 0; x < W; ++x) {
-      const int n = people[z][x];
-      line += balls[z][x] ? 'o' : n == 0 ? ' ' : n < 3 ? '.' : n < 6 ? ':' : n < 10 ? '*' : '#';
+}
+
+void print(const Report& r, bool json) {
+  const double exchange = r.play.throws > 1 ? (r.play.last_throw_time - r.play.first_throw_time) / (r.play.throws - 1)
+                                            : 0.0;
+  const double rate = r.play.throws ? static_cast<double>(r.play.catches) / r.play.throws : 0.0;
+  if (json) {
+    nlohmann::json j;
+    j["seconds"] = r.seconds;
+    j["throws"] = r.play.throws;
+    j["catches"] = r.play.catches;
+    j["drops"] = r.play.drops;
+    j["pickups"] = r.play.pickups;
+    j["catch_rate"] = rate;
+    j["seconds_per_exchange"] = exchange;
+    j["max_foot_skate_m"] = r.max_skate;
+    j["steps_measured"] = r.skate_steps;
+    j["joint_limit_violations"] = r.limit_violations;
+    j["ball_left_room"] = r.ball_left_room;
+    j["max_catch_miss_m"] = r.play.max_aim_error;
+    std::cout << j.dump(2) << '\n';
+    return;
+  }
+  std::printf("demo: %.1f s simulated\n", r.seconds);
+  std::printf("  throws %llu, catches %llu (%.1f%%), drops %llu, pickups after a chase %llu\n",
+              static_cast<unsigned long long>(r.play.throws), static_cast<unsigned long long>(r.play.catches),
+              100 * rate, static_cast<unsigned long long>(r.play.drops),
+              static_cast<unsigned long long>(r.play.pickups));
+  std::printf("  %.2f s per exchange; largest foot skate %.2f cm over %llu steps; %llu joint-limit violations; "
+              "the ball %s the room\n",
+              exchange, 100 * r.max_skate, static_cast<unsigned long long>(r.skate_steps),
+              static_cast<unsigned long long>(r.limit_violations), r.ball_left_room ? "LEFT" : "never left");
+}
+
+void progress(int done, int total) {
+  const bool tty = isatty(2) != 0;
+  if (!tty && done != total && done % std::max(1, total / 10) != 0) return;
+  std::fprintf(stderr, "%sdemo video: frame %d/%d%s", tty ? "\r" : "", done, total, tty && done != total ? "" : "\n");
+  std::fflush(stderr);
+}
+
+Report simulate(const DemoOptions& o) {
+  Game g = make_game(o);
+  Report r;
+  const double seconds = o.seconds >= 0 ? o.seconds : 600;
+  const auto steps = static_cast<long long>(std::llround(seconds * 60));
+  for (long long i = 0; i < steps; ++i) {
+    g.sim->step(1.0 / 60);
+    observe(g, r);
+  }
+  finish(g, r);
+  return r;
+}
+
+Report render_video(const DemoOptions& o) {
+  Game g = make_game(o);
+  Report r;
+  if ((o.width % 2) || (o.height % 2) || o.width < 16 || o.height < 16 || o.width > 4096 || o.height > 4096)
+    throw CLI::ValidationError("--width/--height", "must be even, 16..4096 pixels");
+  const double seconds = o.seconds >= 0 ? o.seconds : 30;
+  const int frames = std::max(1, static_cast<int>(std::lround(seconds * o.fps)));
+  render::HeadlessContext gl;
+  render::Renderer renderer;
+  render::FrameOptions fo;
+  const float aspect = static_cast<float>(o.width) / static_cast<float>(o.height);
+  const std::string cmd = "ffmpeg -loglevel error -y -f rawvideo -pix_fmt rgba -s " + std::to_string(o.width) + "x" +
+                          std::to_string(o.height) + " -r " + std::to_string(o.fps) +
+                          " -i - -an -c:v libx264 -preset veryfast -pix_fmt yuv420p -movflags +faststart '" + o.video +
+                          "'";
+  FILE* pipe = popen(cmd.c_str(), "w");
+  if (!pipe) throw std::runtime_error("cannot start ffmpeg (Debian package ffmpeg)");
+  g.scene.mode = render::CameraMode::trace;
+  try {
+    for (int f = 0; f < frames; ++f) {
+      const render::View v = render::camera_view(g.scene.mode, g.scene.camera, *g.scene.world, focus(g), aspect);
+      const render::Image img = renderer.render(*g.scene.world, g.scene.stage, v, fo, o.width, o.height);
+      if (std::fwrite(img.rgba.data(), 1, img.rgba.size(), pipe) != img.rgba.size())
+        throw std::runtime_error("ffmpeg stopped accepting frames");
+      ++r.frames;
+      progress(f + 1, frames);
+      // Whole fixed steps per frame: the scheduler's accumulator carries the rest.
+      g.sim->advance(1.0 / o.fps);
+      observe(g, r);
     }
-    std::printf("|%s|\n", line.c_str());
+  } catch (...) {
+    pclose(pipe);
+    throw;
   }
-  std::printf("+%s+\n", std::string(W, '-').c_str());
-  for (const Ambiguity& a : sched.ambiguities())
-    std::printf("schedule note: '%s' and '%s' conflict without an order; run in registration order\n",
-                a.first.c_str(), a.second.c_str());
-  if (o.timings) {
-    std::printf("per-system timings (%zu ordering ambiguities):\n", sched.ambiguities().size());
-    sched.print_timings(std::cout);
-  }
-  std::printf("world hash: %016llx\n", static_cast<unsigned long long>(r.hash));
+  if (pclose(pipe) != 0) throw std::runtime_error("ffmpeg failed writing " + o.video);
+  finish(g, r);
+  std::printf("%s: %d frames at %g fps, %dx%d, Trace camera (%s)\n", o.video.c_str(), frames, o.fps, o.width, o.height,
+              gl.description().c_str());
   return r;
 }
 
 void setup(CLI::App& root) {
   auto o = std::make_shared<DemoOptions>();
-  CLI::App* cmd = root.add_subcommand("demo", "Run the demo scene (for now: a headless ECS crowd and balls in a room)");
-  cmd->add_option("--people", o->people, "Number of walking people")->check(CLI::Range(0, 10'000'000));
-  cmd->add_option("--balls", o->balls, "Number of bouncing balls")->check(CLI::Range(0, 10'000'000));
-  cmd->add_option("--seconds", o->seconds, "Simulated seconds")->check(simhuman::app::FiniteRange(0.0, 3600.0));
-  cmd->add_option("--threads", o->threads, "Worker threads including the main one (0: all cores)")
-      ->check(CLI::Range(0u, 256u));
-  cmd->add_option("--seed", o->seed, "Random seed for the scene");
-  cmd->add_flag("!--no-verify", o->verify, "Skip the one-thread replay that checks determinism");
-  cmd->add_flag("!--no-timings", o->timings, "Do not print per-system timings");
+  CLI::App* cmd = root.add_subcommand(
+      "demo", "Two humans throw a ball to each other (the dissertation's demo): viewer, video, or --no-render numbers");
+  cmd->add_option("--scene", o->scene, "Scene file with two humans and a ball (default: data/scenes/room.json)")
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--seconds", o->seconds, "Simulated seconds (default: 600 with --no-render, else 30)")
+      ->check(simhuman::app::FiniteRange(0.0, 86400.0));
+  cmd->add_flag("--headless", o->headless, "Never open a window, even with a display");
+  cmd->add_flag("--no-render", o->no_render, "Only simulate and report (no window, no video)");
+  cmd->add_flag("--json", o->json, "Print the report as JSON (throws, catches, drops, seconds_per_exchange, "
+                                   "max_foot_skate_m, joint_limit_violations, ball_left_room)");
+  cmd->add_option("--video", o->video, "Video file written when there is no display")->capture_default_str();
+  cmd->add_option("--width", o->width, "Video width")->capture_default_str();
+  cmd->add_option("--height", o->height, "Video height")->capture_default_str();
+  cmd->add_option("--fps", o->fps, "Video frame rate")->check(simhuman::app::FiniteRange(1.0, 120.0))->capture_default_str();
+  cmd->add_option("--threads", o->threads, "Threads (0: all cores)")->check(CLI::Range(0u, 256u));
   cmd->callback([o] {
-    const RunResult main = run(*o, o->threads, true);
-    if (!o->verify) return;
-    const RunResult replay = run(*o, 1, false);
-    const bool same = replay.hash == main.hash;
-    std::printf("one-thread replay hash: %016llx -> %s\n", static_cast<unsigned long long>(replay.hash),
-                same ? "identical, the run is deterministic" : "DIFFERENT");
-    if (!same) throw std::runtime_error("the multi-threaded run and the one-thread replay differ");
+    const bool display = std::getenv("DISPLAY") && *std::getenv("DISPLAY");
+    if (!o->headless && !o->no_render && display) {
+      // The viewer is its own subcommand: become `simhuman view --demo [SCENE]`.
+      std::vector<std::string> args{"simhuman", "view", "--demo"};
+      if (!o->scene.empty()) args.push_back(o->scene);
+      std::vector<char*> argv;
+      for (std::string& a : args) argv.push_back(a.data());
+      argv.push_back(nullptr);
+      execv("/proc/self/exe", argv.data());
+      throw std::runtime_error(std::string("cannot start the viewer: ") + std::strerror(errno));
+    }
+    const Report r = o->no_render ? simulate(*o) : render_video(*o);
+    print(r, o->json);
   });
 }
 

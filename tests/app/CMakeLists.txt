@@ -1,5 +1,5 @@
 # Tests for app/: run the built simhuman executable and check its output and exit codes.
-simhuman_test(NAME simhuman_app_tests SOURCES cli_test.cpp sim_test.cpp bodygen_cli_test.cpp DEPS nlohmann_json::nlohmann_json)
+simhuman_test(NAME simhuman_app_tests SOURCES cli_test.cpp sim_test.cpp bodygen_cli_test.cpp demo_test.cpp DEPS nlohmann_json::nlohmann_json)
 target_compile_definitions(simhuman_app_tests PRIVATE
   SIMHUMAN_EXE="$<TARGET_FILE:simhuman>"
   SIMHUMAN_VERSION="${PROJECT_VERSION}")
@@ -9,8 +9,12 @@ add_dependencies(simhuman_app_tests simhuman)
 # `simhuman view` under xvfb-run.
 simhuman_test(NAME simhuman_viewer_tests
   SOURCES viewer_test.cpp ${PROJECT_SOURCE_DIR}/app/viewer.cpp ${PROJECT_SOURCE_DIR}/app/render_scene.cpp
-          ${PROJECT_SOURCE_DIR}/app/scene_world.cpp
-  DEPS simhuman::render simhuman::io simhuman::systems)
+  DEPS simhuman::simulation simhuman::render simhuman::io simhuman::systems)
 target_include_directories(simhuman_viewer_tests PRIVATE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(simhuman_viewer_tests PRIVATE SIMHUMAN_EXE="$<TARGET_FILE:simhuman>")
 add_dependencies(simhuman_viewer_tests simhuman)
+
+# The facade's example program (app/examples), built and run: it exits non-zero
+# when the human did not walk, turn and reach as told.
+add_test(NAME Examples.HelloHuman COMMAND hello_human ${PROJECT_SOURCE_DIR}/data)
+set_tests_properties(Examples.HelloHuman PROPERTIES TIMEOUT 120 PASS_REGULAR_EXPRESSION "^.*ok\n$")

@@ -1,0 +1,583 @@
+// The look-decide-act agent (see agent.hpp).
+#include "systems/agent.hpp"
+
+#include <cmath>
+#include <numbers>
+
+#include <glm/geometric.hpp>
+#include <glm/matrix.hpp>
+#include <glm/gtc/matrix_transform.hpp>
+
+#include "components/joint.hpp"
+#include "components/person.hpp"
+#include "components/physics.hpp"
+#include "components/transform.hpp"
+#include "components/walk.hpp"
+#include "ecs/error.hpp"
+#include "systems/actions.hpp"
+#include "systems/keyframe.hpp"
+#include "systems/physics.hpp"
+#include "systems/reach.hpp"
+#include "systems/skeleton.hpp"
+#include "systems/walk.hpp"
+
+namespace simhuman::systems {
+
+namespace {
+
+constexpr float kPi = std::numbers::pi_v<float>;
+
+float wrap(float a) {
+  while (a > kPi) a -= 2 * kPi;
+  while (a < -kPi) a += 2 * kPi;
+  return a;
+}
+
+glm::vec3 forward_of(float heading) { return {std::sin(heading), 0.0f, std::cos(heading)}; }
+/// Heading (radians about +Y, 0 = +Z) that faces from `from` towards `to`.
+float heading_to(glm::vec3 from, glm::vec3 to) { return std::atan2(to.x - from.x, to.z - from.z); }
+float flat_distance(glm::vec3 a, glm::vec3 b) { return glm::length(glm::vec2(a.x - b.x, a.z - b.z)); }
+
+int side_index(Side s) { return static_cast<int>(s); }
+
+struct Ctx {
+  ecs::World& w;
+  ecs::Entity me;
+  Agent& a;
+  const ActionSet& act;
+  RootTransform& root;
+  Walker& walker;
+  double dt;
+  double now;
+};
+
+bool walker_idle(const Walker& wk) {
+  return wk.state == WalkState::stationary && std::abs(wk.turn_request) < 1e-4f;
+}
+
+void set_task(Agent& a, AgentTask t) {
+  if (a.task == t) return;
+  a.task = t;
+  a.task_time = 0;
+  a.turn_issued = false;
+}
+
+void end_reach(Ctx& c) {
+  if (c.w.has<ReachGoal>(c.me)) {
+    stop_reach(c.w, c.me);
+    play_clip(c.w, c.me, c.act.rest_clip);
+    c.walker.drive_arms = true;
+  }
+}
+
+/// Turns in place (or while walking, at the next footfall) to face `heading`.
+/// Returns true when facing it within `tolerance` and the walker is idle.
+bool face(Ctx& c, float heading, float tolerance) {
+  const float err = wrap(heading - c.root.heading);
+  if (std::abs(err) <= tolerance) return walker_idle(c.walker) || c.walker.state != WalkState::stationary;
+  if (std::abs(c.walker.turn_request) < 1e-4f && c.walker.state != WalkState::rotate_left_leg &&
+      c.walker.state != WalkState::rotate_right_leg)
+    turn_by(c.w, c.me, err);
+  return false;
+}
+
+/// How far the body still moves forwards if told to stop now: the rest of the step
+/// under way and the half step of stopping (nothing from a turn on the spot).
+float stopping_distance(const Walker& wk) {
+  switch (wk.state) {
+    case WalkState::starting: return wk.step_length * (0.5f * (1 - wk.phase) + 0.5f);
+    case WalkState::left_forward:
+    case WalkState::right_forward: return wk.step_length * ((1 - wk.phase) + 0.5f);
+    case WalkState::stopping: return wk.step_length * 0.5f * (1 - wk.phase);
+    case WalkState::rotate_left_leg:
+    case WalkState::rotate_right_leg:
+      return wk.command == WalkCommand::forward ? wk.step_length * ((1 - wk.phase) + 0.5f) : 0.0f;
+    default: return 0.0f;
+  }
+}
+
+/// Walks towards a floor point; true when within `radius` and standing still.
+bool go_to(Ctx& c, glm::vec3 target, float radius) {
+  const float dist = flat_distance(c.root.translation, target);
+  if (dist <= radius) {
+    walk(c.w, c.me, WalkCommand::stop);
+    return c.walker.state == WalkState::stationary;
+  }
+  const float err = wrap(heading_to(c.root.translation, target) - c.root.heading);
+  // Close behind: step backwards instead of turning round.
+  if (dist < 0.8f && std::abs(err) > 2.6f) {
+    walk(c.w, c.me, WalkCommand::backward);
+    return false;
+  }
+  const bool turning = std::abs(c.walker.turn_request) > 1e-4f || c.walker.state == WalkState::rotate_left_leg ||
+                       c.walker.state == WalkState::rotate_right_leg;
+  if (std::abs(err) > 0.3f && !turning) turn_by(c.w, c.me, err);
+  // A big turn is made standing (on the planted foot); small ones while walking.
+  walk(c.w, c.me, std::abs(err) > 1.2f ? WalkCommand::stop : WalkCommand::forward);
+  return false;
+}
+
+/// The hand and the point on the ball's predicted path to reach for: the path
+/// point nearest either shoulder, before the ball comes down to knee height.
+struct Intercept {
+  Side side = Side::right;
+  glm::vec3 point{0.0f};
+  float distance = 1e9f;  ///< from the shoulder, m
+};
+Intercept plan_intercept(Ctx& c, const BallState& ball, const RigidBall& rb) {
+  const PhysicsSettings* ps = c.w.try_resource<PhysicsSettings>();
+  const PhysicsSettings settings = ps ? *ps : PhysicsSettings{};
+  const auto path = predict_flight(ball, rb, settings, 2.0, 1.0 / 120);
+  Intercept best;
+  for (Side side : {Side::left, Side::right}) {
+    const glm::vec3 s = shoulder_position(c.w, c.me, c.act, side);
+    for (const glm::dvec3& p : path) {
+      if (p.y < 0.45) break;
+      const float d = glm::length(glm::vec3(p) - s);
+      if (d < best.distance) best = {side, glm::vec3(p), d};
+    }
+  }
+  return best;
+}
+
+void reach_for(Ctx& c, glm::vec3 target, Side side, bool low) {
+  const auto& chain = low ? c.act.reach_low[side_index(side)] : c.act.reach[side_index(side)];
+  ReachGoal* g = c.w.try_get<ReachGoal>(c.me);
+  if (!g || g->chain != chain) {
+    start_reach(c.w, c.me, target, chain);
+    c.w.remove<KeyframePlayer>(c.me);
+    g = &c.w.get<ReachGoal>(c.me);
+  }
+  g->target = target;
+  c.a.hand = side;
+  c.walker.drive_arms = false;
+}
+
+/// Looks: what the agent knows of the ball (its position when in view).
+void look(Ctx& c, const BallState& ball) {
+  const glm::vec3 p(ball.position);
+  const glm::vec3 to = p - c.root.translation;
+  const float bearing = std::abs(wrap(std::atan2(to.x, to.z) - c.root.heading));
+  c.a.ball_seen = c.a.holding || bearing <= 0.5f * c.a.field_of_view || glm::length(glm::vec2(to.x, to.z)) < 0.6f;
+  if (c.a.ball_seen) c.a.seen_ball = p;
+}
+
+Side side_towards(const Ctx& c, glm::vec3 p) {
+  const glm::vec3 left(std::cos(c.root.heading), 0.0f, -std::sin(c.root.heading));
+  return glm::dot(p - c.root.translation, left) > 0 ? Side::left : Side::right;
+}
+
+void do_receive(Ctx& c, const BallState& ball, const RigidBall& rb) {
+  walk(c.w, c.me, WalkCommand::stop);
+  const Intercept ic = plan_intercept(c, ball, rb);
+  if (ic.distance > 1e8f) return;
+  reach_for(c, ic.point, ic.side, false);
+}
+
+void do_chase(Ctx& c, const BallState& ball, const RigidBall& rb) {
+  if (!c.a.ball_seen) {
+    // Out of view: turn towards where it was last seen (or round, if never).
+    walk(c.w, c.me, WalkCommand::stop);
+    end_reach(c);
+    face(c, heading_to(c.root.translation, c.a.seen_ball), 0.3f);
+    return;
+  }
+  const glm::vec3 target(ball.position);
+  const float dist = flat_distance(c.root.translation, target);
+  // How close to walk: arm's length for a ball in the air, less for one on the
+  // floor (the hand gets about half a metre in front of the feet bending down).
+  const bool low_ball = ball.position.y < 0.8;
+  const float near = std::max(0.2f, (low_ball ? 0.42f : 0.8f * c.act.arm_reach) - c.a.approach);
+  const bool walking = c.walker.state != WalkState::stationary;
+  // Walking, a stop takes the rest of this step and a half step more: ask for it
+  // that early, so the feet do not run into the ball. Once asked, keep to it unless
+  // the ball has got well away.
+  const float to_stop = stopping_distance(c.walker);
+  const bool stop_asked = walking && c.walker.command == WalkCommand::stop;
+  const float margin = stop_asked || !walking ? 0.3f : 0.5f * c.walker.step_length;
+  if (dist - to_stop > near + margin) {
+    if (c.w.has<ReachGoal>(c.me)) end_reach(c);
+    c.a.reach_time = 0;
+    // Setting off from close by: shorter steps, so starting and stopping (one step
+    // length in all) end about at arm's length instead of on the ball.
+    if (!walking) c.walker.step_length = std::clamp(dist - near, 0.25f, c.a.step_length);
+    go_to(c, target, near + to_stop);
+    return;
+  }
+  walk(c.w, c.me, WalkCommand::stop);
+  if (walking) return;
+  const float err = wrap(heading_to(c.root.translation, target) - c.root.heading);
+  if (std::abs(err) > (c.w.has<ReachGoal>(c.me) ? 0.8f : 0.35f)) {
+    end_reach(c);
+    face(c, heading_to(c.root.translation, target), 0.15f);
+    return;
+  }
+  // A ball in the air is met on its path; one on or near the floor is bent down to.
+  glm::vec3 point = target;
+  Side side = side_towards(c, target);
+  if (ball.position.y > 0.5 && glm::length(ball.velocity) > 1.0) {
+    const Intercept ic = plan_intercept(c, ball, rb);
+    if (ic.distance < 1e8f) {
+      point = ic.point;
+      side = ic.side;
+    }
+  }
+  reach_for(c, point, side, point.y < 0.8f);
+  c.a.reach_time += static_cast<float>(c.dt);
+  if (c.a.reach_time > 2.5f) {
+    // Not getting there from here: walk a little closer and try again.
+    c.a.approach = std::min(c.a.approach + 0.12f, 0.45f);
+    c.a.reach_time = 0;
+    end_reach(c);
+  }
+}
+
+void do_aim(Ctx& c, PlayStats&) {
+  walk(c.w, c.me, WalkCommand::stop);
+  if (c.a.partner == ecs::null_entity || !c.a.throw_back || !c.w.alive(c.a.partner)) return;
+  if (c.walker.state != WalkState::stationary) return;
+  const RootTransform& pr = c.w.get<RootTransform>(c.a.partner);
+  if (!face(c, heading_to(c.root.translation, pr.translation), 0.06f)) return;
+  if (!walker_idle(c.walker)) return;
+  // Wait until the partner stands ready (at home, facing me), and a beat after the catch.
+  const Agent* pa = c.w.try_get<Agent>(c.a.partner);
+  const Walker* pw = c.w.try_get<Walker>(c.a.partner);
+  const bool ready = !pa || (pa->task == AgentTask::idle && (!pw || walker_idle(*pw)) &&
+                             std::abs(wrap(heading_to(pr.translation, c.root.translation) - pr.heading)) < 0.2f);
+  if (!ready || c.a.task_time < 0.4f) return;
+  c.w.remove<KeyframePlayer>(c.me);
+  play_clip(c.w, c.me, c.act.throw_clip[side_index(c.a.hand)]);
+  c.walker.drive_arms = false;
+  set_task(c.a, AgentTask::throwing);
+  c.a.released = false;
+}
+
+void do_throw(Ctx& c, BallState& ball, const RigidBall& rb, BallPlay& play, PlayStats& stats) {
+  if (!c.a.released && c.a.task_time >= c.act.release_time) {
+    const ecs::Entity partner = c.a.partner;
+    const RootTransform& pr = c.w.get<RootTransform>(partner);
+    const Agent* pa = c.w.try_get<Agent>(partner);
+    const float shoulder = pa && pa->actions ? pa->actions->shoulder_height : 1.4f;
+    // In front of the partner's chest, where both hands can meet it.
+    const glm::vec3 aim = pr.translation + forward_of(pr.heading) * 0.38f + glm::vec3(0, shoulder - 0.22f, 0);
+    const PhysicsSettings* ps = c.w.try_resource<PhysicsSettings>();
+    const PhysicsSettings settings = ps ? *ps : PhysicsSettings{};
+    const double flight = throw_flight_time(flat_distance(glm::vec3(ball.position), aim));
+    const glm::dvec3 v = throw_velocity(ball.position, glm::dvec3(aim), flight, settings, rb);
+    release_ball(c.w, c.a.ball, v, c.me);
+    play.thrower = c.me;
+    play.receiver = partner;
+    play.holder = ecs::null_entity;
+    play.chaser = ecs::null_entity;
+    play.in_flight = true;
+    play.release_time = c.now;
+    play.aim = aim;
+    c.a.aim_point = aim;
+    c.a.released = true;
+    c.a.holding = false;
+    ++stats.throws;
+    if (stats.first_throw_time < 0) stats.first_throw_time = c.now;
+    stats.last_throw_time = c.now;
+  }
+  if (c.a.released && c.w.has<IgnorePerson>(c.a.ball) &&
+      (c.a.task_time > c.act.release_time + 0.5f ||
+       flat_distance(glm::vec3(ball.position), c.root.translation) > 1.0f))
+    c.w.remove<IgnorePerson>(c.a.ball);
+  const KeyframePlayer* kp = c.w.try_get<KeyframePlayer>(c.me);
+  if (!kp || kp->finished) {
+    c.w.remove<KeyframePlayer>(c.me);
+    c.walker.drive_arms = true;
+    if (!c.a.released) {  // interrupted before the release: keep holding
+      set_task(c.a, AgentTask::aim);
+      return;
+    }
+    set_task(c.a, AgentTask::return_home);
+  }
+}
+
+void do_kick(Ctx& c, PlayStats& stats) {
+  walk(c.w, c.me, WalkCommand::stop);
+  if (!c.a.released) {  // "released" marks that the kick clip has started
+    if (c.walker.state != WalkState::stationary) return;
+    end_reach(c);
+    play_clip(c.w, c.me, c.act.kick_clip);
+    c.walker.drive_arms = false;
+    c.a.released = true;
+    c.a.task_time = 0;
+    ++stats.kicks;
+    return;
+  }
+  const KeyframePlayer* kp = c.w.try_get<KeyframePlayer>(c.me);
+  if (!kp || kp->finished) {
+    c.w.remove<KeyframePlayer>(c.me);
+    c.walker.drive_arms = true;
+    set_task(c.a, AgentTask::idle);
+  }
+}
+
+void decide_and_act(Ctx& c, PlayStats& stats) {
+  BallState& ball = c.w.get<BallState>(c.a.ball);
+  const RigidBall& rb = c.w.get<RigidBall>(c.a.ball);
+  BallPlay& play = c.w.get<BallPlay>(c.a.ball);
+  c.a.task_time += static_cast<float>(c.dt);
+  c.a.holding = play.holder == c.me;
+  look(c, ball);
+
+  if (c.a.task == AgentTask::throwing) return do_throw(c, ball, rb, play, stats);
+  if (c.a.task == AgentTask::kicking) return do_kick(c, stats);
+  if (c.a.holding) {
+    if (c.a.task != AgentTask::aim) {
+      set_task(c.a, AgentTask::aim);
+      end_reach(c);
+      c.a.approach = 0;
+    }
+    return do_aim(c, stats);
+  }
+  if (play.in_flight && play.receiver == c.me) {
+    set_task(c.a, AgentTask::receive);
+    return do_receive(c, ball, rb);
+  }
+  if (c.a.task == AgentTask::receive) end_reach(c);
+  if (play.holder == ecs::null_entity && !play.in_flight && play.chaser == c.me) {
+    set_task(c.a, AgentTask::chase);
+    return do_chase(c, ball, rb);
+  }
+  if (c.a.task == AgentTask::chase) end_reach(c);
+  // Home is a spot, not a point: within half a metre will do (walking on to the
+  // exact point would take more steps and turns than it is worth).
+  const float home_dist = flat_distance(c.root.translation, c.a.home);
+  if (home_dist > 0.5f || (c.a.task == AgentTask::return_home && home_dist > 0.3f)) {
+    set_task(c.a, AgentTask::return_home);
+    if (c.walker.state == WalkState::stationary)
+      c.walker.step_length = std::clamp(flat_distance(c.root.translation, c.a.home), 0.25f, c.a.step_length);
+    go_to(c, c.a.home, 0.25f);
+    return;
+  }
+  if (c.a.task == AgentTask::return_home && c.walker.state != WalkState::stationary) {
+    walk(c.w, c.me, WalkCommand::stop);
+    return;
+  }
+  set_task(c.a, AgentTask::idle);
+  walk(c.w, c.me, WalkCommand::stop);
+  if (c.a.partner != ecs::null_entity && c.w.alive(c.a.partner) && c.walker.state == WalkState::stationary)
+    face(c, heading_to(c.root.translation, c.w.get<RootTransform>(c.a.partner).translation), 0.12f);
+}
+
+// Ball bookkeeping before the agents decide: a thrown ball that reached the floor
+// or a wall is a drop (the receiver goes after it), and a free ball nobody is after
+// gets the nearest agent as its chaser.
+void referee(ecs::World& w, ecs::Entity ball_e, const std::vector<ecs::Entity>& players, double now, PlayStats& stats) {
+  BallPlay& play = w.get<BallPlay>(ball_e);
+  const BallState& ball = w.get<BallState>(ball_e);
+  const RigidBall& rb = w.get<RigidBall>(ball_e);
+  if (play.in_flight) {
+    bool touched = ball.position.y - rb.radius < 0.01 || now - play.release_time > 4.0;
+    w.each<const PlaneCollider>([&](const PlaneCollider& pl) {
+      if (glm::dot(glm::normalize(pl.normal), ball.position) - pl.offset - rb.radius < 0.01) touched = true;
+    });
+    if (touched) {
+      ++stats.drops;
+      play.in_flight = false;
+      play.chaser = play.receiver;
+      play.receiver = ecs::null_entity;
+    }
+  }
+  if (play.holder != ecs::null_entity && !w.alive(play.holder)) play.holder = ecs::null_entity;
+  if (play.chaser != ecs::null_entity && !w.alive(play.chaser)) play.chaser = ecs::null_entity;
+  if (!play.in_flight && play.holder == ecs::null_entity && play.chaser == ecs::null_entity) {
+    float best = 1e30f;
+    for (ecs::Entity e : players) {
+      const Agent& a = w.get<Agent>(e);
+      if (a.ball != ball_e) continue;
+      const float d = flat_distance(w.get<RootTransform>(e).translation, glm::vec3(ball.position));
+      if (d < best) {
+        best = d;
+        play.chaser = e;
+      }
+    }
+  }
+}
+
+}  // namespace
+
+}  // namespace simhuman::systems
+
+namespace simhuman {
+const char* agent_task_name(AgentTask t) {
+  switch (t) {
+    case AgentTask::idle: return "idle";
+    case AgentTask::chase: return "chase";
+    case AgentTask::receive: return "receive";
+    case AgentTask::aim: return "aim";
+    case AgentTask::throwing: return "throw";
+    case AgentTask::kicking: return "kick";
+    case AgentTask::return_home: return "return home";
+  }
+  return "?";
+}
+}  // namespace simhuman
+
+namespace simhuman::systems {
+
+void attach_agent(ecs::World& w, ecs::Entity person, ecs::Entity ball, ecs::Entity partner,
+                  std::shared_ptr<const ActionSet> actions) {
+  if (!w.alive(person) || !w.has<Person>(person) || !w.has<RootTransform>(person))
+    throw ecs::Error("attach_agent: " + w.describe(person) + " is not a person");
+  if (!w.has<Walker>(person)) throw ecs::Error("attach_agent: " + w.describe(person) + " has no Walker (attach_walker)");
+  if (!w.alive(ball) || !w.has<BallState>(ball) || !w.has<RigidBall>(ball))
+    throw ecs::Error("attach_agent: " + w.describe(ball) + " is not a ball");
+  if (partner != ecs::null_entity && !w.has<RootTransform>(partner))
+    throw ecs::Error("attach_agent: the partner " + w.describe(partner) + " is not a person");
+  if (!actions) throw ecs::Error("attach_agent: no ActionSet");
+  Agent a;
+  a.ball = ball;
+  a.partner = partner;
+  a.home = w.get<RootTransform>(person).translation;
+  a.actions = std::move(actions);
+  a.seen_ball = glm::vec3(w.get<BallState>(ball).position);
+  a.step_length = w.get<Walker>(person).step_length;
+  const glm::vec3 seen = a.seen_ball;
+  w.set<Agent>(person, std::move(a));
+  w.set<LookAt>(person, LookAt{seen});
+  if (!w.has<BallPlay>(ball)) w.add<BallPlay>(ball);
+  if (!w.has_resource<PlayStats>()) w.emplace_resource<PlayStats>();
+  if (!w.has<JointTransform>(w.get<Person>(person).joints.front())) attach_skeleton(w, person);
+}
+
+void agent_system(ecs::World& w) {
+  const ecs::Time* time = w.try_resource<ecs::Time>();
+  const double dt = time ? time->dt : 1.0 / 60;
+  const double now = time ? time->sim_time : 0;
+  if (!w.has_resource<PlayStats>()) w.emplace_resource<PlayStats>();
+  PlayStats& stats = w.resource<PlayStats>();
+  std::vector<ecs::Entity> players, balls;
+  w.each<const Agent>([&](ecs::Entity e, const Agent& a) {
+    players.push_back(e);
+    if (w.alive(a.ball) && w.has<BallPlay>(a.ball) && std::find(balls.begin(), balls.end(), a.ball) == balls.end())
+      balls.push_back(a.ball);
+  });
+  for (ecs::Entity b : balls) referee(w, b, players, now, stats);
+  for (ecs::Entity e : players) {
+    Agent& a = w.get<Agent>(e);
+    if (!w.alive(a.ball) || !w.has<BallPlay>(a.ball) || !a.actions || !w.has<Walker>(e)) continue;
+    Ctx c{w, e, a, *a.actions, w.get<RootTransform>(e), w.get<Walker>(e), dt, now};
+    decide_and_act(c, stats);
+    // Look at the ball (where it was last seen), as people do.
+    if (LookAt* look = w.try_get<LookAt>(e)) look->target = a.seen_ball;
+  }
+}
+
+void catch_system(ecs::World& w) {
+  const ecs::Time* time = w.try_resource<ecs::Time>();
+  const double dt = time ? time->dt : 1.0 / 60;
+  const PhysicsSettings* ps = w.try_resource<PhysicsSettings>();
+  const glm::dvec3 g = ps ? ps->gravity : glm::dvec3(0, -9.81, 0);
+  if (!w.has_resource<PlayStats>()) w.emplace_resource<PlayStats>();
+  PlayStats& stats = w.resource<PlayStats>();
+  std::vector<ecs::Entity> players;
+  w.each<const Agent>([&](ecs::Entity e, const Agent&) { players.push_back(e); });
+  for (ecs::Entity e : players) {
+    Agent& a = w.get<Agent>(e);
+    if (a.task != AgentTask::receive && a.task != AgentTask::chase) continue;
+    if (!w.has<ReachGoal>(e) || !a.actions || !w.alive(a.ball) || w.has<Grasped>(a.ball)) continue;
+    const BallState& s = w.get<BallState>(a.ball);
+    const glm::dvec3 palm(palm_position(w, e, *a.actions, a.hand));
+    // Closest approach of the ball's path over the coming step to the palm.
+    const glm::dvec3 p0 = s.position, p1 = s.position + s.velocity * dt + 0.5 * g * dt * dt;
+    const glm::dvec3 d = p1 - p0;
+    const double len2 = glm::dot(d, d);
+    const double t = len2 > 0 ? std::clamp(glm::dot(palm - p0, d) / len2, 0.0, 1.0) : 0.0;
+    if (glm::length(p0 + t * d - palm) > a.catch_radius) continue;
+    BallPlay& play = w.get<BallPlay>(a.ball);
+    const int side = static_cast<int>(a.hand);
+    grasp_ball(w, a.ball, w.get<Person>(e).joints[a.actions->hand[side]], a.actions->palm[side],
+               w.get<RigidBall>(a.ball).radius);
+    if (play.in_flight && play.receiver == e) {
+      ++stats.catches;
+      stats.max_aim_error = std::max(stats.max_aim_error, glm::length(glm::dvec3(play.aim) - (p0 + t * d)));
+    } else {
+      ++stats.pickups;
+    }
+    play.in_flight = false;
+    play.holder = e;
+    play.chaser = ecs::null_entity;
+    play.receiver = ecs::null_entity;
+    a.holding = true;
+  }
+}
+
+void look_at_system(ecs::World& w) {
+  w.each<const Person, const RootTransform, const LookAt>(
+      [&](ecs::Entity, const Person& p, const RootTransform& root, const LookAt& look) {
+        const BodyModel& m = p.body->model;
+        int neck = -1, head = -1;
+        for (std::size_t i = 0; i < m.joints.size(); ++i) {
+          if (m.joints[i].name == "Neck") neck = static_cast<int>(i);
+          if (m.joints[i].name == "Head") head = static_cast<int>(i);
+        }
+        if (neck < 0 || head < 0) return;
+        // The eyes are about at the head joint, rest pose: yaw and pitch from there.
+        const glm::vec3 eye = root.translation + glm::vec3(glm::rotate(glm::mat4(1.0f), root.heading, glm::vec3(0, 1, 0)) *
+                                                           glm::vec4(m.joints[head].centre, 0.0f));
+        const glm::vec3 d = look.target - eye;
+        const float horizontal = glm::length(glm::vec2(d.x, d.z));
+        if (horizontal < 1e-3f && std::abs(d.y) < 1e-3f) return;
+        const float yaw = wrap(std::atan2(d.x, d.z) - root.heading);
+        const float pitch = std::atan2(-d.y, std::max(horizontal, 1e-3f));  // +rx bends the head forwards: looking down
+        Joint& jn = w.get<Joint>(p.joints[neck]);
+        Joint& jh = w.get<Joint>(p.joints[head]);
+        const float s = std::clamp(look.neck_share, 0.0f, 1.0f);
+        const glm::vec3 want_neck(s * pitch, s * yaw, jn.angles.z);
+        jn.set_angles(glm::clamp(want_neck, jn.min, jn.max));
+        const glm::vec3 got = jn.angles;
+        jh.set_angles(glm::clamp(glm::vec3(pitch - got.x, yaw - got.y, jh.angles.z), jh.min, jh.max));
+      });
+}
+
+void limit_check_system(ecs::World& w) {
+  if (!w.has_resource<LimitStats>()) w.emplace_resource<LimitStats>();
+  LimitStats& st = w.resource<LimitStats>();
+  w.each<const Joint>([&](const Joint& j) {
+    ++st.checked;
+    const glm::vec3 lo = j.min - 1e-5f, hi = j.max + 1e-5f;
+    if (glm::any(glm::lessThan(j.angles, lo)) || glm::any(glm::greaterThan(j.angles, hi))) ++st.violations;
+  });
+}
+
+void request_kick(ecs::World& w, ecs::Entity person) {
+  Agent* a = w.try_get<Agent>(person);
+  if (!a) throw ecs::Error("request_kick: " + w.describe(person) + " has no Agent");
+  if (a->task == AgentTask::throwing || a->task == AgentTask::kicking) return;
+  set_task(*a, AgentTask::kicking);
+  a->released = false;
+}
+
+void request_chase(ecs::World& w, ecs::Entity person) {
+  Agent* a = w.try_get<Agent>(person);
+  if (!a) throw ecs::Error("request_chase: " + w.describe(person) + " has no Agent");
+  a->throw_back = true;
+  BallPlay* play = w.try_get<BallPlay>(a->ball);
+  if (play && play->holder == ecs::null_entity) {
+    play->chaser = person;
+    play->in_flight = false;
+    play->receiver = ecs::null_entity;
+  }
+}
+
+void add_behaviour(ecs::Scheduler& s, ecs::World& w) {
+  if (!w.has_resource<PlayStats>()) w.emplace_resource<PlayStats>();
+  if (!w.has_resource<LimitStats>()) w.emplace_resource<LimitStats>();
+  s.add("agents", ecs::Stage::FixedUpdate, agent_system);
+  s.add("walk", ecs::Stage::FixedUpdate, walk_system).after("agents");
+  s.add("keyframes", ecs::Stage::FixedUpdate, keyframe_system).after("walk");
+  s.add("reach", ecs::Stage::FixedUpdate, reach_system).after("keyframes");
+  s.add("reach.root", ecs::Stage::FixedUpdate, reach_root_system).after("reach");
+  s.add("look", ecs::Stage::FixedUpdate, look_at_system).after("reach.root");
+  s.add("skeleton", ecs::Stage::FixedUpdate, update_skeletons_system).after("look");
+  s.add("walk.foot_skate", ecs::Stage::FixedUpdate, foot_skate_system).after("skeleton");
+  s.add("catch", ecs::Stage::FixedUpdate, catch_system).after("walk.foot_skate");
+  s.add("limits", ecs::Stage::FixedUpdate, limit_check_system).after("catch");
+  add_physics(s, w, "limits");
+}
+
+}  // namespace simhuman::systems

@@ -1,0 +1,58 @@
+// The look-decide-act agent (dissertation, Design §7; Results §1.4–1.5) and the
+// schedule that makes humans act.
+//
+// Each fixed step, for every Agent:
+//   look    the ball's position, when it is inside the field of view (else the
+//           last place it was seen);
+//   decide  one AgentTask: chase a free ball, receive one thrown to me, aim and
+//           throw a ball I hold, kick, return home, or stand idle facing my partner;
+//   act     through the other systems' inputs: the Walker's command and turn
+//           request, a ReachGoal on the hand (bending down for a low ball), a
+//           KeyframePlayer for the throw and the kick, and the ball's Grasped.
+// catch_system then closes the hand on the ball when the ball's path over the
+// coming step passes within Agent::catch_radius of the reaching palm.
+//
+// add_behaviour() schedules the whole human, in FixedUpdate, in this order:
+//   agents -> walk -> keyframes -> reach (+ root) -> look -> skeleton -> catch -> limits -> physics
+#pragma once
+#include <cstdint>
+#include <memory>
+
+#include "components/agent.hpp"
+#include "ecs/scheduler.hpp"
+#include "ecs/world.hpp"
+
+namespace simhuman::systems {
+
+/// Makes a person (with a Walker and JointTransforms) an agent playing with `ball`.
+/// Its home is where it stands now. Adds BallPlay to the ball and PlayStats to the
+/// world when missing. Throws ecs::Error for a non-person or a dead ball.
+void attach_agent(ecs::World& w, ecs::Entity person, ecs::Entity ball, ecs::Entity partner,
+                  std::shared_ptr<const ActionSet> actions);
+
+/// Look, decide and act for every agent (exclusive: it adds and removes components).
+void agent_system(ecs::World& w);
+/// Grasps the ball for an agent whose palm the ball is about to pass (see above).
+void catch_system(ecs::World& w);
+
+/// Turns every person with a LookAt towards its target: yaw (about the body's
+/// vertical) and pitch split between Neck and Head, each within its limits.
+void look_at_system(ecs::World& w);
+
+/// Counts joint angles outside their limits (a resource, added by add_behaviour).
+struct LimitStats {
+  std::uint64_t violations = 0;  ///< joint-steps with an angle beyond min/max by more than 1e-5 rad
+  std::uint64_t checked = 0;     ///< joint-steps checked
+};
+void limit_check_system(ecs::World& w);
+
+/// Requests for one agent, as the viewer's keys and the facade make them: kick the
+/// ball (it must be near the right foot), or follow and catch it and throw it back.
+void request_kick(ecs::World& w, ecs::Entity person);
+void request_chase(ecs::World& w, ecs::Entity person);
+
+/// Schedules walk, keyframes, reach, look-at, skeleton, catch, the limit check and physics
+/// (the agents first), and adds the resources they need.
+void add_behaviour(ecs::Scheduler& s, ecs::World& w);
+
+}  // namespace simhuman::systems

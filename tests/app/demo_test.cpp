@@ -1,0 +1,34 @@
+// Tests for `simhuman demo` (app/cmd_demo.cpp): a short headless run of the two-human
+// game on the shipped room meets the targets — at least 95% of throws caught,
+// no joint-limit violations, the ball never leaves the room, foot skate under 1 cm —
+// and reports them under the documented JSON keys; bad flags are usage errors.
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include "run_simhuman.hpp"
+
+using simhuman::testing_cli::run_simhuman;
+
+TEST(DemoCommand, ShortHeadlessGameMeetsTheTargets) {
+  const auto [rc, out] = run_simhuman("demo --headless --no-render --seconds 120 --json");
+  ASSERT_EQ(rc, 0) << out;
+  const nlohmann::json j = nlohmann::json::parse(out);
+  for (const char* key : {"throws", "catches", "drops", "seconds_per_exchange", "max_foot_skate_m",
+                          "joint_limit_violations", "ball_left_room"})
+    EXPECT_TRUE(j.contains(key)) << key;
+  const double throws = j["throws"].get<double>();
+  ASSERT_GE(throws, 8) << out;
+  EXPECT_GE(j["catches"].get<double>(), 0.95 * throws) << out;
+  EXPECT_EQ(j["joint_limit_violations"].get<int>(), 0) << out;
+  EXPECT_FALSE(j["ball_left_room"].get<bool>()) << out;
+  EXPECT_LT(j["max_foot_skate_m"].get<double>(), 0.01) << out;
+  EXPECT_GT(j["seconds_per_exchange"].get<double>(), 1.0) << out;
+  EXPECT_LT(j["seconds_per_exchange"].get<double>(), 15.0) << out;
+}
+
+TEST(DemoCommand, BadFlagsAreUsageErrors) {
+  EXPECT_EQ(run_simhuman("demo --no-render --seconds nan").first, 2);
+  EXPECT_EQ(run_simhuman("demo --no-render --seconds -1").first, 2);
+  EXPECT_EQ(run_simhuman("demo --no-render --scene /nonexistent.json").first, 2);
+}
