@@ -49,6 +49,23 @@ std::uint16_t joint_index(const BodyModel& m, const std::string& name) {
 
 Posture named(std::string name, std::vector<JointAngles> joints) { return Posture{std::move(name), std::move(joints)}; }
 
+// The posture without the legs (root joint, thighs, shins, feet): those belong to the
+// walker, which keeps the feet on the floor; a clip that moved them while the walker
+// is not looking would float or sink the body.
+Posture upper_body(const Posture& p) {
+  Posture out{p.name, {}};
+  for (const JointAngles& j : p.joints) {
+    const std::string& n = j.joint;
+    const auto ends = [&](const char* s) {
+      const std::size_t l = std::char_traits<char>::length(s);
+      return n.size() >= l && n.compare(n.size() - l, l, s) == 0;
+    };
+    if (n == "Hip" || ends("Thigh") || ends("Shin") || ends("Foot")) continue;
+    out.joints.push_back(j);
+  }
+  return out;
+}
+
 }  // namespace
 
 glm::dvec3 throw_velocity(const glm::dvec3& from, const glm::dvec3& to, double flight_time,
@@ -144,7 +161,8 @@ std::shared_ptr<const ActionSet> make_action_set(const BodyAsset& body, const Ac
   set->stature = top;
 
   const auto rest = make_pose(m, postures.rest);
-  // The throw, right hand: wind up (the shipped throw posture), swing the arm
+  const auto rest_upper = make_pose(m, upper_body(postures.rest));
+  // The throw, right hand (arms and trunk only; the legs stay the walker's): wind up (the shipped throw posture), swing the arm
   // forward and up with the elbow opening, release, follow through to rest.
   const Posture release = named("throw_release", {{"Abdomen", {0.05f, 0.12f, 0}},
                                                   {"Chest", {0.05f, 0.25f, 0}},
@@ -159,9 +177,9 @@ std::shared_ptr<const ActionSet> make_action_set(const BodyAsset& body, const Ac
     clip->name = right ? "throw" : "throw_left";
     const Posture windup = right ? postures.throw_windup : mirror_posture(postures.throw_windup);
     const Posture rel = right ? release : mirror_posture(release);
-    clip->keys.push_back({make_pose(m, windup), 0.45f, Easing::ease_in_out});
+    clip->keys.push_back({make_pose(m, upper_body(windup)), 0.45f, Easing::ease_in_out});
     clip->keys.push_back({make_pose(m, rel), 0.18f, Easing::ease_in});
-    clip->keys.push_back({rest, 0.55f, Easing::ease_in_out});
+    clip->keys.push_back({rest_upper, 0.55f, Easing::ease_in_out});
     set->throw_clip[static_cast<int>(side)] = clip;
   }
   set->release_time = 0.45f + 0.18f;
@@ -183,7 +201,7 @@ std::shared_ptr<const ActionSet> make_action_set(const BodyAsset& body, const Ac
   set->kick_contact_time = 0.35f + 0.12f;
   auto back = std::make_shared<KeyframeClip>();
   back->name = "rest";
-  back->keys.push_back({rest, 0.5f, Easing::ease_in_out});
+  back->keys.push_back({rest_upper, 0.5f, Easing::ease_in_out});
   set->rest_clip = back;
   return set;
 }

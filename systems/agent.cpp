@@ -97,23 +97,38 @@ float stopping_distance(const Walker& wk) {
 }
 
 /// Walks towards a floor point; true when within `radius` and standing still.
+/// Stops early enough that the steps still to come end about at `radius`, sets off
+/// with steps no longer than the way is (starting and stopping cover one step
+/// length), turns on the spot for big changes of direction and steps backwards to
+/// a point close behind.
 bool go_to(Ctx& c, glm::vec3 target, float radius) {
   const float dist = flat_distance(c.root.translation, target);
-  if (dist <= radius) {
-    walk(c.w, c.me, WalkCommand::stop);
-    return c.walker.state == WalkState::stationary;
-  }
   const float err = wrap(heading_to(c.root.translation, target) - c.root.heading);
-  // Close behind: step backwards instead of turning round.
-  if (dist < 0.8f && std::abs(err) > 2.6f) {
-    walk(c.w, c.me, WalkCommand::backward);
-    return false;
-  }
   const bool turning = std::abs(c.walker.turn_request) > 1e-4f || c.walker.state == WalkState::rotate_left_leg ||
                        c.walker.state == WalkState::rotate_right_leg;
-  if (std::abs(err) > 0.3f && !turning) turn_by(c.w, c.me, err);
-  // A big turn is made standing (on the planted foot); small ones while walking.
-  walk(c.w, c.me, std::abs(err) > 1.2f ? WalkCommand::stop : WalkCommand::forward);
+  if (c.walker.state != WalkState::stationary) {
+    const bool backwards = c.walker.direction < 0;
+    const bool off_course = backwards ? std::abs(err) < 2.0f : std::abs(err) > 1.2f;
+    if (dist <= radius + stopping_distance(c.walker) || off_course) {
+      walk(c.w, c.me, WalkCommand::stop);
+      return false;
+    }
+    if (!backwards && std::abs(err) > 0.3f && !turning) turn_by(c.w, c.me, err);
+    return false;
+  }
+  if (dist <= radius) {
+    walk(c.w, c.me, WalkCommand::stop);
+    return !turning;
+  }
+  c.walker.step_length = std::clamp(dist - 0.5f * radius, 0.25f, c.a.step_length);
+  if (dist < 1.0f && std::abs(err) > 2.6f) {
+    walk(c.w, c.me, WalkCommand::backward);
+  } else if (std::abs(err) > 0.3f) {
+    walk(c.w, c.me, WalkCommand::stop);
+    if (!turning) turn_by(c.w, c.me, err);
+  } else {
+    walk(c.w, c.me, WalkCommand::forward);
+  }
   return false;
 }
 
@@ -189,19 +204,10 @@ void do_chase(Ctx& c, const BallState& ball, const RigidBall& rb) {
   const bool low_ball = ball.position.y < 0.8;
   const float near = std::max(0.2f, (low_ball ? 0.42f : 0.8f * c.act.arm_reach) - c.a.approach);
   const bool walking = c.walker.state != WalkState::stationary;
-  // Walking, a stop takes the rest of this step and a half step more: ask for it
-  // that early, so the feet do not run into the ball. Once asked, keep to it unless
-  // the ball has got well away.
-  const float to_stop = stopping_distance(c.walker);
-  const bool stop_asked = walking && c.walker.command == WalkCommand::stop;
-  const float margin = stop_asked || !walking ? 0.3f : 0.5f * c.walker.step_length;
-  if (dist - to_stop > near + margin) {
+  if (dist > near + (walking ? 0.0f : 0.3f)) {
     if (c.w.has<ReachGoal>(c.me)) end_reach(c);
     c.a.reach_time = 0;
-    // Setting off from close by: shorter steps, so starting and stopping (one step
-    // length in all) end about at arm's length instead of on the ball.
-    if (!walking) c.walker.step_length = std::clamp(dist - near, 0.25f, c.a.step_length);
-    go_to(c, target, near + to_stop);
+    go_to(c, target, near);
     return;
   }
   walk(c.w, c.me, WalkCommand::stop);
@@ -348,8 +354,6 @@ void decide_and_act(Ctx& c, PlayStats& stats) {
   const float home_dist = flat_distance(c.root.translation, c.a.home);
   if (home_dist > 0.5f || (c.a.task == AgentTask::return_home && home_dist > 0.3f)) {
     set_task(c.a, AgentTask::return_home);
-    if (c.walker.state == WalkState::stationary)
-      c.walker.step_length = std::clamp(flat_distance(c.root.translation, c.a.home), 0.25f, c.a.step_length);
     go_to(c, c.a.home, 0.25f);
     return;
   }

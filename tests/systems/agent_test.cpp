@@ -225,3 +225,4 @@ TEST(Agent, BadInputIsRefused) {
   EXPECT_THROW(systems::request_kick(w, nobody), ecs::Error);
 }
 
+
