@@ -26,7 +26,7 @@ constexpr float kPi = std::numbers::pi_v<float>;
 constexpr float kTurnEpsilon = 1.75e-4f;
 // Angles this close outside a limit are rounding (the twist's Euler decomposition
 // of an angle exactly at a limit) and are snapped onto it; anything further out is
-// left to Joint::set_angles, which clamps and is counted in Walker::clamped.
+// clamped too, and counted in Walker::clamped.
 constexpr float kLimitSnap = 1e-4f;
 // Knee lift of the swinging leg at mid-swing (radians of knee flexion), per kind of
 // step. The thigh flexes by kThighLift and the ankle dorsiflexes by kFootLift times
@@ -140,15 +140,13 @@ float hermite(float t, float m0, float m1) {
 
 float smooth(float t) { return ease(Easing::ease_in_out, t); }
 
-bool has_swing(Kind k) { return k != Kind::none; }
-
 // The untwisted pose at phase t of the step under way.
 void step_pose(const Walker& wk, float t, Pose& out) {
   const WalkStep& s = wk.step;
   const GaitAsset& g = *wk.gait;
   const float e = ease(s.stance, t);
   for (std::size_t j = 0; j < out.size(); ++j) out[j] = path_at(wk, e, j);
-  if (!has_swing(s.kind) || wk.planted == Foot::none) return;
+  if (s.kind == Kind::none || wk.planted == Foot::none) return;
   const GaitLeg& leg = g.legs[leg_of(other(wk.planted))];
   const float u = hermite(t, s.swing_slope0, s.swing_slope1);
   for (std::uint16_t j : {leg.thigh, leg.shin, leg.foot}) out[j] = path_at(wk, u, j);
@@ -256,7 +254,11 @@ void fit_swing_slopes(Walker& wk) {
     const float det = ax * bz - bx * az;
     const float la = std::hypot(ax, az), lb = std::hypot(bx, bz);
     if (la < 1e-2f) return glm::vec2(0.0f);  // the foot hardly moves along the path (a step on the spot)
-    if (std::abs(det) < 0.2f * la * lb) return glm::vec2(std::clamp(-(v.x * ax + v.z * az) / (la * la), -3.0f, 1.0f), 0.0f);
+    if (std::abs(det) < 0.2f * la * lb) {
+      // The twist cannot move the foot across the path (it is under the hip): the
+      // path's slope matches the part of the root's motion along it.
+      return glm::vec2(std::clamp(-(v.x * ax + v.z * az) / (la * la), -3.0f, 1.0f), 0.0f);
+    }
     const float slope = (-v.x * bz + bx * v.z) / det;
     const float twist = (-ax * v.z + v.x * az) / det;
     return glm::vec2(std::clamp(slope, -3.0f, 1.0f), std::clamp(twist, -4.0f, 4.0f));
@@ -268,8 +270,9 @@ void fit_swing_slopes(Walker& wk) {
   s.twist_slope1 = f1.y;
 }
 
+// Plans a step from the current pose (no pivot yet: begin_cycle / begin_pivot add it).
 void begin_step(Walker& wk, const RootTransform& root, Kind kind, Foot planted, WalkState state, Key to, Key mid,
-                Easing stance, float lift, float pivot) {
+                Easing stance, float lift) {
   WalkStep& s = wk.step;
   s.kind = kind;
   s.from = wk.base;
@@ -279,7 +282,7 @@ void begin_step(Walker& wk, const RootTransform& root, Kind kind, Foot planted, 
   s.duration = 1.0f / wk.cadence;
   s.lift = lift;
   s.heading0 = root.heading;
-  s.pivot = pivot;
+  s.pivot = 0;
   s.twist0 = wk.twist;
   wk.planted = planted;
   wk.state = state;
@@ -332,13 +335,13 @@ void begin_start(Walker& wk, const RootTransform& root, Foot planted) {
   const bool swing_front_in_walk1 = other(planted) == wk.keys->front1;
   const bool to_walk1 = (wk.direction > 0) == swing_front_in_walk1;
   begin_step(wk, root, Kind::start, planted, WalkState::starting, to_walk1 ? Key::walk1 : Key::walk2, Key::none,
-             Easing::ease_in, kLiftStartStop, 0);
+             Easing::ease_in, kLiftStartStop);
 }
 
 void begin_cycle(Walker& wk, const RootTransform& root, Foot planted) {
   const Key to = wk.step.to == Key::walk1 ? Key::walk2 : Key::walk1;
   // Plan without a pivot first so take_pivot can test the planted thigh's path.
-  begin_step(wk, root, Kind::cycle, planted, cycle_state(planted, false), to, Key::none, Easing::linear, kLiftWalk, 0);
+  begin_step(wk, root, Kind::cycle, planted, cycle_state(planted, false), to, Key::none, Easing::linear, kLiftWalk);
   if (turn_pending(wk)) {
     wk.step.pivot = take_pivot(wk, planted, true);
     wk.state = cycle_state(planted, true);
@@ -348,13 +351,13 @@ void begin_cycle(Walker& wk, const RootTransform& root, Foot planted) {
 
 void begin_stop(Walker& wk, const RootTransform& root, Foot planted) {
   begin_step(wk, root, Kind::stop, planted, WalkState::stopping, Key::rest, Key::none, Easing::ease_out,
-             kLiftStartStop, 0);
+             kLiftStartStop);
 }
 
 void begin_pivot(Walker& wk, const RootTransform& root, Foot planted) {
   begin_step(wk, root, Kind::pivot, planted,
              planted == Foot::left ? WalkState::rotate_left_leg : WalkState::rotate_right_leg, Key::rest, Key::none,
-             Easing::ease_in_out, kLiftPivot, 0);
+             Easing::ease_in_out, kLiftPivot);
   wk.step.pivot = take_pivot(wk, planted, false);
   fit_swing_slopes(wk);
 }
@@ -363,13 +366,13 @@ void begin_side_out(Walker& wk, const RootTransform& root, bool to_right) {
   // The leading foot steps out; the trailing one is planted.
   begin_step(wk, root, Kind::side_out, to_right ? Foot::left : Foot::right,
              to_right ? WalkState::side_right : WalkState::side_left, to_right ? Key::side1_right : Key::side1,
-             Key::none, Easing::ease_in_out, kLiftSide, 0);
+             Key::none, Easing::ease_in_out, kLiftSide);
 }
 
 void begin_side_in(Walker& wk, const RootTransform& root, Foot planted) {
   const bool to_right = wk.state == WalkState::side_right;
   begin_step(wk, root, Kind::side_in, planted, wk.state, Key::rest, to_right ? Key::side2_right : Key::side2,
-             Easing::ease_in_out, 0, 0);
+             Easing::ease_in_out, 0);
 }
 
 // Called when a step has ended (or the walker is stationary): begins the next step

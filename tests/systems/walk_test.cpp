@@ -137,7 +137,22 @@ TEST(Gait, FindsTheLegsAndTheSolesOfTheShippedBodies) {
     EXPECT_LT(g.foot_length, 0.3f);
     EXPECT_NEAR(g.leg_length, b.model.joints[g.legs[0].thigh].centre.y, 1e-5);
     EXPECT_NEAR(g.max_pivot, kPi / 4, 1e-5) << "the thighs turn 45° about the vertical (ANTHROPOMETRY.md §4)";
-    // The levelled side1 has both soles on the floor together.
+    // The levelled side1 has both soles on the floor together, and the mirrored
+    // keys step the other way.
+    ecs::World w;
+    const ecs::Entity p = systems::spawn_person(w, b.asset);
+    systems::attach_walker(w, p, b.gait, b.stature);
+    for (const auto* key : {&g.side1_level, &g.side1_right}) {
+      const Person& person = w.get<Person>(p);
+      for (std::size_t j = 0; j < person.joints.size(); ++j)
+        EXPECT_TRUE(w.get<Joint>(person.joints[j]).set_angles((*key)[j])) << "within the limits";
+      systems::update_skeletons(w);
+      float lo[2] = {INFINITY, INFINITY};
+      for (int f = 0; f < 2; ++f)
+        for (glm::vec3 q : systems::sole_world(w, p, f ? Foot::right : Foot::left)) lo[f] = std::min(lo[f], q.y);
+      EXPECT_NEAR(lo[0], lo[1], 1e-3);
+    }
+    EXPECT_FLOAT_EQ(g.side1_right[g.legs[1].thigh].z, -g.side1_level[g.legs[0].thigh].z);
   }
 }
 
