@@ -3,9 +3,11 @@
 // directly); this file is the window, the menus and the input wiring.
 //
 // Menus: File (Open .dat/.wrl/.json, Quit), Edit (Change Active, Export Posture,
-// Import Posture, Start/Stop Animation), View (Standard, Trace, Eye, Debug,
-// Shadows, Normals), Help (About). `--frames N` closes after N frames and
-// `--screenshot FILE` saves the last one (for smoke tests under xvfb-run).
+// Import Posture, Start/Stop Animation, Demo), View (Standard, Trace, Eye, Debug,
+// Shadows, Normals), Help (About, which lists the keys). Keys: see viewer.hpp; the
+// cursor keys act on press and on release (walking lasts while they are held).
+// `--frames N` closes after N frames, `--screenshot FILE` saves the last one and
+// `--demo` starts Edit | Demo at once (for smoke tests under xvfb-run).
 #include <epoxy/gl.h>
 // GLFW after the GL loader.
 #include <GLFW/glfw3.h>
@@ -15,6 +17,7 @@
 
 #include <chrono>
 #include <cstring>
+#include <functional>
 #include <memory>
 #include <string>
 
@@ -32,6 +35,7 @@ struct Options {
   int width = 1280, height = 720;
   int frames = 0;
   std::string screenshot;
+  bool demo = false;
 };
 
 struct Ui {
@@ -41,13 +45,46 @@ struct Ui {
   double last_x = 0, last_y = 0;
 };
 
-void key_callback(GLFWwindow* win, int key, int, int action, int) {
+/// The acting keys (OnKeyDown / OnKeyUp); false for the others.
+bool acting_key(int key, app::ViewerKey& out) {
+  switch (key) {
+    case GLFW_KEY_UP: out = app::ViewerKey::up; return true;
+    case GLFW_KEY_DOWN: out = app::ViewerKey::down; return true;
+    case GLFW_KEY_LEFT: out = app::ViewerKey::left; return true;
+    case GLFW_KEY_RIGHT: out = app::ViewerKey::right; return true;
+    case GLFW_KEY_SPACE: out = app::ViewerKey::space; return true;
+    case GLFW_KEY_C: out = app::ViewerKey::c; return true;
+    case GLFW_KEY_B: out = app::ViewerKey::b; return true;
+    default: return false;
+  }
+}
+
+void key_callback(GLFWwindow* win, int key, int, int action, int mods) {
   auto* ui = static_cast<Ui*>(glfwGetWindowUserPointer(win));
-  if (!ui || ImGui::GetIO().WantCaptureKeyboard) return;
+  if (!ui) return;
+  app::Viewer& v = *ui->viewer;
+  const bool shift = (mods & GLFW_MOD_SHIFT) != 0;
+  app::ViewerKey k{};
+  if (acting_key(key, k)) {
+    // A release always gets through (even to a focused ImGui window), so a walk
+    // never outlives its key; repeats are ignored: one press, one turn of 45°.
+    if (action == GLFW_RELEASE) app::key_up(v, k, shift);
+    else if (action == GLFW_PRESS && !ImGui::GetIO().WantCaptureKeyboard) app::key_down(v, k, shift);
+    return;
+  }
+  if (ImGui::GetIO().WantCaptureKeyboard) return;
   if (action != GLFW_PRESS && action != GLFW_REPEAT) return;
-  if (key >= GLFW_KEY_A && key <= GLFW_KEY_Z) app::handle_key(*ui->viewer, static_cast<char>('a' + (key - GLFW_KEY_A)));
-  if (key == GLFW_KEY_APOSTROPHE) app::handle_key(*ui->viewer, '\'');
-  if (key == GLFW_KEY_SLASH) app::handle_key(*ui->viewer, '/');
+  if (key >= GLFW_KEY_A && key <= GLFW_KEY_Z) app::handle_key(v, static_cast<char>('a' + (key - GLFW_KEY_A)));
+  if (key == GLFW_KEY_APOSTROPHE) app::handle_key(v, '\'');
+  if (key == GLFW_KEY_SLASH) app::handle_key(v, '/');
+}
+
+void demo(app::Viewer& v) {
+  try {
+    app::start_demo(v);
+  } catch (const std::exception& e) {
+    v.message = e.what();
+  }
 }
 
 void scroll_callback(GLFWwindow* win, double, double dy) {
@@ -89,6 +126,7 @@ void menus(Ui& ui, GLFWwindow* win) {
       if (ImGui::MenuItem("Export Posture...")) ui.show_export = true;
       if (ImGui::MenuItem("Import Posture...")) ui.show_import = true;
       if (ImGui::MenuItem(v.animating ? "Stop Animation" : "Start Animation")) app::toggle_animation(v);
+      if (ImGui::MenuItem("Demo", nullptr, v.demo)) demo(v);
       ImGui::EndMenu();
     }
     if (ImGui::BeginMenu("View")) {
@@ -143,6 +181,7 @@ void menus(Ui& ui, GLFWwindow* win) {
 void run(const Options& o) {
   app::Viewer viewer =
       app::make_viewer(o.input.empty() ? app::data_dir() / "scenes" / "room.json" : std::filesystem::path(o.input));
+  if (o.demo) app::start_demo(viewer);  // a scene that cannot play is an error here, not a status line
   if (!glfwInit()) throw std::runtime_error("cannot initialise GLFW (is there a display? try xvfb-run)");
   struct GlfwGuard {
     ~GlfwGuard() { glfwTerminate(); }
@@ -236,15 +275,24 @@ void run(const Options& o) {
 
 void setup(CLI::App& root) {
   auto o = std::make_shared<Options>();
-  CLI::App* cmd = root.add_subcommand("view", "Interactive viewer (GLFW window, menus, keys Q/W A/S Z/X)");
+  CLI::App* cmd = root.add_subcommand("view", "Interactive viewer (GLFW window, menus; keys: Help | About)");
   cmd->add_option("input", o->input, "Scene (.json) or model (.dat, .wrl); default: data/scenes/room.json");
   cmd->add_option("--width", o->width, "Window width")->capture_default_str();
   cmd->add_option("--height", o->height, "Window height")->capture_default_str();
   cmd->add_option("--frames", o->frames, "Close after this many frames (0: run until closed)");
   cmd->add_option("--screenshot", o->screenshot, "With --frames: save the last frame as PNG");
+  cmd->add_flag("--demo", o->demo, "Start Edit | Demo: the first two humans play catch with the first ball");
   cmd->callback([o] { run(*o); });
 }
 
 const simhuman::app::RegisterCommand registered{"view", setup};
 
 }  // namespace
+
+int simhuman::app::run_viewer_demo(const std::string& scene) {
+  Options o;
+  o.input = scene;
+  o.demo = true;
+  run(o);
+  return 0;
+}
