@@ -1,7 +1,7 @@
 # simhuman: a thin driver over CMake. Every target first installs any missing Debian
 # packages (scripts/deps.sh), then configures and builds in its own build directory.
 #
-#   make demo        Release build in build/, simhuman demo, then the room (viewer or PNG + MP4)
+#   make demo        Release build in build/, then the two-human demo (viewer, or build/demo.mp4) and its numbers
 #   make test        Release build of everything in build/, then the whole ctest suite
 #   make bench       Release build in build/, then the headline benchmarks
 #   make test-asan   AddressSanitizer + UBSan build in build-asan/, whole ctest suite
@@ -21,7 +21,7 @@ FUZZ_SECONDS ?= 60
 DEMO_ARGS ?=
 ASAN_BUILD_TYPE ?= Debug
 TSAN_TESTS ?= Scheduler|ThreadPool
-BENCH_FILTER ?= ^BM_(EcsIterate_PosVel|PlainArrays_PosVel|EcsCreate_PosVel|EcsDestroy|EcsIterate_PosVel_Half)/1048576$$
+BENCH_FILTER ?= ^BM_((EcsIterate_PosVel|PlainArrays_PosVel|EcsCreate_PosVel|EcsDestroy|EcsIterate_PosVel_Half)/1048576|ReachIK/(adaptive|ccd|fabrik))$$
 
 # Sanitizer runs go without address-space randomisation where the system allows it:
 # older sanitizer runtimes abort on kernels with high mmap randomisation
@@ -48,17 +48,13 @@ configure: deps
 build: configure
 	$(CMAKE) --build $(BUILD) -j $(JOBS)
 
-# The main job: the ECS crowd check, then the shipped room — in the viewer when
-# there is a display, else rendered to build/room.png and a short video build/room.mp4.
+# The main job: the dissertation's demo — a man and a woman throwing a ball to each
+# other in the room — in the viewer when there is a display, else rendered through
+# EGL to build/demo.mp4 (Trace camera); then the game's numbers over 600 simulated s.
 demo: configure
 	$(CMAKE) --build $(BUILD) -j $(JOBS) --target simhuman
-	$(BUILD)/app/simhuman demo $(DEMO_ARGS)
-	@if [ -n "$$DISPLAY" ]; then \
-	  $(BUILD)/app/simhuman view data/scenes/room.json; \
-	else \
-	  $(BUILD)/app/simhuman render data/scenes/room.json --out $(BUILD)/room.png && \
-	  $(BUILD)/app/simhuman render data/scenes/room.json --camera trace --video $(BUILD)/room.mp4 --seconds 4 --fps 15; \
-	fi
+	$(BUILD)/app/simhuman demo --video $(BUILD)/demo.mp4 $(DEMO_ARGS)
+	$(BUILD)/app/simhuman demo --headless --no-render --seconds 600
 
 test: build
 	$(CTEST) --test-dir $(BUILD) --output-on-failure -j $(CTEST_JOBS)

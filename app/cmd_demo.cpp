@@ -42,6 +42,8 @@ struct DemoOptions {
   int width = 960, height = 540;
   double fps = 25;
   unsigned threads = 1;
+  double spread = 0.25;
+  std::uint64_t seed = 1;
 };
 
 struct Report {
@@ -80,6 +82,14 @@ Game make_game(const DemoOptions& o) {
   g.sim = std::make_unique<Simulation>(*g.scene.world, so);
   for (ecs::Entity h : g.scene.humans) g.sim->make_actor(h);
   g.sim->play_catch(g.scene.humans[0], g.scene.humans[1], g.scene.balls[0]);
+  // People do not throw perfectly: the catcher has to step for some of them.
+  std::uint32_t seed = 0x2545F491u ^ static_cast<std::uint32_t>(o.seed);
+  for (ecs::Entity h : g.scene.humans) {
+    if (Agent* a = g.scene.world->try_get<Agent>(h)) {
+      a->throw_spread = static_cast<float>(o.spread);
+      a->rng = (seed = seed * 1664525u + 1013904223u) | 1u;
+    }
+  }
   return g;
 }
 
@@ -224,6 +234,10 @@ void setup(CLI::App& root) {
   cmd->add_option("--height", o->height, "Video height")->capture_default_str();
   cmd->add_option("--fps", o->fps, "Video frame rate")->check(simhuman::app::FiniteRange(1.0, 120.0))->capture_default_str();
   cmd->add_option("--threads", o->threads, "Threads (0: all cores)")->check(CLI::Range(0u, 256u));
+  cmd->add_option("--spread", o->spread, "How far off the throws come down, standard deviation in metres")
+      ->check(simhuman::app::FiniteRange(0.0, 2.0))
+      ->capture_default_str();
+  cmd->add_option("--seed", o->seed, "Seed of the throws' spread")->capture_default_str();
   cmd->callback([o] {
     const bool display = std::getenv("DISPLAY") && *std::getenv("DISPLAY");
     if (!o->headless && !o->no_render && display) {

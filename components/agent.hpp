@@ -58,6 +58,10 @@ struct Agent {
   float catch_radius = 0.16f;   ///< ball centre to palm centre that counts as in the hand, m
   float step_length = 0.7f;     ///< the walker's own step length (attach time), m; shortened for a last few steps
   bool throw_back = true;       ///< after catching, throw to the partner
+  /// How well it throws: the standard deviation of where the ball comes down
+  /// around the aim point, horizontally, m (0: perfectly; people: a few decimetres).
+  float throw_spread = 0;
+  std::uint32_t rng = 0x9e3779b9u;  ///< its own random stream (xorshift32), for the throws' spread
   std::shared_ptr<const ActionSet> actions;
 
   // State.

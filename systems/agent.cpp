@@ -182,10 +182,47 @@ Side side_towards(const Ctx& c, glm::vec3 p) {
   return glm::dot(p - c.root.translation, left) > 0 ? Side::left : Side::right;
 }
 
+float next_normal(std::uint32_t& s) {  // xorshift32 + Box-Muller: one standard normal
+  auto unit = [&s] {
+    s ^= s << 13;
+    s ^= s >> 17;
+    s ^= s << 5;
+    return (static_cast<float>(s >> 8) + 0.5f) * (1.0f / 16777216.0f);
+  };
+  const float u = unit(), v = unit();
+  return std::sqrt(-2.0f * std::log(u)) * std::cos(2.0f * kPi * v);
+}
+
 void do_receive(Ctx& c, const BallState& ball, const RigidBall& rb) {
-  walk(c.w, c.me, WalkCommand::stop);
   const Intercept ic = plan_intercept(c, ball, rb);
-  if (ic.distance > 1e8f) return;
+  if (ic.distance > 1e8f) {
+    walk(c.w, c.me, WalkCommand::stop);
+    return;
+  }
+  // Out of arm's reach where it passes: step towards where it comes down to chest
+  // height — sideways when it is off to a side, else forwards or back.
+  WalkCommand move = WalkCommand::stop;
+  if (ic.distance > 0.9f * c.act.arm_reach) {
+    const PhysicsSettings* ps = c.w.try_resource<PhysicsSettings>();
+    const auto path = predict_flight(ball, rb, ps ? *ps : PhysicsSettings{}, 2.5, 1.0 / 60);
+    const float chest = c.act.shoulder_height - 0.25f;
+    glm::vec3 meet = ic.point;
+    for (std::size_t i = 1; i < path.size(); ++i)
+      if (path[i].y < chest && path[i].y < path[i - 1].y) {
+        meet = glm::vec3(path[i]);
+        break;
+      }
+    const glm::vec3 rel = meet - c.root.translation;
+    const glm::vec3 fwd = forward_of(c.root.heading), left(fwd.z, 0.0f, -fwd.x);
+    const float side = glm::dot(rel, left), ahead = glm::dot(rel, fwd);
+    if (std::abs(side) > 0.3f && std::abs(side) > std::abs(ahead) - 0.3f)
+      move = side > 0 ? WalkCommand::side_left : WalkCommand::side_right;
+    else if (ahead > 0.55f)
+      move = WalkCommand::forward;
+    else if (ahead < -0.05f)
+      move = WalkCommand::backward;
+  }
+  walk(c.w, c.me, move);
   reach_for(c, ic.point, ic.side, false);
 }
 
@@ -265,7 +302,11 @@ void do_throw(Ctx& c, BallState& ball, const RigidBall& rb, BallPlay& play, Play
     const Agent* pa = c.w.try_get<Agent>(partner);
     const float shoulder = pa && pa->actions ? pa->actions->shoulder_height : 1.4f;
     // In front of the partner's chest, where both hands can meet it.
-    const glm::vec3 aim = pr.translation + forward_of(pr.heading) * 0.38f + glm::vec3(0, shoulder - 0.22f, 0);
+    glm::vec3 aim = pr.translation + forward_of(pr.heading) * 0.38f + glm::vec3(0, shoulder - 0.22f, 0);
+    if (c.a.throw_spread > 0) {  // an imperfect throw: the aim point off by a normal error
+      aim.x += c.a.throw_spread * next_normal(c.a.rng);
+      aim.z += c.a.throw_spread * next_normal(c.a.rng);
+    }
     const PhysicsSettings* ps = c.w.try_resource<PhysicsSettings>();
     const PhysicsSettings settings = ps ? *ps : PhysicsSettings{};
     const double flight = throw_flight_time(flat_distance(glm::vec3(ball.position), aim));
