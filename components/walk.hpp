@@ -43,10 +43,14 @@ enum class WalkCommand : std::uint8_t {
 /// time too, a side step is two half steps) unless it is stationary.
 enum class WalkState : std::uint8_t {
   stationary,        ///< both feet on the floor, nothing to do; the joints are left alone
-  starting,          ///< rest -> first walk key: the first foot steps out (left going forwards, right backwards)
+  /// rest -> first walk key: the first half step (left foot out going forwards, right
+  /// going backwards) over one step time, eased in from standing to walking speed
+  starting,
   left_forward,      ///< the left foot is planted: walk1 -> walk2 forwards (walk2 -> walk1 backwards)
   right_forward,     ///< the right foot is planted: walk2 -> walk1 forwards (walk1 -> walk2 backwards)
-  stopping,          ///< to the rest pose; the planted foot stays, the other is brought alongside
+  /// to the rest pose over one step time, eased out; the planted foot stays, the
+  /// other is brought alongside
+  stopping,
   rotate_left_leg,   ///< the body turns about the planted left foot (Fig. 4.7); walking, the cycle goes on
   rotate_right_leg,  ///< the same about the right foot
   side_left,         ///< a side step to the left: rest -> side1 (left steps out), then side1 -> side2 -> rest
@@ -122,7 +126,10 @@ struct WalkStep {
 struct Walker {
   // Inputs.
   WalkCommand command = WalkCommand::stop;
-  float turn_request = 0;   ///< radians still to turn, + = to the left (heading increases)
+  /// Radians still to turn, + = to the left (heading increases). Each rotate state
+  /// takes its share when it begins, so this is what remains beyond the rotation
+  /// under way (setting it to 0 cancels the rest, not the rotation in progress).
+  float turn_request = 0;
   /// When false the walker leaves arms and torso to other systems: it writes only
   /// the root joint (Hip), the thighs, shins and feet.
   bool drive_arms = true;

@@ -441,6 +441,45 @@ TEST(Walk, WalkingTurnStartsAtTheNextFootfall) {
   }
 }
 
+TEST(Walk, TurnsWhileWalkingBackwards) {
+  Sim s("man");
+  systems::walk(s.w, s.p, WalkCommand::backward);
+  s.run(1.2);
+  const std::uint32_t steps = s.walker().steps;
+  systems::turn_by(s.w, s.p, kPi / 2);
+  while (s.walker().steps == steps) {
+    EXPECT_EQ(s.root().heading, 0.0f);
+    s.tick();
+  }
+  EXPECT_TRUE(s.walker().state == S::rotate_left_leg || s.walker().state == S::rotate_right_leg);
+  s.run(3);
+  EXPECT_LT(std::abs(degrees(wrap(s.root().heading - kPi / 2))), 1.0f);
+  const glm::vec3 a = s.root().translation;
+  s.run(1);
+  const glm::vec3 d = s.root().translation - a;
+  EXPECT_LT(d.x, -0.9f) << "backwards, now that it faces +X";
+  systems::walk(s.w, s.p, WalkCommand::stop);
+  ASSERT_TRUE(s.settle());
+  EXPECT_LT(s.max_skate(), 0.01f);
+  EXPECT_EQ(s.walker().clamped, 0u);
+}
+
+TEST(Walk, TurnDuringSideStepsWaitsForTheFeetTogether) {
+  Sim s("woman");
+  systems::walk(s.w, s.p, WalkCommand::side_right);
+  s.run(0.2);  // the right foot stepping out
+  systems::turn_by(s.w, s.p, -0.5f);
+  while (s.walker().state == S::side_right) {
+    EXPECT_EQ(s.root().heading, 0.0f) << "no turn with the legs apart";
+    s.tick();
+  }
+  EXPECT_EQ(s.walker().state, S::rotate_right_leg);
+  s.run(3);
+  EXPECT_NEAR(s.root().heading, -0.5f, 1e-4f);
+  EXPECT_EQ(s.walker().state == S::side_right || s.walker().state == S::stationary, true) << names(s.states);
+  EXPECT_LT(s.max_skate(), 0.01f);
+}
+
 TEST(Walk, TurnWhileStationaryThenWalkOn) {
   Sim s("woman");
   systems::turn_by(s.w, s.p, kPi / 2);
