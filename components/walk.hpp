@@ -135,8 +135,11 @@ struct Walker {
   bool drive_arms = true;
 
   // Parameters.
-  float step_length = 0.7f;  ///< m: how far the body moves per step (heel strike to heel strike)
-  float cadence = 1.9f;      ///< steps per second
+  /// m: how far the body moves per step (heel strike to heel strike). A change
+  /// takes effect at the next footfall (new GaitKeys); one the legs cannot make
+  /// (see systems::gait_keys) is set back to the keys' length.
+  float step_length = 0.7f;
+  float cadence = 1.9f;      ///< steps per second (read as each step begins)
   /// Walking speed, m/s.
   float speed() const { return step_length * cadence; }
 

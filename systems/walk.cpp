@@ -149,7 +149,8 @@ void step_pose(const Walker& wk, float t, Pose& out) {
   if (s.kind == Kind::none || wk.planted == Foot::none) return;
   const GaitLeg& leg = g.legs[leg_of(other(wk.planted))];
   const float u = hermite(t, s.swing_slope0, s.swing_slope1);
-  for (std::uint16_t j : {leg.thigh, leg.shin, leg.foot}) out[j] = path_at(wk, u, j);
+  // (The Hermite's overshoot past the keys stops at the joint limits.)
+  for (std::uint16_t j : {leg.thigh, leg.shin, leg.foot}) out[j] = glm::clamp(path_at(wk, u, j), g.min[j], g.max[j]);
   const float sn = std::sin(kPi * t);
   const float b = s.lift * sn * sn;
   out[leg.thigh].x -= kThighLift * b;
@@ -378,6 +379,16 @@ void begin_side_in(Walker& wk, const RootTransform& root, Foot planted) {
 // Called when a step has ended (or the walker is stationary): begins the next step
 // by Fig. 4.8, or leaves the walker stationary (returns false).
 bool begin_next(Walker& wk, const RootTransform& root) {
+  if (wk.keys->step_length != wk.step_length) {
+    // A new step length: new keys from this footfall on (the step under way kept the
+    // keys it began with; the next one starts from the pose it ended in). A length
+    // the legs cannot make is refused: the field goes back to the keys' length.
+    try {
+      wk.keys = gait_keys(*wk.gait, wk.step_length);
+    } catch (const std::invalid_argument&) {
+      wk.step_length = wk.keys->step_length;
+    }
+  }
   const Kind prev = wk.step.kind;
   const Foot landed = wk.planted == Foot::none ? Foot::none : other(wk.planted);
   const int dir = command_direction(wk.command);
@@ -839,11 +850,6 @@ void walk_system(ecs::Query<Walker, RootTransform, FootSkate, const Person> walk
         if (!wk.gait || !wk.keys || person.joints.size() != wk.gait->joint_count) return;
         if (wk.step.kind == Kind::none && wk.command == WalkCommand::stop && !turn_pending(wk)) return;  // idle
         if (!(wk.cadence > 0) || !std::isfinite(wk.cadence)) return;
-        if (wk.keys->step_length != wk.step_length && wk.step.kind == Kind::none) {
-          // A new step length: rescale the keys (between bouts of walking only, so a
-          // step under way keeps the keys it started with).
-          wk.keys = gait_keys(*wk.gait, wk.step_length);
-        }
         const std::size_t n = person.joints.size();
         thread_local Pose cur;
         thread_local std::vector<std::uint8_t> fixed;

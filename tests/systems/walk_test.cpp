@@ -593,17 +593,33 @@ TEST(Walk, FixedJointsOfALowerLevelOfDetailStillKeepThePlantedFootStill) {
   }
 }
 
-TEST(Walk, AStepLengthChangeTakesEffectWhenStationary) {
+TEST(Walk, AStepLengthChangeTakesEffectAtTheNextFootfall) {
   Sim s("man");
   s.walker().step_length = 0.5f;
   systems::walk(s.w, s.p, WalkCommand::forward);
-  s.run(6);
+  s.run(3);
   EXPECT_FLOAT_EQ(s.walker().keys->step_length, 0.5f);
-  const std::uint32_t steps = s.walker().steps;
-  while (s.walker().steps == steps) s.tick();  // to a footfall
-  const glm::vec3 a = s.root().translation;
-  while (s.walker().steps < steps + 5) s.tick();
-  EXPECT_NEAR((s.root().translation - a).z / 4, 0.5f, 0.01f);
+  auto steps_of = [&](int n) {  // mean step length over n whole steps from a footfall
+    const std::uint32_t steps = s.walker().steps;
+    while (s.walker().steps == steps) s.tick();
+    const glm::vec3 a = s.root().translation;
+    while (s.walker().steps < steps + 1 + n) s.tick();
+    return (s.root().translation - a).z / n;
+  };
+  EXPECT_NEAR(steps_of(4), 0.5f, 0.01f);
+  // Longer, while walking: one step of transition, then the new length.
+  s.walker().step_length = 0.8f;
+  (void)steps_of(2);
+  EXPECT_NEAR(steps_of(4), 0.8f, 0.01f);
+  EXPECT_NEAR(s.walker().speed(), 0.8f * s.walker().cadence, 1e-5f);
+  // One the legs cannot make is refused.
+  s.walker().step_length = 3.0f;
+  (void)steps_of(1);
+  EXPECT_FLOAT_EQ(s.walker().step_length, 0.8f);
+  systems::walk(s.w, s.p, WalkCommand::stop);
+  ASSERT_TRUE(s.settle());
+  EXPECT_LT(s.max_skate(), 0.01f);
+  EXPECT_EQ(s.walker().clamped, 0u);
 }
 
 TEST(Walk, RunsInTheSchedulerBeforeTheSkeleton) {
