@@ -5,16 +5,21 @@
 //
 // How a step is made:
 // * Every step interpolates the joints from the pose the step began in to its
-//   target key (walk1 / walk2, side1 / side2, rest) with the dissertation's
-//   R + t·D (systems::interpolate_pose, Euler-linear, which keeps every angle
-//   inside the joint limits since both ends are). The planted leg and the arms move
-//   linearly in time while walking (eased in when starting, out when stopping); the
-//   swinging leg follows a Hermite curve whose end slopes make the foot leave and
-//   reach the floor with no speed over the ground, and its knee is lifted at
-//   mid-swing so the foot clears the floor.
-// * Root motion: after writing a tick's angles, the walker computes (forward
-//   kinematics of root joint -> thigh -> shin -> foot) the sole points of the
-//   planted foot in the old and the new pose and moves RootTransform so the lowest
+//   target key (walk1 / walk2, side1 / side2, rest; the side step's second half
+//   passes through side2) with the dissertation's R + t·D on each angle (Euler-
+//   linear, as Interpolation::euler_linear, which keeps every angle inside the
+//   joint limits since both ends are). The planted leg and the arms move linearly
+//   in time while walking (eased in when starting, out when stopping, in and out
+//   for side steps and turns on the spot); the swinging leg follows a Hermite
+//   curve whose end slopes make the foot leave and reach the floor with no speed
+//   over the ground (its overshoot stops at the limits), and its knee is lifted at
+//   mid-swing so the foot clears the floor. Joints a key does not set keep the
+//   rest pose's angles (the rest key's own unset joints: zero).
+// * Root motion: after computing a tick's angles (as the joints will hold them:
+//   clamped to the limits, joints fixed by the level of detail or, with
+//   drive_arms off, the arms and torso left as they are), the walker computes
+//   (forward kinematics of root joint -> thigh -> shin -> foot) the sole points of
+//   the planted foot in the old and the new pose and moves RootTransform so the lowest
 //   of them (the contact: the heel after heel strike, the toe at push-off) stays
 //   where it was on the floor; the height puts that contact on y = 0 (and no foot
 //   below it). So the body is carried forwards by rolling over the planted foot,
@@ -30,7 +35,14 @@
 //   states (90° takes two, one per leg — the dissertation's two states), equal
 //   shares each. On the spot the swinging foot is lifted and set down alongside,
 //   and after the last rotation a stopping step brings the other foot alongside.
-// * Commands are read at footfalls (stop, a new direction) or when stationary.
+// * Commands are read at footfalls (stop, a new direction) or when stationary, as
+//   are step_length (new GaitKeys) and cadence. A tick that crosses a footfall is
+//   split there, so the planted foot switches exactly at the footfall.
+// * Foot skate is measured apart from all this, by foot_skate_system, from the
+//   skeleton's JointTransforms (FootSkate). On the shipped man and woman it stays
+//   under 5.5 mm per step walking forwards, backwards, sideways and turning (the
+//   contact points of a rigid foot rolling over its sole move a few millimetres
+//   while they are near the floor); `simhuman gait` prints it per mode.
 //
 // Scheduling: walk_system runs in FixedUpdate before the skeleton system (which
 // turns the angles into JointTransforms); foot_skate_system after it. add_walking
