@@ -18,12 +18,15 @@
 #include <string>
 #include <unistd.h>
 
+#include <glm/gtc/matrix_transform.hpp>
 #include <nlohmann/json.hpp>
 
 #include "app/command.hpp"
 #include "app/render_scene.hpp"
 #include "app/scene_world.hpp"
 #include "app/simulation.hpp"
+#include "app/viewer.hpp"
+#include "components/person.hpp"
 #include "components/walk.hpp"
 #include "systems/agent.hpp"
 #include "systems/render/context.hpp"
@@ -194,9 +197,22 @@ Report render_video(const DemoOptions& o) {
   FILE* pipe = popen(cmd.c_str(), "w");
   if (!pipe) throw std::runtime_error("cannot start ffmpeg (Debian package ffmpeg)");
   g.scene.mode = render::CameraMode::trace;
+  // The Trace camera, as a film camera would do it: it eases towards whoever is
+  // after the ball instead of cutting, and stays inside the room's walls.
+  glm::vec3 target = g.scene.world->get<RootTransform>(focus(g)).translation + glm::vec3(0, 1.0f, 0);
+  const render::OrbitCamera& cam = g.scene.camera;
+  const glm::vec3 dir(std::cos(cam.pitch) * std::sin(cam.yaw), std::sin(cam.pitch), std::cos(cam.pitch) * std::cos(cam.yaw));
   try {
     for (int f = 0; f < frames; ++f) {
-      const render::View v = render::camera_view(g.scene.mode, g.scene.camera, *g.scene.world, focus(g), aspect);
+      const glm::vec3 want = g.scene.world->get<RootTransform>(focus(g)).translation + glm::vec3(0, 1.0f, 0);
+      target += (want - target) * static_cast<float>(1.0 - std::exp(-2.5 / o.fps));
+      glm::vec3 eye = target + dir * 4.2f;
+      eye.x = std::clamp(eye.x, static_cast<float>(-g.half_x + 0.3), static_cast<float>(g.half_x - 0.3));
+      eye.z = std::clamp(eye.z, static_cast<float>(-g.half_z + 0.3), static_cast<float>(g.half_z - 0.3));
+      eye.y = std::clamp(eye.y, 1.3f, 2.6f);
+      render::View v = render::camera_view(render::CameraMode::standard, cam, *g.scene.world, ecs::null_entity, aspect);
+      v.eye = eye;
+      v.view = glm::lookAt(eye, target, glm::vec3(0, 1, 0));
       const render::Image img = renderer.render(*g.scene.world, g.scene.stage, v, fo, o.width, o.height);
       if (std::fwrite(img.rgba.data(), 1, img.rgba.size(), pipe) != img.rgba.size())
         throw std::runtime_error("ffmpeg stopped accepting frames");
@@ -241,14 +257,8 @@ void setup(CLI::App& root) {
   cmd->callback([o] {
     const bool display = std::getenv("DISPLAY") && *std::getenv("DISPLAY");
     if (!o->headless && !o->no_render && display) {
-      // The viewer is its own subcommand: become `simhuman view --demo [SCENE]`.
-      std::vector<std::string> args{"simhuman", "view", "--demo"};
-      if (!o->scene.empty()) args.push_back(o->scene);
-      std::vector<char*> argv;
-      for (std::string& a : args) argv.push_back(a.data());
-      argv.push_back(nullptr);
-      execv("/proc/self/exe", argv.data());
-      throw std::runtime_error(std::string("cannot start the viewer: ") + std::strerror(errno));
+      if (simhuman::app::run_viewer_demo(o->scene) != 0) throw std::runtime_error("the viewer failed");
+      return;
     }
     const Report r = o->no_render ? simulate(*o) : render_video(*o);
     print(r, o->json);

@@ -146,6 +146,7 @@ void Simulation::kick(ecs::Entity h, ecs::Entity ball) {
   if (!world_->has<Agent>(h)) {
     systems::attach_agent(*world_, h, ball, ecs::null_entity, action_sets_.at(world_->get<Person>(h).body.get()));
     world_->get<Agent>(h).throw_back = false;
+    world_->get<Agent>(h).fetch = false;
   }
   systems::request_kick(*world_, h);
 }

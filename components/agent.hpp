@@ -58,6 +58,7 @@ struct Agent {
   float catch_radius = 0.16f;   ///< ball centre to palm centre that counts as in the hand, m
   float step_length = 0.7f;     ///< the walker's own step length (attach time), m; shortened for a last few steps
   bool throw_back = true;       ///< after catching, throw to the partner
+  bool fetch = true;            ///< goes after a free ball when it is the nearest (false: only when asked)
   /// How well it throws: the standard deviation of where the ball comes down
   /// around the aim point, horizontally, m (0: perfectly; people: a few decimetres).
   float throw_spread = 0;

@@ -127,6 +127,13 @@ void grasp_ball(ecs::World& w, ecs::Entity ball, ecs::Entity hand_joint, glm::ve
   const double len = glm::length(dir);
   dir = len > 1e-6 ? dir / len : glm::dvec3(0, -1, 0);
   w.set<Grasped>(ball, Grasped{hand_joint, glm::dvec3(palm) + dir * (ball_radius + 0.01)});
+  if (BallPlay* play = w.try_get<BallPlay>(ball)) {
+    const Joint* j = w.try_get<Joint>(hand_joint);
+    play->holder = j ? j->person : ecs::null_entity;
+    play->in_flight = false;
+    play->chaser = ecs::null_entity;
+    play->receiver = ecs::null_entity;
+  }
   w.remove<IgnorePerson>(ball);
 }
 
@@ -134,6 +141,7 @@ void release_ball(ecs::World& w, ecs::Entity ball, const glm::dvec3& velocity, e
   if (!w.alive(ball) || !w.has<BallState>(ball)) throw ecs::Error("release_ball: " + w.describe(ball) + " is not a ball");
   if (!finite(velocity)) throw std::invalid_argument("release_ball: the velocity must be finite");
   w.remove<Grasped>(ball);
+  if (BallPlay* play = w.try_get<BallPlay>(ball)) play->holder = ecs::null_entity;
   BallState& s = w.get<BallState>(ball);
   s.velocity = velocity;
   s.resting = false;

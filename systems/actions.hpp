@@ -39,9 +39,11 @@ Posture mirror_posture(const Posture& p);
 
 /// Puts the ball in a hand: the physics stops moving it and it follows the hand's
 /// joint, centred `ball_radius` + 1 cm from the palm point (model space of the hand),
-/// on the side it was caught from. Throws ecs::Error for a dead ball or joint.
+/// on the side it was caught from; the ball's BallPlay (if any) records the
+/// hand's person as its holder. Throws ecs::Error for a dead ball or joint.
 void grasp_ball(ecs::World& w, ecs::Entity ball, ecs::Entity hand_joint, glm::vec3 palm, double ball_radius);
-/// Lets go of the ball with a velocity; while it carries IgnorePerson{ignore}
+/// Lets go of the ball with a velocity (its BallPlay, if any, has no holder then);
+/// while it carries IgnorePerson{ignore}
 /// (when not null) it passes through that person's cylinders.
 void release_ball(ecs::World& w, ecs::Entity ball, const glm::dvec3& velocity, ecs::Entity ignore = ecs::null_entity);
 

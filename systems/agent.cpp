@@ -433,7 +433,7 @@ void referee(ecs::World& w, ecs::Entity ball_e, const std::vector<ecs::Entity>& 
     float best = 1e30f;
     for (ecs::Entity e : players) {
       const Agent& a = w.get<Agent>(e);
-      if (a.ball != ball_e) continue;
+      if (a.ball != ball_e || !a.fetch) continue;
       const float d = flat_distance(w.get<RootTransform>(e).translation, glm::vec3(ball.position));
       if (d < best) {
         best = d;
@@ -489,6 +489,26 @@ void attach_agent(ecs::World& w, ecs::Entity person, ecs::Entity ball, ecs::Enti
   if (!w.has<JointTransform>(w.get<Person>(person).joints.front())) attach_skeleton(w, person);
 }
 
+void detach_agent(ecs::World& w, ecs::Entity person) {
+  const Agent* a = w.try_get<Agent>(person);
+  if (!a) return;
+  if (BallPlay* play = w.alive(a->ball) ? w.try_get<BallPlay>(a->ball) : nullptr) {
+    if (play->chaser == person) play->chaser = ecs::null_entity;
+    if (play->receiver == person) {
+      play->receiver = ecs::null_entity;
+      play->in_flight = false;
+    }
+  }
+  w.remove<ReachGoal>(person);
+  w.remove<KeyframePlayer>(person);
+  w.remove<LookAt>(person);
+  if (Walker* wk = w.try_get<Walker>(person)) {
+    wk->drive_arms = true;
+    wk->command = WalkCommand::stop;
+  }
+  w.remove<Agent>(person);
+}
+
 void agent_system(ecs::World& w) {
   const ecs::Time* time = w.try_resource<ecs::Time>();
   const double dt = time ? time->dt : 1.0 / 60;
@@ -534,10 +554,11 @@ void catch_system(ecs::World& w) {
     const double t = len2 > 0 ? std::clamp(glm::dot(palm - p0, d) / len2, 0.0, 1.0) : 0.0;
     if (glm::length(p0 + t * d - palm) > a.catch_radius) continue;
     BallPlay& play = w.get<BallPlay>(a.ball);
+    const bool thrown_to_me = play.in_flight && play.receiver == e;  // grasp_ball clears these
     const int side = static_cast<int>(a.hand);
     grasp_ball(w, a.ball, w.get<Person>(e).joints[a.actions->hand[side]], a.actions->palm[side],
                w.get<RigidBall>(a.ball).radius);
-    if (play.in_flight && play.receiver == e) {
+    if (thrown_to_me) {
       ++stats.catches;
       stats.max_aim_error = std::max(stats.max_aim_error, glm::length(glm::dvec3(play.aim) - (p0 + t * d)));
     } else {

@@ -30,6 +30,11 @@ namespace simhuman::systems {
 void attach_agent(ecs::World& w, ecs::Entity person, ecs::Entity ball, ecs::Entity partner,
                   std::shared_ptr<const ActionSet> actions);
 
+/// Takes the agent off a person: stops its reach, clip and look-at, gives the arms
+/// back to the walker, stops walking, and clears it from its ball's BallPlay (a held
+/// ball stays in the hand). No-op for a person without an Agent.
+void detach_agent(ecs::World& w, ecs::Entity person);
+
 /// Look, decide and act for every agent (exclusive: it adds and removes components).
 void agent_system(ecs::World& w);
 /// Grasps the ball for an agent whose palm the ball is about to pass (see above).
