@@ -226,3 +226,38 @@ TEST(Agent, BadInputIsRefused) {
 }
 
 
+
+TEST_F(AgentTest, LookAtTurnsNeckAndHeadWithinTheirLimits) {
+  const auto joint = [&](const char* n) -> Joint& { return w.get<Joint>(systems::find_joint(w, him, n)); };
+  // 40° to his left (+heading side) and level with the eyes: neck and head share the yaw.
+  const glm::vec3 head = joint("Head").centre + glm::vec3(0, 0, -1.6f);
+  const float yaw = 0.7f;
+  w.add<LookAt>(him, LookAt{head + 2.0f * glm::vec3(std::sin(yaw), 0, std::cos(yaw))});
+  systems::look_at_system(w);
+  EXPECT_NEAR(joint("Neck").angles.y + joint("Head").angles.y, yaw, 0.02f);
+  EXPECT_NEAR(joint("Neck").angles.y, 0.4f * yaw, 0.01f);
+  EXPECT_NEAR(joint("Neck").angles.x + joint("Head").angles.x, 0.0f, 0.02f);
+  // Down at his feet: the head bends forwards (+x), within the limits.
+  w.get<LookAt>(him).target = glm::vec3(0, 0, -1.2f);
+  systems::look_at_system(w);
+  EXPECT_GT(joint("Neck").angles.x + joint("Head").angles.x, 0.8f);
+  // Straight behind: as far round as the limits allow, never past them.
+  w.get<LookAt>(him).target = head + glm::vec3(0.01f, 0, -3.0f);
+  systems::look_at_system(w);
+  for (const char* n : {"Neck", "Head"}) {
+    const Joint& j = joint(n);
+    EXPECT_TRUE(glm::all(glm::greaterThanEqual(j.angles, j.min)) && glm::all(glm::lessThanEqual(j.angles, j.max))) << n;
+  }
+  EXPECT_NEAR(joint("Neck").angles.y, joint("Neck").max.y, 1e-5f);
+}
+
+TEST_F(AgentTest, LimitCheckCountsAnglesBeyondTheLimits) {
+  play({0, 0.11, 3});
+  systems::limit_check_system(w);
+  EXPECT_EQ(w.resource<systems::LimitStats>().violations, 0u);
+  EXPECT_GT(w.resource<systems::LimitStats>().checked, 30u);
+  Joint& knee = w.get<Joint>(systems::find_joint(w, him, "Left_Shin"));
+  knee.angles.x = knee.max.x + 0.1f;  // written past set_angles, as a buggy system would
+  systems::limit_check_system(w);
+  EXPECT_EQ(w.resource<systems::LimitStats>().violations, 1u);
+}
