@@ -26,6 +26,7 @@ struct ActionSet {
   std::array<std::shared_ptr<const KeyframeClip>, 2> throw_clip;  ///< by throwing hand (Side); arms and trunk only
   std::shared_ptr<const KeyframeClip> kick_clip;               ///< right-foot kick
   std::shared_ptr<const KeyframeClip> rest_clip;               ///< arms and trunk back to the rest pose (legs: the walker's)
+  std::shared_ptr<const PoseKey> rest_pose;                    ///< the whole rest pose (standing up after bending)
   float release_time = 0.55f;  ///< seconds into a throw clip at which the ball leaves the hand
   float kick_contact_time = 0.45f;  ///< seconds into the kick clip at which the foot is fastest
   std::array<std::uint16_t, 2> hand{};      ///< hand joint index by Side

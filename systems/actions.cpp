@@ -211,6 +211,7 @@ std::shared_ptr<const ActionSet> make_action_set(const BodyAsset& body, const Ac
   back->name = "rest";
   back->keys.push_back({rest_upper, 0.5f, Easing::ease_in_out});
   set->rest_clip = back;
+  set->rest_pose = rest;
   return set;
 }
 

@@ -275,9 +275,68 @@ void do_chase(Ctx& c, const BallState& ball, const RigidBall& rb) {
   }
 }
 
+/// After bending down the legs are not the walker's pose: straighten them towards
+/// the rest pose (a quarter of the way each step) while the root moves so both
+/// ankles stay where they are, as the reach's pinned feet did. Returns true once
+/// standing (then the walker can turn on a foot without it sliding).
+bool stand_up(Ctx& c) {
+  const GaitAsset* gait = c.walker.gait.get();
+  const Person& p = c.w.get<Person>(c.me);
+  if (!gait || !c.act.rest_pose || gait->leg_mask.size() != p.joints.size()) return true;
+  const std::vector<glm::vec3>& rest = c.act.rest_pose->angles;
+  float off = 0;
+  for (std::size_t j = 0; j < p.joints.size(); ++j)
+    if (gait->leg_mask[j]) off = std::max(off, glm::length(c.w.get<Joint>(p.joints[j]).angles - rest[j]));
+  if (off < 0.01f) return true;
+  auto ankles = [&] {
+    glm::vec3 sum(0.0f);
+    for (const GaitLeg& leg : gait->legs)
+      sum += glm::vec3(c.w.get<JointTransform>(p.joints[leg.foot]).world * glm::vec4(gait->centres[leg.foot], 1.0f));
+    return 0.5f * sum;
+  };
+  update_skeleton(c.w, c.me);
+  const glm::vec3 before = ankles();
+  const float k = off < 0.03f ? 1.0f : 0.25f;
+  for (std::size_t j = 0; j < p.joints.size(); ++j) {
+    if (!gait->leg_mask[j]) continue;
+    Joint& joint = c.w.get<Joint>(p.joints[j]);
+    joint.set_angles(joint.angles + k * (rest[j] - joint.angles));
+  }
+  update_skeleton(c.w, c.me);
+  c.root.translation += before - ankles();
+  update_skeleton(c.w, c.me);
+  return false;
+}
+
+/// The horizontal distance from a floor point to the nearest wall (planes whose
+/// normal is horizontal), m; large when there are none.
+float wall_clearance(ecs::World& w, glm::vec3 p) {
+  float d = 1e9f;
+  w.each<const PlaneCollider>([&](const PlaneCollider& pl) {
+    const glm::dvec3 n = glm::normalize(pl.normal);
+    if (std::abs(n.y) > 0.5) return;
+    d = std::min(d, static_cast<float>(glm::dot(n, glm::dvec3(p)) - pl.offset));
+  });
+  return d;
+}
+
 void do_aim(Ctx& c, PlayStats&) {
+  if (c.walker.state == WalkState::stationary && !stand_up(c)) return;
+  if (c.a.partner == ecs::null_entity || !c.a.throw_back || !c.w.alive(c.a.partner)) {
+    walk(c.w, c.me, WalkCommand::stop);
+    return;
+  }
+  // Too near a wall to swing the arm back: first walk a little towards the partner.
+  const RootTransform& proot = c.w.get<RootTransform>(c.a.partner);
+  if (wall_clearance(c.w, c.root.translation) < 0.8f) {
+    const glm::vec3 to = proot.translation - c.root.translation;
+    const float len = glm::length(glm::vec2(to.x, to.z));
+    if (len > 1.0f) {
+      go_to(c, c.root.translation + to * (1.0f / len), 0.2f);
+      return;
+    }
+  }
   walk(c.w, c.me, WalkCommand::stop);
-  if (c.a.partner == ecs::null_entity || !c.a.throw_back || !c.w.alive(c.a.partner)) return;
   if (c.walker.state != WalkState::stationary) return;
   const RootTransform& pr = c.w.get<RootTransform>(c.a.partner);
   if (!face(c, heading_to(c.root.translation, pr.translation), 0.06f)) return;

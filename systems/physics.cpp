@@ -431,13 +431,20 @@ void track_limbs_system(ecs::Query<LimbPose, const JointTransform> limbs,
   });
 }
 
-void follow_grasp_system(ecs::Query<BallState, const Grasped> balls, ecs::Query<const JointTransform> joints,
+void follow_grasp_system(ecs::Query<BallState, const Grasped, const RigidBall> balls,
+                         ecs::Query<const JointTransform> joints, ecs::Query<const PlaneCollider> planes,
                          ecs::Res<const ecs::Time> time) {
   const double dt = time->dt;
-  balls.each([&](BallState& b, const Grasped& g) {
+  std::vector<Plane> pl;
+  planes.each([&](const PlaneCollider& p) { pl.push_back({glm::normalize(p.normal), p.offset, p.restitution, p.friction}); });
+  balls.each([&](BallState& b, const Grasped& g, const RigidBall& ball) {
     const JointTransform* t = joints.try_get<const JointTransform>(g.joint);
     if (!t) return;
-    const glm::dvec3 p = transform_point(glm::dmat4(t->world), g.local);
+    glm::dvec3 p = transform_point(glm::dmat4(t->world), g.local);
+    for (const Plane& q : pl) {
+      const double d = glm::dot(q.n, p) - q.offset - ball.radius;
+      if (d < 0) p -= d * q.n;
+    }
     b.velocity = dt > 0 ? (p - b.position) / dt : glm::dvec3(0.0);
     b.position = p;
     b.resting = false;
@@ -499,7 +506,8 @@ void step_physics(ecs::World& w, double dt, ecs::ThreadPool* pool) {
                      ecs::Query<const BoundingCylinder, const JointTransform>(w, pool),
                      ecs::Query<const Joint>(w, pool), ecs::Commands(cmd));
   cmd.apply(w);
-  follow_grasp_system(ecs::Query<BallState, const Grasped>(w, pool), ecs::Query<const JointTransform>(w, pool),
+  follow_grasp_system(ecs::Query<BallState, const Grasped, const RigidBall>(w, pool),
+                      ecs::Query<const JointTransform>(w, pool), ecs::Query<const PlaneCollider>(w, pool),
                       ecs::Res<const ecs::Time>(t));
   physics_system(ecs::Query<BallState, const RigidBall>(w, pool), ecs::Query<ApexLog>(w, pool),
                  ecs::Query<const IgnorePerson>(w, pool), ecs::Query<const PlaneCollider>(w, pool), ecs::Query<const LimbPose, const BoundingCylinder>(w, pool),

@@ -54,7 +54,10 @@ struct PhysicsStats {
 void track_limbs_system(ecs::Query<LimbPose, const JointTransform> limbs,
                         ecs::Query<const BoundingCylinder, const JointTransform> cylinders,
                         ecs::Query<const Joint> owners, ecs::Commands cmd);
-void follow_grasp_system(ecs::Query<BallState, const Grasped> balls, ecs::Query<const JointTransform> joints,
+/// A held ball follows its hand, but never into a wall or the floor: a hand that
+/// reaches through a plane leaves the ball on the plane's surface.
+void follow_grasp_system(ecs::Query<BallState, const Grasped, const RigidBall> balls,
+                         ecs::Query<const JointTransform> joints, ecs::Query<const PlaneCollider> planes,
                          ecs::Res<const ecs::Time> time);
 void physics_system(ecs::Query<BallState, const RigidBall> balls, ecs::Query<ApexLog> apex,
                     ecs::Query<const IgnorePerson> ignore,

@@ -179,6 +179,17 @@ TEST(Physics, GraspedBallFollowsItsJoint) {
   EXPECT_NEAR(w.get<BallState>(b).velocity.x, 0.5 / kDt, 1e-3) << "released with the hand's velocity";
 }
 
+TEST(Physics, AGraspedBallStopsAtAWallItsHandReachesThrough) {
+  World w;
+  systems::add_room(w, 2, 2);
+  const Entity hand = w.create(JointTransform{glm::translate(glm::mat4(1.0f), glm::vec3(1.95f, 1, 0))});
+  const Entity b = systems::spawn_ball(w, RigidBall{}, {0, 1, 0});
+  w.add<Grasped>(b, hand, glm::dvec3(0.0));
+  systems::step_physics(w, kDt);
+  EXPECT_NEAR(w.get<BallState>(b).position.x, 2 - RigidBall{}.radius, 1e-9) << "on the wall's surface, not in it";
+  EXPECT_NEAR(w.get<BallState>(b).position.y, 1.0, 1e-9);
+}
+
 TEST(Physics, BallsCollideWithEachOther) {
   World w;
   systems::add_room(w, 10, 10);
