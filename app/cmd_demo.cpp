@@ -28,6 +28,7 @@
 #include "app/viewer.hpp"
 #include "components/person.hpp"
 #include "components/walk.hpp"
+#include "systems/actions.hpp"
 #include "systems/agent.hpp"
 #include "systems/render/context.hpp"
 #include "systems/render/image.hpp"
@@ -46,6 +47,7 @@ struct DemoOptions {
   double fps = 25;
   unsigned threads = 1;
   double spread = 0.25;
+  bool serve = true;
   std::uint64_t seed = 1;
 };
 
@@ -66,6 +68,34 @@ struct Game {
   std::unique_ptr<Simulation> sim;
   double half_x = 4, half_z = 4;
 };
+
+/// Starts the game as the dissertation's does, with one of them trying to catch the
+/// ball: it is tossed from where it is to the nearer human's hands (a serve, not
+/// counted as a throw).
+void serve(Game& g) {
+  ecs::World& w = *g.scene.world;
+  const ecs::Entity ball = g.scene.balls[0];
+  BallState& b = w.get<BallState>(ball);
+  ecs::Entity to = g.scene.humans[0];
+  for (ecs::Entity h : g.scene.humans)
+    if (glm::length(glm::dvec3(w.get<RootTransform>(h).translation) - b.position) <
+        glm::length(glm::dvec3(w.get<RootTransform>(to).translation) - b.position))
+      to = h;
+  const RootTransform& r = w.get<RootTransform>(to);
+  const Agent& a = w.get<Agent>(to);
+  const glm::vec3 aim = r.translation + glm::vec3(std::sin(r.heading), 0, std::cos(r.heading)) * 0.38f +
+                        glm::vec3(0, a.actions->shoulder_height - 0.22f, 0);
+  const double flight = 0.9;
+  b.velocity = systems::throw_velocity(b.position, glm::dvec3(aim), flight, w.resource<PhysicsSettings>(),
+                                       w.get<RigidBall>(ball));
+  b.resting = false;
+  BallPlay& play = w.get<BallPlay>(ball);
+  play.in_flight = true;
+  play.receiver = to;
+  play.thrower = ecs::null_entity;
+  play.chaser = ecs::null_entity;
+  play.aim = aim;
+}
 
 Game make_game(const DemoOptions& o) {
   const std::filesystem::path path =
@@ -93,6 +123,7 @@ Game make_game(const DemoOptions& o) {
       a->rng = (seed = seed * 1664525u + 1013904223u) | 1u;
     }
   }
+  if (o.serve) serve(g);
   return g;
 }
 
@@ -145,6 +176,7 @@ void print(const Report& r, bool json) {
     j["joint_limit_violations"] = r.limit_violations;
     j["ball_left_room"] = r.ball_left_room;
     j["max_catch_miss_m"] = r.play.max_aim_error;
+    j["first_throw_seconds"] = r.play.first_throw_time;
     std::cout << j.dump(2) << '\n';
     return;
   }
@@ -254,6 +286,7 @@ void setup(CLI::App& root) {
       ->check(simhuman::app::FiniteRange(0.0, 2.0))
       ->capture_default_str();
   cmd->add_option("--seed", o->seed, "Seed of the throws' spread")->capture_default_str();
+  cmd->add_flag("!--no-serve", o->serve, "Let the ball fall where the scene has it instead of tossing it to the nearer human");
   cmd->callback([o] {
     const bool display = std::getenv("DISPLAY") && *std::getenv("DISPLAY");
     if (!o->headless && !o->no_render && display) {

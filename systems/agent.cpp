@@ -250,7 +250,10 @@ void do_chase(Ctx& c, const BallState& ball, const RigidBall& rb) {
   walk(c.w, c.me, WalkCommand::stop);
   if (walking) return;
   const float err = wrap(heading_to(c.root.translation, target) - c.root.heading);
-  if (std::abs(err) > (c.w.has<ReachGoal>(c.me) ? 0.8f : 0.35f)) {
+  // Face the ball before reaching, unless it is close enough to reach to the side
+  // (turning on the spot with the ball at the feet would kick it away).
+  const float allowed = dist < 0.6f ? 1.4f : c.w.has<ReachGoal>(c.me) ? 0.8f : 0.35f;
+  if (std::abs(err) > allowed) {
     end_reach(c);
     face(c, heading_to(c.root.translation, target), 0.15f);
     return;
@@ -480,7 +483,7 @@ void referee(ecs::World& w, ecs::Entity ball_e, const std::vector<ecs::Entity>& 
       if (glm::dot(glm::normalize(pl.normal), ball.position) - pl.offset - rb.radius < 0.01) touched = true;
     });
     if (touched) {
-      ++stats.drops;
+      if (play.thrower != ecs::null_entity) ++stats.drops;  // a serve (no thrower) is not a throw
       play.in_flight = false;
       play.chaser = play.receiver;
       play.receiver = ecs::null_entity;
@@ -613,7 +616,8 @@ void catch_system(ecs::World& w) {
     const double t = len2 > 0 ? std::clamp(glm::dot(palm - p0, d) / len2, 0.0, 1.0) : 0.0;
     if (glm::length(p0 + t * d - palm) > a.catch_radius) continue;
     BallPlay& play = w.get<BallPlay>(a.ball);
-    const bool thrown_to_me = play.in_flight && play.receiver == e;  // grasp_ball clears these
+    // grasp_ball clears these; a ball served into the game (no thrower) is not a throw.
+    const bool thrown_to_me = play.in_flight && play.receiver == e && play.thrower != ecs::null_entity;
     const int side = static_cast<int>(a.hand);
     grasp_ball(w, a.ball, w.get<Person>(e).joints[a.actions->hand[side]], a.actions->palm[side],
                w.get<RigidBall>(a.ball).radius);
