@@ -1,4 +1,4 @@
-// `simhuman gait [--model data/man.dat] [--data DIR] [--seconds 10] [--json]`: puts
+// `simhuman gait [--model MODEL.dat (default: the shipped man)] [--data DIR] [--seconds 10] [--json]`: puts
 // one human through the walk state machine (systems/walk.hpp) — walking forwards,
 // turning 90° left and right on the spot and while walking, walking backwards and
 // side steps — and prints, per mode, the steps taken, the speed and the largest
@@ -27,6 +27,7 @@
 #include <nlohmann/json.hpp>
 
 #include "app/command.hpp"
+#include "app/render_scene.hpp"
 #include "components/body_asset.hpp"
 #include "io/gait_file.hpp"
 #include "io/joint_file.hpp"
@@ -42,7 +43,7 @@ constexpr double kDt = 1.0 / 60;
 constexpr float kPi = std::numbers::pi_v<float>;
 
 struct GaitOptions {
-  std::string model = "data/man.dat";
+  std::string model;  // default: the shipped man (app::data_dir())
   std::string data;
   double seconds = 10;
   bool json = false;
@@ -113,9 +114,10 @@ Result run_mode(const Mode& mode, const std::shared_ptr<const BodyAsset>& asset,
 }
 
 void run(const GaitOptions& o) {
-  const BodyModel model = io::load_body(o.model);
+  const std::string model_path = o.model.empty() ? (app::data_dir() / "man.dat").string() : o.model;
+  const BodyModel model = io::load_body(model_path);
   const std::filesystem::path data =
-      o.data.empty() ? std::filesystem::path(o.model).parent_path() : std::filesystem::path(o.data);
+      o.data.empty() ? std::filesystem::path(model_path).parent_path() : std::filesystem::path(o.data);
   const auto gait = io::load_gait(model, data.empty() ? std::filesystem::path(".") : data);
   const auto asset = make_body_asset(model);
   const float stature = stature_of(model);
@@ -132,7 +134,7 @@ void run(const GaitOptions& o) {
       {"side_right", WalkCommand::side_right, 0, false},
   };
   nlohmann::ordered_json out;
-  out["model"] = o.model;
+  out["model"] = model_path;
   out["stature"] = stature;
   out["step_length"] = size.step_length;
   out["cadence"] = size.cadence;
@@ -157,7 +159,7 @@ void run(const GaitOptions& o) {
     std::cout << out.dump(2) << '\n';
     return;
   }
-  std::printf("%s: stature %.3f m, step %.3f m, cadence %.3f steps/s, speed %.3f m/s\n", o.model.c_str(), stature,
+  std::printf("%s: stature %.3f m, step %.3f m, cadence %.3f steps/s, speed %.3f m/s\n", model_path.c_str(), stature,
               size.step_length, size.cadence, size.step_length * size.cadence);
   std::printf("%-16s %8s %6s %6s %10s %10s %12s %14s %8s\n", "mode", "seconds", "steps", "turns", "distance_m",
               "speed_m/s", "heading_deg", "max_skate_mm", "clamped");
