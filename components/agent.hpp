@@ -60,6 +60,9 @@ struct Agent {
   float step_length = 0.7f;     ///< the walker's own step length (attach time), m; shortened for a last few steps
   bool throw_back = true;       ///< after catching, throw to the partner
   bool fetch = true;            ///< goes after a free ball when it is the nearest (false: only when asked)
+  /// A ball resting on the floor is kicked to the partner instead of picked up: the
+  /// agent walks behind it, faces the partner and kicks with the right foot.
+  bool kick_passes = false;
   /// How well it throws: the standard deviation of where the ball comes down
   /// around the aim point, horizontally, m (0: perfectly; people: a few decimetres).
   float throw_spread = 0;

@@ -226,7 +226,31 @@ void do_receive(Ctx& c, const BallState& ball, const RigidBall& rb) {
   reach_for(c, ic.point, ic.side, false);
 }
 
+/// The kick-pass decision: true while it is handling the ball that way (walking
+/// behind it, facing the partner, then kicking).
+bool kick_pass(Ctx& c, const BallState& ball, const RigidBall& rb) {
+  if (!c.a.kick_passes || c.a.partner == ecs::null_entity || !c.w.alive(c.a.partner)) return false;
+  const bool on_floor = ball.position.y - rb.radius < 0.02 && glm::length(ball.velocity) < 0.3;
+  if (!on_floor) return false;
+  const glm::vec3 b(ball.position), partner = c.w.get<RootTransform>(c.a.partner).translation;
+  glm::vec3 f = partner - b;
+  f.y = 0;
+  if (glm::length(f) < 1.5f) return false;  // close enough to hand it over
+  f = glm::normalize(f);
+  const glm::vec3 left(f.z, 0.0f, -f.x);
+  // Stand so the right foot (about 9 cm right of the root) is 30 cm behind the ball.
+  const glm::vec3 spot = b - f * 0.30f + left * 0.09f;
+  const glm::vec3 flat_spot(spot.x, 0.0f, spot.z);
+  if (c.w.has<ReachGoal>(c.me)) end_reach(c);
+  if (!go_to(c, flat_spot, 0.1f)) return true;
+  if (!face(c, std::atan2(f.x, f.z), 0.08f) || !walker_idle(c.walker)) return true;
+  set_task(c.a, AgentTask::kicking);
+  c.a.released = false;
+  return true;
+}
+
 void do_chase(Ctx& c, const BallState& ball, const RigidBall& rb) {
+  if (c.a.ball_seen && kick_pass(c, ball, rb)) return;
   if (!c.a.ball_seen) {
     // Out of view: turn towards where it was last seen (or round, if never).
     walk(c.w, c.me, WalkCommand::stop);

@@ -261,3 +261,22 @@ TEST_F(AgentTest, LimitCheckCountsAnglesBeyondTheLimits) {
   systems::limit_check_system(w);
   EXPECT_EQ(w.resource<systems::LimitStats>().violations, 1u);
 }
+
+TEST_F(AgentTest, DecidesToKickARestingBallToThePartner) {
+  play({0.4, 0.11, -0.3});  // on the floor between them, nearer him
+  agent(him).kick_passes = true;
+  double t = run_until(20, [&] { return stats().kicks > 0; });
+  ASSERT_GT(t, 0) << "no kick; task " << agent_task_name(agent(him).task);
+  // The ball rolls off towards her.
+  glm::dvec3 v(0.0);
+  run_until(1.5, [&] {
+    const glm::dvec3 u = w.get<BallState>(ball).velocity;
+    if (glm::length(u) > glm::length(v)) v = u;
+    return false;
+  });
+  const glm::vec3 to_her = w.get<RootTransform>(her).translation - glm::vec3(0.4f, 0, -0.3f);
+  const double cosang = glm::dot(glm::normalize(glm::dvec2(v.x, v.z)), glm::normalize(glm::dvec2(to_her.x, to_her.z)));
+  EXPECT_GT(glm::length(v), 1.0) << "kicked hard enough to roll";
+  EXPECT_GT(cosang, std::cos(0.5)) << "within 30 degrees of her";
+  EXPECT_EQ(stats().pickups, 0u);
+}
