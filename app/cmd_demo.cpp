@@ -48,6 +48,7 @@ struct DemoOptions {
   unsigned threads = 1;
   double spread = 0.25;
   bool serve = true;
+  bool kick_passes = true;
   std::uint64_t seed = 1;
 };
 
@@ -120,6 +121,7 @@ Game make_game(const DemoOptions& o) {
   for (ecs::Entity h : g.scene.humans) {
     if (Agent* a = g.scene.world->try_get<Agent>(h)) {
       a->throw_spread = static_cast<float>(o.spread);
+      a->kick_passes = o.kick_passes;
       a->rng = (seed = seed * 1664525u + 1013904223u) | 1u;
     }
   }
@@ -169,6 +171,7 @@ void print(const Report& r, bool json) {
     j["catches"] = r.play.catches;
     j["drops"] = r.play.drops;
     j["pickups"] = r.play.pickups;
+    j["kicks"] = r.play.kicks;
     j["catch_rate"] = rate;
     j["seconds_per_exchange"] = exchange;
     j["max_foot_skate_m"] = r.max_skate;
@@ -286,6 +289,7 @@ void setup(CLI::App& root) {
       ->check(simhuman::app::FiniteRange(0.0, 2.0))
       ->capture_default_str();
   cmd->add_option("--seed", o->seed, "Seed of the throws' spread")->capture_default_str();
+  cmd->add_flag("!--no-kicks", o->kick_passes, "Pick a dropped ball up instead of kicking it to the other");
   cmd->add_flag("!--no-serve", o->serve, "Let the ball fall where the scene has it instead of tossing it to the nearer human");
   cmd->callback([o] {
     const bool display = std::getenv("DISPLAY") && *std::getenv("DISPLAY");

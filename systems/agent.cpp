@@ -60,6 +60,7 @@ void set_task(Agent& a, AgentTask t) {
   a.task = t;
   a.task_time = 0;
   a.turn_issued = false;
+  a.reach_time = 0;
 }
 
 void end_reach(Ctx& c) {
@@ -116,7 +117,8 @@ bool go_to(Ctx& c, glm::vec3 target, float radius) {
     if (!backwards && std::abs(err) > 0.3f && !turning) turn_by(c.w, c.me, err);
     return false;
   }
-  if (dist <= radius) {
+  // A step is at least 25 cm: closer than about that is as close as walking gets.
+  if (dist <= std::max(radius, 0.2f)) {
     walk(c.w, c.me, WalkCommand::stop);
     return !turning;
   }
@@ -230,6 +232,7 @@ void do_receive(Ctx& c, const BallState& ball, const RigidBall& rb) {
 /// behind it, facing the partner, then kicking).
 bool kick_pass(Ctx& c, const BallState& ball, const RigidBall& rb) {
   if (!c.a.kick_passes || c.a.partner == ecs::null_entity || !c.w.alive(c.a.partner)) return false;
+  if (c.a.task_time > 12.0f) return false;  // cannot get behind it (a corner): pick it up instead
   const bool on_floor = ball.position.y - rb.radius < 0.02 && glm::length(ball.velocity) < 0.3;
   if (!on_floor) return false;
   const glm::vec3 b(ball.position), partner = c.w.get<RootTransform>(c.a.partner).translation;
@@ -242,8 +245,27 @@ bool kick_pass(Ctx& c, const BallState& ball, const RigidBall& rb) {
   const glm::vec3 spot = b - f * 0.30f + left * 0.09f;
   const glm::vec3 flat_spot(spot.x, 0.0f, spot.z);
   if (c.w.has<ReachGoal>(c.me)) end_reach(c);
-  if (!go_to(c, flat_spot, 0.1f)) return true;
-  if (!face(c, std::atan2(f.x, f.z), 0.08f) || !walker_idle(c.walker)) return true;
+  if (c.walker.state == WalkState::side_left || c.walker.state == WalkState::side_right) {
+    walk(c.w, c.me, WalkCommand::stop);  // one side step at a time
+    return true;
+  }
+  if (c.a.reach_time == 0) {  // not yet fine-tuning: walk there and face the partner
+    if (!go_to(c, flat_spot, 0.1f)) return true;
+    if (!face(c, std::atan2(f.x, f.z), 0.08f)) return true;
+  }
+  if (!walker_idle(c.walker)) return true;
+  // Walking gets within about 20 cm; a side step puts the right foot in line with
+  // the ball (the kick swings straight forwards), and a short step back or forward
+  // puts it at the swing's reach.
+  const glm::vec3 fwd = forward_of(c.root.heading), lft(fwd.z, 0.0f, -fwd.x);
+  const glm::vec3 rel = b - c.root.translation;
+  const float lateral = glm::dot(rel, lft) + 0.09f, ahead = glm::dot(rel, fwd);
+  if (std::abs(lateral) > 0.08f && c.a.reach_time < 4) {
+    c.a.reach_time += 1;  // counts corrections (and marks that walking there is done)
+    walk(c.w, c.me, lateral > 0 ? WalkCommand::side_left : WalkCommand::side_right);
+    return true;
+  }
+  if (ahead < 0.15f || ahead > 0.55f) return false;  // not in the swing: pick it up instead
   set_task(c.a, AgentTask::kicking);
   c.a.released = false;
   return true;
