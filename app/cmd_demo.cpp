@@ -178,7 +178,7 @@ void print(const Report& r, bool json) {
     j["steps_measured"] = r.skate_steps;
     j["joint_limit_violations"] = r.limit_violations;
     j["ball_left_room"] = r.ball_left_room;
-    j["max_catch_miss_m"] = r.play.max_aim_error;
+    j["max_catch_offset_m"] = r.play.max_aim_error;  // where a catch happened vs. the thrower's aim point
     j["first_throw_seconds"] = r.play.first_throw_time;
     std::cout << j.dump(2) << '\n';
     return;

@@ -110,7 +110,7 @@ struct PlayStats {
   std::uint64_t kicks = 0;
   double first_throw_time = -1;  ///< sim time, s
   double last_throw_time = -1;   ///< sim time, s
-  double max_aim_error = 0;      ///< largest miss of a caught ball from the aim point at the catch, m
+  double max_aim_error = 0;      ///< largest distance of a catch from the thrower's aim point, m (the throw's error plus where the hand met it)
 };
 
 }  // namespace simhuman

@@ -140,6 +140,7 @@ struct Intercept {
   Side side = Side::right;
   glm::vec3 point{0.0f};
   float distance = 1e9f;  ///< from the shoulder, m
+  float time = 0;         ///< until the ball is there, s
 };
 Intercept plan_intercept(Ctx& c, const BallState& ball, const RigidBall& rb) {
   const PhysicsSettings* ps = c.w.try_resource<PhysicsSettings>();
@@ -148,10 +149,11 @@ Intercept plan_intercept(Ctx& c, const BallState& ball, const RigidBall& rb) {
   Intercept best;
   for (Side side : {Side::left, Side::right}) {
     const glm::vec3 s = shoulder_position(c.w, c.me, c.act, side);
-    for (const glm::dvec3& p : path) {
+    for (std::size_t i = 0; i < path.size(); ++i) {
+      const glm::dvec3& p = path[i];
       if (p.y < 0.45) break;
       const float d = glm::length(glm::vec3(p) - s);
-      if (d < best.distance) best = {side, glm::vec3(p), d};
+      if (d < best.distance) best = {side, glm::vec3(p), d, static_cast<float>(i) / 120.0f};
     }
   }
   return best;
@@ -225,7 +227,21 @@ void do_receive(Ctx& c, const BallState& ball, const RigidBall& rb) {
       move = WalkCommand::backward;
   }
   walk(c.w, c.me, move);
-  reach_for(c, ic.point, ic.side, false);
+  // Hold the hand out towards that point; one well out of reach (while the ball is
+  // still far or the plan is off) is approached only to a little past arm's length,
+  // since stretching for it would twist the whole trunk (the search turns every joint).
+  const glm::vec3 s = shoulder_position(c.w, c.me, c.act, ic.side);
+  glm::vec3 target = ic.point;
+  const float reach = 1.25f * c.act.arm_reach;
+  if (ic.distance > reach) target = s + (ic.point - s) * (reach / ic.distance);
+  // Until the last half second the hand waits ready in front of the chest, part of
+  // the way towards where the ball will be, as people do; then it goes to meet it.
+  if (ic.time > 0.6f) {
+    const glm::vec3 fwd = forward_of(c.root.heading);
+    const glm::vec3 ready = s + fwd * (0.6f * c.act.arm_reach) + glm::vec3(0, -0.15f, 0);
+    target = ready + (target - ready) * 0.5f;
+  }
+  reach_for(c, target, ic.side, false);
 }
 
 /// The kick-pass decision: true while it is handling the ball that way (walking
@@ -274,10 +290,16 @@ bool kick_pass(Ctx& c, const BallState& ball, const RigidBall& rb) {
 void do_chase(Ctx& c, const BallState& ball, const RigidBall& rb) {
   if (c.a.ball_seen && kick_pass(c, ball, rb)) return;
   if (!c.a.ball_seen) {
-    // Out of view: turn towards where it was last seen (or round, if never).
+    // Out of view: turn towards where it was last seen; when it is not there any
+    // more, look round (a quarter turn at a time) until it is in view again.
     walk(c.w, c.me, WalkCommand::stop);
     end_reach(c);
-    face(c, heading_to(c.root.translation, c.a.seen_ball), 0.3f);
+    if (face(c, heading_to(c.root.translation, c.a.seen_ball), 0.3f) && walker_idle(c.walker)) {
+      // Not where it was: look a quarter turn further round (and remember that as
+      // where to look, so the next look does not turn back).
+      c.a.seen_ball = c.root.translation + forward_of(c.root.heading + 0.5f * kPi) * 2.0f;
+      turn_by(c.w, c.me, 0.5f * kPi);
+    }
     return;
   }
   const glm::vec3 target(ball.position);
