@@ -107,6 +107,11 @@ bool go_to(Ctx& c, glm::vec3 target, float radius) {
   const float err = wrap(heading_to(c.root.translation, target) - c.root.heading);
   const bool turning = std::abs(c.walker.turn_request) > 1e-4f || c.walker.state == WalkState::rotate_left_leg ||
                        c.walker.state == WalkState::rotate_right_leg;
+  if (c.walker.state == WalkState::side_left || c.walker.state == WalkState::side_right ||
+      c.walker.command == WalkCommand::side_left || c.walker.command == WalkCommand::side_right) {
+    walk(c.w, c.me, WalkCommand::stop);  // a side step someone else asked for: finish it first
+    return false;
+  }
   if (c.walker.state != WalkState::stationary) {
     const bool backwards = c.walker.direction < 0;
     const bool off_course = backwards ? std::abs(err) < 2.0f : std::abs(err) > 1.2f;
@@ -186,6 +191,18 @@ Side side_towards(const Ctx& c, glm::vec3 p) {
   return glm::dot(p - c.root.translation, left) > 0 ? Side::left : Side::right;
 }
 
+/// The horizontal distance from a floor point to the nearest wall (planes whose
+/// normal is horizontal), m; large when there are none.
+float wall_clearance(ecs::World& w, glm::vec3 p) {
+  float d = 1e9f;
+  w.each<const PlaneCollider>([&](const PlaneCollider& pl) {
+    const glm::dvec3 n = glm::normalize(pl.normal);
+    if (std::abs(n.y) > 0.5) return;
+    d = std::min(d, static_cast<float>(glm::dot(n, glm::dvec3(p)) - pl.offset));
+  });
+  return d;
+}
+
 float next_normal(std::uint32_t& s) {  // xorshift32 + Box-Muller: one standard normal
   auto unit = [&s] {
     s ^= s << 13;
@@ -225,6 +242,14 @@ void do_receive(Ctx& c, const BallState& ball, const RigidBall& rb) {
       move = WalkCommand::forward;
     else if (ahead < -0.05f)
       move = WalkCommand::backward;
+    // Never step into a wall for it.
+    const glm::vec3 dir = move == WalkCommand::side_left    ? left
+                          : move == WalkCommand::side_right ? -left
+                          : move == WalkCommand::forward    ? fwd
+                          : move == WalkCommand::backward   ? -fwd
+                                                            : glm::vec3(0.0f);
+    if (move != WalkCommand::stop && wall_clearance(c.w, c.root.translation + 0.5f * dir) < 0.35f)
+      move = WalkCommand::stop;
   }
   walk(c.w, c.me, move);
   // Hold the hand out towards that point; one well out of reach (while the ball is
@@ -377,18 +402,6 @@ bool stand_up(Ctx& c) {
   c.root.translation += before - ankles();
   update_skeleton(c.w, c.me);
   return false;
-}
-
-/// The horizontal distance from a floor point to the nearest wall (planes whose
-/// normal is horizontal), m; large when there are none.
-float wall_clearance(ecs::World& w, glm::vec3 p) {
-  float d = 1e9f;
-  w.each<const PlaneCollider>([&](const PlaneCollider& pl) {
-    const glm::dvec3 n = glm::normalize(pl.normal);
-    if (std::abs(n.y) > 0.5) return;
-    d = std::min(d, static_cast<float>(glm::dot(n, glm::dvec3(p)) - pl.offset));
-  });
-  return d;
 }
 
 void do_aim(Ctx& c, PlayStats&) {

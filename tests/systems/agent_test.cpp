@@ -204,7 +204,17 @@ TEST_F(AgentTest, ABallBehindIsNotSeen) {
 
 TEST_F(AgentTest, ShortGameMeetsTheCatchTarget) {
   play({0.35, 1.1, 0});  // the shipped scene's ball, between them
-  run(90);
+  for (ecs::Entity e : {him, her}) agent(e).throw_spread = 0.3f;  // imperfect throws: they have to move
+  agent(her).rng = 12345;
+  float outmost = 0;
+  for (int i = 0; i < 90 * 60; ++i) {
+    run(1.0 / 60);
+    for (ecs::Entity e : {him, her}) {
+      const glm::vec3 p = w.get<RootTransform>(e).translation;
+      outmost = std::max({outmost, std::abs(p.x), std::abs(p.z)});
+    }
+  }
+  EXPECT_LT(outmost, 4.0f - 0.2f) << "the humans stay inside the 8 m room";
   const PlayStats& s = stats();
   ASSERT_GE(s.throws, 6u) << "catches " << s.catches << " pickups " << s.pickups;
   EXPECT_GE(static_cast<double>(s.catches), 0.95 * s.throws) << "drops " << s.drops;
