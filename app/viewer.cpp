@@ -432,10 +432,33 @@ void toggle_animation(Viewer& v) {
   v.message = v.animating ? "animation started" : "animation stopped";
 }
 
+namespace {
+// A human walked by the keys stops before a wall instead of walking through it: the
+// walker takes a stop at the next footfall, so look a step and a half ahead.
+void stop_at_walls(Viewer& v) {
+  ecs::World& w = *v.scene.world;
+  for (ecs::Entity h : v.scene.humans) {
+    Walker* wk = w.try_get<Walker>(h);
+    if (!wk || w.has<Agent>(h) || wk->command == WalkCommand::stop) continue;
+    const RootTransform& r = w.get<RootTransform>(h);
+    const glm::vec3 fwd(std::sin(r.heading), 0.0f, std::cos(r.heading)), left(fwd.z, 0.0f, -fwd.x);
+    const glm::vec3 dir = wk->command == WalkCommand::forward    ? fwd
+                          : wk->command == WalkCommand::backward ? -fwd
+                          : wk->command == WalkCommand::side_left ? left
+                                                                  : -left;
+    if (systems::wall_clearance(w, r.translation + dir * (1.5f * wk->step_length)) < 0.3f) {
+      systems::walk(w, h, WalkCommand::stop);
+      v.message = "stopped at the wall";
+    }
+  }
+}
+}  // namespace
+
 void tick(Viewer& v, double dt) {
   if (!v.animating || !v.sim) return;
   v.time += dt;
   v.sim->scheduler().frame(*v.scene.world, dt);
+  stop_at_walls(v);
   for (std::size_t i = 0; i < v.kick_only.size(); ++i) {
     const Agent* a = v.kick_only[i] ? v.scene.world->try_get<Agent>(v.scene.humans[i]) : nullptr;
     // The kick is over (request_kick set kicking at once): the keys have the human again.

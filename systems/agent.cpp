@@ -191,18 +191,6 @@ Side side_towards(const Ctx& c, glm::vec3 p) {
   return glm::dot(p - c.root.translation, left) > 0 ? Side::left : Side::right;
 }
 
-/// The horizontal distance from a floor point to the nearest wall (planes whose
-/// normal is horizontal), m; large when there are none.
-float wall_clearance(ecs::World& w, glm::vec3 p) {
-  float d = 1e9f;
-  w.each<const PlaneCollider>([&](const PlaneCollider& pl) {
-    const glm::dvec3 n = glm::normalize(pl.normal);
-    if (std::abs(n.y) > 0.5) return;
-    d = std::min(d, static_cast<float>(glm::dot(n, glm::dvec3(p)) - pl.offset));
-  });
-  return d;
-}
-
 float next_normal(std::uint32_t& s) {  // xorshift32 + Box-Muller: one standard normal
   auto unit = [&s] {
     s ^= s << 13;
@@ -606,6 +594,16 @@ const char* agent_task_name(AgentTask t) {
 }  // namespace simhuman
 
 namespace simhuman::systems {
+
+float wall_clearance(ecs::World& w, glm::vec3 p) {
+  float d = 1e9f;
+  w.each<const PlaneCollider>([&](const PlaneCollider& pl) {
+    const glm::dvec3 n = glm::normalize(pl.normal);
+    if (std::abs(n.y) > 0.5) return;
+    d = std::min(d, static_cast<float>(glm::dot(n, glm::dvec3(p)) - pl.offset));
+  });
+  return d;
+}
 
 void attach_agent(ecs::World& w, ecs::Entity person, ecs::Entity ball, ecs::Entity partner,
                   std::shared_ptr<const ActionSet> actions) {

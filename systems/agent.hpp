@@ -19,6 +19,8 @@
 #include <memory>
 
 #include "components/agent.hpp"
+#include <glm/vec3.hpp>
+
 #include "ecs/scheduler.hpp"
 #include "ecs/world.hpp"
 
@@ -43,6 +45,10 @@ void catch_system(ecs::World& w);
 /// Turns every person with a LookAt towards its target: yaw (about the body's
 /// vertical) and pitch split between Neck and Head, each within its limits.
 void look_at_system(ecs::World& w);
+
+/// The horizontal distance (m) from a floor point to the nearest wall, i.e.
+/// PlaneCollider with a horizontal normal; 1e9 when there is none.
+float wall_clearance(ecs::World& w, glm::vec3 p);
 
 /// Counts joint angles outside their limits (a resource, added by add_behaviour).
 struct LimitStats {

@@ -214,6 +214,20 @@ TEST_F(ViewerRoomTest, UpWalksForwardsUntilReleasedAndDownBackwards) {
   EXPECT_EQ(v_.sim->walk_state(man()), WalkState::stationary);
 }
 
+TEST_F(ViewerRoomTest, WalkingIntoAWallStopsBeforeIt) {
+  // The man walks backwards from z = -1.6 towards the wall at z = -4 with Down held.
+  ASSERT_TRUE(app::key_down(v_, app::ViewerKey::down, false));
+  float nearest = 1e9f;
+  for (int i = 0; i < 8 * 30; ++i) {
+    run(1.0 / 30);
+    nearest = std::min(nearest, root().translation.z + 4.0f);
+  }
+  EXPECT_GT(nearest, 0.2f) << "metres from the wall at the closest";
+  EXPECT_LT(nearest, 1.2f) << "but he did walk up to it";
+  EXPECT_EQ(v_.sim->walk_state(man()), WalkState::stationary);
+  EXPECT_EQ(v_.message, "stopped at the wall");
+}
+
 TEST_F(ViewerRoomTest, LeftAndRightTurnByFortyFiveDegrees) {
   const float h0 = root().heading;
   ASSERT_TRUE(app::key_down(v_, app::ViewerKey::left, false));
