@@ -113,22 +113,8 @@ ecs::Entity ball_holder(const Viewer& v, ecs::Entity ball) {
 /// Takes a human's agent out of the world, undoing what it was doing to the body
 /// (a reach, a clip, arms left to other systems) and to the ball's game.
 Agent remove_agent(Viewer& v, int i) {
-  ecs::World& w = *v.scene.world;
-  const ecs::Entity h = v.scene.humans[i];
-  Agent a = w.get<Agent>(h);
-  if (w.has<ReachGoal>(h)) systems::stop_reach(w, h);
-  w.remove<KeyframePlayer>(h);
-  w.remove<LookAt>(h);
-  Walker& wk = w.get<Walker>(h);
-  wk.drive_arms = true;
-  wk.command = WalkCommand::stop;
-  if (BallPlay* play = w.try_get<BallPlay>(a.ball)) {
-    // Nobody goes after or waits for the ball on its behalf; the referee picks
-    // another chaser, or counts a throw to it as dropped.
-    if (play->chaser == h) play->chaser = ecs::null_entity;
-    if (play->receiver == h) play->receiver = ecs::null_entity;
-  }
-  w.remove<Agent>(h);
+  const Agent a = v.scene.world->get<Agent>(v.scene.humans[i]);
+  systems::detach_agent(*v.scene.world, v.scene.humans[i]);
   v.kick_only[i] = false;
   return a;
 }

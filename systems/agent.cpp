@@ -634,11 +634,10 @@ void detach_agent(ecs::World& w, ecs::Entity person) {
   const Agent* a = w.try_get<Agent>(person);
   if (!a) return;
   if (BallPlay* play = w.alive(a->ball) ? w.try_get<BallPlay>(a->ball) : nullptr) {
+    // Nobody goes after or waits for the ball on its behalf: the referee picks another
+    // chaser, or counts a throw to it as dropped when it lands.
     if (play->chaser == person) play->chaser = ecs::null_entity;
-    if (play->receiver == person) {
-      play->receiver = ecs::null_entity;
-      play->in_flight = false;
-    }
+    if (play->receiver == person) play->receiver = ecs::null_entity;
   }
   w.remove<ReachGoal>(person);
   w.remove<KeyframePlayer>(person);

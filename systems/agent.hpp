@@ -33,7 +33,8 @@ void attach_agent(ecs::World& w, ecs::Entity person, ecs::Entity ball, ecs::Enti
                   std::shared_ptr<const ActionSet> actions);
 
 /// Takes the agent off a person: stops its reach, clip and look-at, gives the arms
-/// back to the walker, stops walking, and clears it from its ball's BallPlay (a held
+/// back to the walker, stops walking, and clears it from its ball's BallPlay as
+/// chaser or receiver (a ball thrown to it counts as dropped when it lands; a held
 /// ball stays in the hand). No-op for a person without an Agent.
 void detach_agent(ecs::World& w, ecs::Entity person);
 
