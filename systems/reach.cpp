@@ -860,13 +860,7 @@ void reach_system(ecs::Query<const Person, const RootTransform, ReachGoal> goals
         if (!finite(g.target)) throw std::invalid_argument("reach_system: a ReachGoal has a non-finite target");
         thread_local std::vector<glm::vec3> angles;
         thread_local std::vector<std::uint8_t> locked;
-        angles.resize(n);
-        locked.resize(n);
-        for (std::size_t i = 0; i < n; ++i) {
-          const Joint& jt = joints.get<Joint>(p.joints[i]);
-          angles[i] = jt.angles;
-          locked[i] = jt.fixed ? 1 : 0;
-        }
+        gather_joints(p, joints, angles, locked);
         Problem pr(layout, chain, root_matrix(r), g.target, angles, locked);
         if (chain.pin_feet) {
           if (!g.anchored) {

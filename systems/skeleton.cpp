@@ -253,6 +253,18 @@ void update_skeletons(ecs::World& w) {
                           ecs::Query<const Joint, JointTransform>(w, nullptr));
 }
 
+void gather_joints(const Person& person, const ecs::Query<Joint>& joints, std::vector<glm::vec3>& angles,
+                   std::vector<std::uint8_t>& fixed) {
+  const std::size_t n = person.joints.size();
+  angles.resize(n);
+  fixed.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const Joint& j = joints.get<Joint>(person.joints[i]);
+    angles[i] = j.angles;
+    fixed[i] = j.fixed ? 1 : 0;
+  }
+}
+
 void update_skeleton(ecs::World& w, ecs::Entity person, std::size_t from, std::size_t to) {
   Skeleton* s = w.try_get<Skeleton>(person);
   if (!s) throw ecs::Error("update_skeleton: " + w.describe(person) + " has no Skeleton (call attach_skeleton)");

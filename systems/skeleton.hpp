@@ -21,6 +21,7 @@
 #include <cstdint>
 #include <memory>
 #include <span>
+#include <vector>
 
 #include <glm/mat4x4.hpp>
 #include <glm/vec3.hpp>
@@ -86,6 +87,12 @@ void update_skeletons_system(ecs::Query<const Person, const RootTransform, Skele
                              ecs::Query<const Joint, JointTransform> joints);
 /// The same over a whole world, single-threaded.
 void update_skeletons(ecs::World& w);
+
+/// A person's joint angles and fixed flags (Joint::fixed as 0/1), in joint order,
+/// into `angles` and `fixed` (resized to the joint count): the working copy a system
+/// edits before writing the angles back (the walker, the reach IK).
+void gather_joints(const Person& person, const ecs::Query<Joint>& joints, std::vector<glm::vec3>& angles,
+                   std::vector<std::uint8_t>& fixed);
 
 /// Updates joints [from, to) of one person only (gather, compute, write back):
 /// for an IK solver that changed the angles of a chain, pass the chain's first

@@ -853,13 +853,7 @@ void walk_system(ecs::Query<Walker, RootTransform, FootSkate, const Person> walk
         const std::size_t n = person.joints.size();
         thread_local Pose cur;
         thread_local std::vector<std::uint8_t> fixed;
-        cur.resize(n);
-        fixed.resize(n);
-        for (std::size_t j = 0; j < n; ++j) {
-          const Joint& joint = joints.get<Joint>(person.joints[j]);
-          cur[j] = joint.angles;
-          fixed[j] = joint.fixed;
-        }
+        gather_joints(person, joints, cur, fixed);
         advance(wk, root, cur, fixed, dt);
         // cur is realisable: within the limits, fixed and foreign joints as they were.
         for (std::size_t j = 0; j < n; ++j) {
