@@ -77,9 +77,8 @@ void build_schedule(Scheduler& s) {
   s.add("integrate", Stage::FixedUpdate, systems::integrate_positions_system).after("gravity");
   // Walls turn people around and reflect balls; the floor bounces balls.
   s.add("collide_room", Stage::FixedUpdate,
-        [](Query<Position, Velocity> q, Res<const Room> room, Res<DemoStats> stats) {
-          q.each([&](Entity e, Position& p, Velocity& v) {
-            const Ball* ball = q.world().try_get<Ball>(e);
+        [](Query<Position, Velocity, Opt<const Ball>> q, Res<const Room> room, Res<DemoStats> stats) {
+          q.each([&](Position& p, Velocity& v, const Ball* ball) {
             const float r = ball ? ball->radius : 0.25f;
             auto wall = [&](float& x, float& vx, float half) {
               if (x > half - r && vx > 0) {

@@ -13,6 +13,7 @@
 #include "app/scene_world.hpp"
 #include "ecs/scheduler.hpp"
 #include "systems/physics.hpp"
+#include "systems/plugins.hpp"
 #include "systems/skeleton.hpp"
 
 namespace {
@@ -34,11 +35,11 @@ void run(const SimOptions& o) {
   app::SceneWorldOptions options;
   options.log_apex = true;
   const app::SceneWorld sw = app::build_scene_world(w, scene, app::file_loaders(cache), options);
-  ecs::Scheduler sched({.threads = o.threads, .fixed_dt = o.dt, .max_fixed_steps = 1});
-  sched.add("skeleton", ecs::Stage::FixedUpdate, systems::update_skeletons_system);
-  systems::add_physics(sched, w, "skeleton");
+  // Only the posing (for the skeleton the cylinders hang on) and the ball physics.
+  ecs::App app(w, {.threads = o.threads, .fixed_dt = o.dt, .max_fixed_steps = 1});
+  app.add_plugin<systems::PosingPlugin>().add_plugin<systems::PhysicsPlugin>();
   const auto steps = static_cast<long long>(std::llround(o.seconds / o.dt));
-  for (long long i = 0; i < steps; ++i) sched.frame(w, o.dt);
+  for (long long i = 0; i < steps; ++i) app.frame(o.dt);
 
   nlohmann::json out;
   out["scene"] = o.scene;

@@ -55,9 +55,10 @@ Driven drive(RenderScene& scene) {
       d.not_actor.emplace_back(e.what());
     }
   }
-  // The Simulation builds its schedule lazily in step(); zero seconds is zero steps,
-  // so this only builds it, and tick() can drive the scheduler's accumulator directly.
-  d.sim->step(0);
+  // The Simulation registers its plugins' systems when it is made; building the
+  // schedule now reports a bad one here rather than at the first frame, and
+  // tick() drives the scheduler's accumulator directly.
+  d.sim->scheduler().build();
   return d;
 }
 

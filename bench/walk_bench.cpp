@@ -40,9 +40,11 @@ void BM_WalkSystem(benchmark::State& state) {
     systems::walk(w, p, WalkCommand::forward);
     if (i % 4 == 0) systems::turn_by(w, p, 100.0f);  // keeps turning: rotate states throughout
   }
+  auto& footfalls = w.emplace_resource<ecs::Events<Footfall>>();
   auto tick = [&] {
-    systems::walk_system(ecs::Query<Walker, RootTransform, FootSkate, const Person>(w, nullptr),
-                         ecs::Query<Joint>(w, nullptr), ecs::Res<const ecs::Time>(time));
+    systems::walk_system(ecs::Query<Walker, RootTransform, const Person>(w, nullptr), ecs::Query<Joint>(w, nullptr),
+                         ecs::Res<const ecs::Time>(time), ecs::EventWriter<Footfall>(footfalls));
+    footfalls.update();
   };
   // Spread the walkers over the cycle: some ticks each, differing by person.
   for (int i = 0; i < 45; ++i) tick();

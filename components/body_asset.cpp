@@ -167,8 +167,18 @@ std::shared_ptr<const BodyAsset> make_body_asset(BodyModel model, const BodyAsse
   a->seams = find_seams(model, options.weld_tolerance);
   a->lod_fixed = default_joint_lods(model);
   a->lod_names = {"full", "reduced", "minimal"};
+  a->roles.neck = joint_index(model, "Neck");
+  if (a->roles.neck < 0) a->roles.neck = joint_index(model, "vc4");
+  a->roles.head = joint_index(model, "Head");
+  if (a->roles.head < 0) a->roles.head = joint_index(model, "skullbase");
   a->model = std::move(model);
   return a;
+}
+
+int joint_index(const BodyModel& model, std::string_view name) {
+  for (std::size_t i = 0; i < model.joints.size(); ++i)
+    if (model.joints[i].name == name) return static_cast<int>(i);
+  return -1;
 }
 
 }  // namespace simhuman

@@ -26,8 +26,16 @@ struct SeamLink {
   friend bool operator==(const SeamLink&, const SeamLink&) = default;
 };
 
+/// Joints that systems find by their role, resolved once from the names when the
+/// asset is made (the dissertation's names, else H-Anim's); -1 when the body has none.
+struct JointRoles {
+  int neck = -1;  ///< "Neck" (H-Anim "vc4" / "skullbase"'s parent)
+  int head = -1;  ///< "Head" (H-Anim "skullbase")
+};
+
 struct BodyAsset {
   BodyModel model;
+  JointRoles roles;
   std::vector<BoundingCylinder> cylinders;        ///< per mesh, fitted in the rest pose
   std::vector<std::vector<SeamLink>> seams;       ///< per mesh, sorted by vertex
   /// lod_fixed[level][joint]: true if that joint is held still at that level.
@@ -35,6 +43,10 @@ struct BodyAsset {
   std::vector<std::vector<bool>> lod_fixed;
   std::vector<std::string> lod_names;             ///< e.g. "full", "reduced", "minimal"
 };
+
+/// The index of the joint of that name in the model, or -1. A linear search: for
+/// setting things up, not for every tick (use JointRoles or keep the index).
+int joint_index(const BodyModel& model, std::string_view name);
 
 struct BodyAssetOptions {
   float weld_tolerance = 1e-5f;  ///< metres: vertices closer than this are the same point

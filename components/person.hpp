@@ -24,4 +24,12 @@ struct RootTransform {
   float heading = 0;
 };
 
+/// An angle (radians) brought into [-π, π]: the difference between two headings.
+inline float wrap_angle(float a) {
+  constexpr float pi = 3.14159265358979323846f;
+  while (a > pi) a -= 2 * pi;
+  while (a < -pi) a += 2 * pi;
+  return a;
+}
+
 }  // namespace simhuman

@@ -58,6 +58,7 @@ struct LimbPose {
   glm::dmat4 inverse{1.0};  ///< inverse of current
   bool fresh = true;        ///< no previous matrix yet: the limb counts as still
   ecs::Entity person;       ///< the person whose joint this is (from Joint::person), null if none
+  double tracked_at = 0;    ///< Time::sim_time of the last update, s (a gap makes the limb count as still)
 };
 
 /// On a ball: it passes through this person's bounding cylinders. A thrown ball

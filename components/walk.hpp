@@ -122,6 +122,10 @@ struct WalkStep {
   glm::vec2 twist0{0.0f};             ///< each leg's twist at the step's start: [0] left, [1] right
 };
 
+/// A turn request smaller than this is done, radians (0.01°): the walker and every
+/// system that asks it to turn (agents, steering) use this one threshold.
+inline constexpr float kTurnEpsilon = 1.75e-4f;
+
 /// On a person (systems::attach_walker): one human's walking.
 struct Walker {
   // Inputs.
@@ -148,6 +152,7 @@ struct Walker {
   float phase = 0;             ///< 0..1, how far through the current state (step)
   Foot planted = Foot::none;   ///< the stance foot; none when stationary (both feet down)
   std::uint32_t steps = 0;     ///< steps finished (footfalls), any kind
+  std::uint32_t steps_announced = 0;  ///< footfalls already sent as Footfall events
   std::uint32_t turns = 0;     ///< rotate states finished
   /// Joint angles the walker had to clamp to the joint limits (beyond rounding).
   /// The walk keys and the paths between them stay within the limits, so this

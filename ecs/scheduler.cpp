@@ -29,7 +29,7 @@ bool Access::allows(AccessItem::Kind k, TypeId id, bool write) const {
   if (exclusive) return true;
   for (const AccessItem& it : items)
     if (it.kind == k && it.id == id) return it.write || !write;
-  return false;
+  return reads_world && !write;
 }
 
 std::vector<std::string> Access::conflicts(const Access& a, const Access& b) {
@@ -41,7 +41,25 @@ std::vector<std::string> Access::conflicts(const Access& a, const Access& b) {
   for (const AccessItem& x : a.items)
     for (const AccessItem& y : b.items)
       if (x.kind == y.kind && x.id == y.id && (x.write || y.write)) on.push_back(x.name);
+  // Reading the whole world conflicts with every write of the other.
+  for (const auto& [reader, other] : {std::pair{&a, &b}, std::pair{&b, &a}})
+    if (reader->reads_world)
+      for (const AccessItem& y : other->items)
+        if (y.write && std::find(on.begin(), on.end(), y.name) == on.end()) on.push_back(y.name + " (vs const World&)");
   return on;
+}
+
+void Access::merge(const Access& o) {
+  for (const AccessItem& it : o.items) add(it.kind, it.id, it.write, it.name);
+  exclusive = exclusive || o.exclusive;
+  reads_world = reads_world || o.reads_world;
+}
+
+bool Access::read_only() const {
+  if (exclusive) return false;
+  for (const AccessItem& it : items)
+    if (it.write) return false;
+  return true;
 }
 
 void SystemContext::require(AccessItem::Kind k, TypeId id, bool write, std::string_view type) const {
@@ -51,7 +69,7 @@ void SystemContext::require(AccessItem::Kind k, TypeId id, bool write, std::stri
                 " without declaring it");
 }
 
-// ---- SystemBuilder -------------------------------------------------------------
+// ---- SystemBuilder / SetBuilder -------------------------------------------------
 
 Access& SystemBuilder::access() {
   s_.built_ = false;
@@ -67,8 +85,53 @@ SystemBuilder& SystemBuilder::before(std::string name) {
   s_.built_ = false;
   return *this;
 }
+SystemBuilder& SystemBuilder::in_set(std::string set) {
+  s_.set_index(set);
+  auto& sets = s_.systems_[i_]->sets;
+  if (std::find(sets.begin(), sets.end(), set) == sets.end()) sets.push_back(std::move(set));
+  s_.built_ = false;
+  return *this;
+}
+SystemBuilder& SystemBuilder::run_if_condition(Condition c) {
+  s_.systems_[i_]->conditions.push_back(std::move(c));
+  s_.built_ = false;
+  return *this;
+}
+SystemBuilder& SystemBuilder::ambiguous_with(std::string name) {
+  s_.systems_[i_]->ambiguous.push_back(std::move(name));
+  s_.built_ = false;
+  return *this;
+}
 SystemBuilder& SystemBuilder::exclusive() {
   access().exclusive = true;
+  return *this;
+}
+
+SetBuilder& SetBuilder::after(std::string name) {
+  s_.sets_[i_]->after.push_back(std::move(name));
+  s_.built_ = false;
+  return *this;
+}
+SetBuilder& SetBuilder::before(std::string name) {
+  s_.sets_[i_]->before.push_back(std::move(name));
+  s_.built_ = false;
+  return *this;
+}
+SetBuilder& SetBuilder::in_set(std::string set) {
+  s_.set_index(set);
+  auto& parents = s_.sets_[i_]->parents;
+  if (std::find(parents.begin(), parents.end(), set) == parents.end()) parents.push_back(std::move(set));
+  s_.built_ = false;
+  return *this;
+}
+SetBuilder& SetBuilder::run_if_condition(Condition c) {
+  s_.sets_[i_]->conditions.push_back(std::move(c));
+  s_.built_ = false;
+  return *this;
+}
+SetBuilder& SetBuilder::ambiguous_with(std::string name) {
+  s_.sets_[i_]->ambiguous.push_back(std::move(name));
+  s_.built_ = false;
   return *this;
 }
 
@@ -95,11 +158,99 @@ Scheduler::~Scheduler() = default;
 
 SystemBuilder Scheduler::add_system(std::unique_ptr<System> s) {
   if (s->name.empty()) throw Error("a system needs a name");
-  for (const auto& o : systems_)
-    if (o->name == s->name) throw Error("two systems are named '" + s->name + "'");
+  if (find_system(s->name) != SIZE_MAX) throw Error("two systems are named '" + s->name + "'");
+  if (find_set(s->name) != SIZE_MAX) throw Error("'" + s->name + "' is already the name of a set");
   systems_.push_back(std::move(s));
   built_ = false;
   return SystemBuilder(*this, systems_.size() - 1);
+}
+
+std::size_t Scheduler::find_system(const std::string& name) const {
+  for (std::size_t i = 0; i < systems_.size(); ++i)
+    if (systems_[i]->name == name) return i;
+  return SIZE_MAX;
+}
+std::size_t Scheduler::find_set(const std::string& name) const {
+  for (std::size_t i = 0; i < sets_.size(); ++i)
+    if (sets_[i]->name == name) return i;
+  return SIZE_MAX;
+}
+std::size_t Scheduler::set_index(const std::string& name) {
+  if (name.empty()) throw Error("a set needs a name");
+  if (std::size_t i = find_set(name); i != SIZE_MAX) return i;
+  if (find_system(name) != SIZE_MAX) throw Error("'" + name + "' is already the name of a system, not a set");
+  sets_.push_back(std::make_unique<Set>());
+  sets_.back()->name = name;
+  built_ = false;
+  return sets_.size() - 1;
+}
+
+SetBuilder Scheduler::configure_set(std::string name) { return SetBuilder(*this, set_index(name)); }
+
+SystemBuilder Scheduler::system(const std::string& name) {
+  const std::size_t i = find_system(name);
+  if (i == SIZE_MAX) throw Error("no system named '" + name + "'");
+  return SystemBuilder(*this, i);
+}
+
+bool Scheduler::remove(const std::string& name) {
+  const std::size_t i = find_system(name);
+  if (i == SIZE_MAX) return false;
+  systems_.erase(systems_.begin() + static_cast<std::ptrdiff_t>(i));
+  for (auto& g : graphs_) g = {};
+  built_ = false;
+  return true;
+}
+
+void Scheduler::set_enabled(const std::string& name, bool on) {
+  if (std::size_t i = find_system(name); i != SIZE_MAX) {
+    systems_[i]->enabled = on;
+    return;
+  }
+  if (std::size_t i = find_set(name); i != SIZE_MAX) {
+    sets_[i]->enabled = on;
+    return;
+  }
+  throw Error("set_enabled: no system or set named '" + name + "'");
+}
+
+bool Scheduler::enabled(const std::string& name) const {
+  if (std::size_t i = find_system(name); i != SIZE_MAX) return systems_[i]->enabled;
+  if (std::size_t i = find_set(name); i != SIZE_MAX) return sets_[i]->enabled;
+  throw Error("enabled: no system or set named '" + name + "'");
+}
+
+bool Scheduler::has_system(const std::string& name) const { return find_system(name) != SIZE_MAX; }
+bool Scheduler::has_set(const std::string& name) const { return find_set(name) != SIZE_MAX; }
+
+std::vector<std::string> Scheduler::systems() const {
+  std::vector<std::string> names;
+  for (const auto& s : systems_) names.push_back(s->name);
+  return names;
+}
+
+std::vector<std::string> Scheduler::sets_of(const std::string& system) const {
+  const std::size_t i = find_system(system);
+  if (i == SIZE_MAX) throw Error("no system named '" + system + "'");
+  // Breadth first from the system's own sets, so the innermost come first.
+  std::vector<std::string> out;
+  std::vector<std::string> todo = systems_[i]->sets;
+  for (std::size_t k = 0; k < todo.size(); ++k) {
+    if (std::find(out.begin(), out.end(), todo[k]) != out.end()) continue;
+    out.push_back(todo[k]);
+    if (std::size_t j = find_set(todo[k]); j != SIZE_MAX)
+      for (const auto& p : sets_[j]->parents) todo.push_back(p);
+  }
+  return out;
+}
+
+void Scheduler::update_events(World& w) {
+  for (auto& u : event_updaters_) u(w);
+}
+
+void Scheduler::set_strict(bool strict) {
+  options_.strict = strict;
+  built_ = false;
 }
 
 void Scheduler::ensure_built() {
@@ -108,78 +259,151 @@ void Scheduler::ensure_built() {
 
 void Scheduler::build() {
   ambiguities_.clear();
-  std::map<std::string, std::size_t> by_name;
-  for (std::size_t i = 0; i < systems_.size(); ++i) by_name[systems_[i]->name] = i;
+  const std::size_t total = systems_.size();
+
+  // Transitive set membership of each system, and each system's effective access
+  // (its own plus that of every run condition that applies to it).
+  std::vector<std::vector<char>> in_set(sets_.size(), std::vector<char>(total, 0));
+  for (std::size_t i = 0; i < total; ++i) {
+    System& sys = *systems_[i];
+    sys.all_sets.clear();
+    for (const std::string& name : sets_of(sys.name)) {
+      const std::size_t j = find_set(name);
+      if (j == SIZE_MAX) throw Error("system '" + sys.name + "' is in unknown set '" + name + "'");
+      sys.all_sets.push_back(j);
+      in_set[j][i] = 1;
+    }
+    sys.effective = sys.access;
+    for (const Condition& c : sys.conditions) sys.effective.merge(c.access);
+    for (std::size_t j : sys.all_sets)
+      for (const Condition& c : sets_[j]->conditions) sys.effective.merge(c.access);
+  }
+  for (std::size_t j = 0; j < sets_.size(); ++j) {
+    // A set nested in itself (through parents) would order its systems against themselves.
+    std::vector<std::string> todo = sets_[j]->parents;
+    for (std::size_t k = 0; k < todo.size() && k < 4 * sets_.size() + 4; ++k) {
+      if (todo[k] == sets_[j]->name) throw Error("set '" + sets_[j]->name + "' is nested in itself");
+      if (std::size_t p = find_set(todo[k]); p != SIZE_MAX)
+        for (const auto& q : sets_[p]->parents) todo.push_back(q);
+    }
+  }
+  // The order graph: a node per system, and two per set (its begin and its end),
+  // so order passes through sets even when they are empty (a plugin was left out):
+  //   member m of S:        S.begin -> m -> S.end
+  //   S nested in T:        T.begin -> S.begin, S.end -> T.end
+  //   X before Y:           end(X) -> begin(Y), where a system is its own begin and end
+  const std::size_t nodes = total + 2 * sets_.size();
+  auto begin_of = [&](std::size_t set) { return total + 2 * set; };
+  auto end_of = [&](std::size_t set) { return total + 2 * set + 1; };
+  auto node_name = [&](std::size_t v) {
+    if (v < total) return "'" + systems_[v]->name + "'";
+    return "set '" + sets_[(v - total) / 2]->name + "'";
+  };
+  std::vector<std::vector<std::size_t>> out(nodes);
+  auto resolve = [&](const std::string& name, const std::string& who, bool as_end) {
+    if (std::size_t i = find_system(name); i != SIZE_MAX) return i;
+    if (std::size_t j = find_set(name); j != SIZE_MAX) return as_end ? end_of(j) : begin_of(j);
+    throw Error(who + " is ordered against unknown system or set '" + name + "'");
+  };
+  for (std::size_t i = 0; i < total; ++i) {
+    const System& sys = *systems_[i];
+    const std::string who = "system '" + sys.name + "'";
+    for (const std::string& set : sys.sets) {
+      const std::size_t j = find_set(set);
+      out[begin_of(j)].push_back(i);
+      out[i].push_back(end_of(j));
+    }
+    for (const auto& a : sys.after) out[resolve(a, who, true)].push_back(i);
+    for (const auto& b : sys.before) out[i].push_back(resolve(b, who, false));
+  }
+  for (std::size_t j = 0; j < sets_.size(); ++j) {
+    const Set& set = *sets_[j];
+    const std::string who = "set '" + set.name + "'";
+    out[begin_of(j)].push_back(end_of(j));
+    for (const std::string& parent : set.parents) {
+      const std::size_t p = find_set(parent);
+      out[begin_of(p)].push_back(begin_of(j));
+      out[end_of(j)].push_back(end_of(p));
+    }
+    for (const auto& a : set.after) out[resolve(a, who, true)].push_back(begin_of(j));
+    for (const auto& b : set.before) out[end_of(j)].push_back(resolve(b, who, false));
+  }
+  // reach[u][v]: a path u -> v of at least one edge.
+  std::vector<std::vector<char>> reach(nodes, std::vector<char>(nodes, 0));
+  for (std::size_t u = 0; u < nodes; ++u) {
+    std::vector<std::size_t> stack(out[u].begin(), out[u].end());
+    while (!stack.empty()) {
+      const std::size_t v = stack.back();
+      stack.pop_back();
+      if (reach[u][v]) continue;
+      reach[u][v] = 1;
+      for (std::size_t w : out[v]) stack.push_back(w);
+    }
+  }
+  for (std::size_t u = 0; u < nodes; ++u)
+    if (reach[u][u]) {
+      std::string cycle;
+      for (std::size_t v = 0; v < nodes; ++v)
+        if (reach[u][v] && reach[v][u]) cycle += (cycle.empty() ? "" : ", ") + node_name(v);
+      throw Error("ordering cycle among: " + cycle);
+    }
+  for (std::size_t x = 0; x < total; ++x)
+    for (std::size_t y = 0; y < total; ++y)
+      if (reach[x][y] && static_cast<int>(systems_[x]->stage) > static_cast<int>(systems_[y]->stage))
+        throw Error("'" + systems_[x]->name + "' (" + stage_name(systems_[x]->stage) + ") is ordered before '" +
+                    systems_[y]->name + "' (" + stage_name(systems_[y]->stage) +
+                    "), but its stage runs later");
+  // Accepted ambiguities, as unordered pairs of system indices.
+  auto targets = [&](const std::string& name, const std::string& who) {
+    std::vector<std::size_t> t;
+    if (std::size_t i = find_system(name); i != SIZE_MAX) {
+      t.push_back(i);
+    } else if (std::size_t j = find_set(name); j != SIZE_MAX) {
+      for (std::size_t i = 0; i < total; ++i)
+        if (in_set[j][i]) t.push_back(i);
+    } else {
+      throw Error(who + " accepts ambiguity with unknown system or set '" + name + "'");
+    }
+    return t;
+  };
+  std::set<std::pair<std::size_t, std::size_t>> accepted;
+  auto accept = [&](const std::vector<std::size_t>& xs, const std::string& name, const std::string& who) {
+    for (std::size_t x : xs)
+      for (std::size_t y : targets(name, who)) accepted.insert({std::min(x, y), std::max(x, y)});
+  };
+  for (std::size_t i = 0; i < total; ++i)
+    for (const auto& n : systems_[i]->ambiguous) accept({i}, n, "system '" + systems_[i]->name + "'");
+  for (std::size_t j = 0; j < sets_.size(); ++j)
+    for (const auto& n : sets_[j]->ambiguous)
+      accept(targets(sets_[j]->name, "set"), n, "set '" + sets_[j]->name + "'");
 
   for (int st = 0; st < kStageCount; ++st) {
     std::vector<std::size_t> members;  // system indices, registration order
-    for (std::size_t i = 0; i < systems_.size(); ++i)
+    for (std::size_t i = 0; i < total; ++i)
       if (static_cast<int>(systems_[i]->stage) == st) members.push_back(i);
     const std::size_t n = members.size();
-    std::vector<std::size_t> local(systems_.size(), SIZE_MAX);
-    for (std::size_t k = 0; k < n; ++k) local[members[k]] = k;
 
-    // edge[a][b]: a must finish before b starts.
+    // edge[a][b]: a must finish before b starts (every ordered pair, transitively).
     std::vector<std::vector<char>> edge(n, std::vector<char>(n, 0));
-    auto constraint = [&](std::size_t self, const std::string& other, bool self_first) {
-      auto it = by_name.find(other);
-      const System& me = *systems_[members[self]];
-      if (it == by_name.end())
-        throw Error("system '" + me.name + "' is ordered " + (self_first ? "before" : "after") +
-                    " unknown system '" + other + "'");
-      const System& them = *systems_[it->second];
-      if (them.stage != me.stage) {
-        // Across stages the stage order decides; reject a constraint that contradicts it.
-        const bool them_earlier = static_cast<int>(them.stage) < static_cast<int>(me.stage);
-        if (self_first == them_earlier)
-          throw Error("system '" + me.name + "' (" + stage_name(me.stage) + ") cannot run " +
-                      (self_first ? "before" : "after") + " '" + other + "' (" + stage_name(them.stage) + ")");
-        return;
-      }
-      const std::size_t o = local[it->second];
-      if (self_first)
-        edge[self][o] = 1;
-      else
-        edge[o][self] = 1;
-    };
-    for (std::size_t k = 0; k < n; ++k) {
-      for (const auto& a : systems_[members[k]]->after) constraint(k, a, false);
-      for (const auto& b : systems_[members[k]]->before) constraint(k, b, true);
-    }
-
-    // Reachability (transitive closure); n is small (tens of systems).
-    auto closure = [&] {
-      std::vector<std::vector<char>> r = edge;
-      for (std::size_t m = 0; m < n; ++m)
-        for (std::size_t a = 0; a < n; ++a)
-          if (r[a][m])
-            for (std::size_t b = 0; b < n; ++b)
-              if (r[m][b]) r[a][b] = 1;
-      return r;
-    };
-    auto reach = closure();
-    for (std::size_t k = 0; k < n; ++k)
-      if (reach[k][k]) {
-        std::string cycle;
-        for (std::size_t j = 0; j < n; ++j)
-          if (reach[k][j] && reach[j][k]) cycle += (cycle.empty() ? "" : ", ") + systems_[members[j]]->name;
-        throw Error(std::string("ordering cycle in stage ") + stage_name(static_cast<Stage>(st)) +
-                    " among: " + cycle);
-      }
+    for (std::size_t a = 0; a < n; ++a)
+      for (std::size_t b = 0; b < n; ++b) edge[a][b] = reach[members[a]][members[b]];
+    std::vector<std::vector<char>> ordered = edge;  // kept transitive as ambiguities are ordered
 
     // Conflicting pairs with no order: report, then order them by registration.
     for (std::size_t a = 0; a < n; ++a)
       for (std::size_t b = a + 1; b < n; ++b) {
-        if (reach[a][b] || reach[b][a]) continue;
-        auto on = Access::conflicts(systems_[members[a]]->access, systems_[members[b]]->access);
+        if (ordered[a][b] || ordered[b][a]) continue;
+        auto on = Access::conflicts(systems_[members[a]]->effective, systems_[members[b]]->effective);
         if (on.empty()) continue;
-        ambiguities_.push_back({systems_[members[a]]->name, systems_[members[b]]->name, on});
+        if (!accepted.count({std::min(members[a], members[b]), std::max(members[a], members[b])}))
+          ambiguities_.push_back({systems_[members[a]]->name, systems_[members[b]]->name, on,
+                                  sets_of(systems_[members[a]]->name), sets_of(systems_[members[b]]->name)});
         edge[a][b] = 1;
         // Keep the closure exact: everything before a now precedes everything after b.
         for (std::size_t x = 0; x < n; ++x)
-          if (x == a || reach[x][a])
+          if (x == a || ordered[x][a])
             for (std::size_t y = 0; y < n; ++y)
-              if (y == b || reach[b][y]) reach[x][y] = 1;
+              if (y == b || ordered[b][y]) ordered[x][y] = 1;
       }
 
     // Topological order, ties broken by registration order (deterministic).
@@ -216,12 +440,16 @@ void Scheduler::build() {
   }
 
   if (options_.strict && !ambiguities_.empty()) {
+    auto sets_note = [](const std::vector<std::string>& sets) {
+      return sets.empty() ? std::string() : " (in " + sets.front() + ")";
+    };
     std::ostringstream os;
     os << ambiguities_.size() << " ambiguous system order(s):";
     for (const auto& a : ambiguities_) {
-      os << "\n  '" << a.first << "' and '" << a.second << "' both touch";
+      os << "\n  '" << a.first << "'" << sets_note(a.first_sets) << " and '" << a.second << "'"
+         << sets_note(a.second_sets) << " both touch";
       for (const auto& t : a.on) os << ' ' << t;
-      os << " (add .after/.before)";
+      os << " (order them with .after/.before on the systems or their sets, or accept it with .ambiguous_with)";
     }
     throw Error(os.str());
   }
@@ -234,16 +462,44 @@ std::vector<std::string> Scheduler::order(Stage s) const {
   return names;
 }
 
+bool Scheduler::should_run(World& w, System& s) {
+  if (!s.enabled) return false;
+  for (std::size_t j : s.all_sets)
+    if (!sets_[j]->enabled) return false;
+  auto holds = [&](Condition& c) {
+    SystemContext ctx(w, s.commands, *pool_, c.access, s.name, &s.locals);
+    return c.test(ctx);
+  };
+  for (Condition& c : s.conditions)
+    if (!holds(c)) return false;
+  for (std::size_t j : s.all_sets)
+    for (Condition& c : sets_[j]->conditions)
+      if (!holds(c)) return false;
+  return true;
+}
+
 void Scheduler::run_one(World& w, System& s) {
-  SystemContext ctx(w, s.commands, *pool_, s.access, s.name);
-  const auto t0 = std::chrono::steady_clock::now();
-  s.run(ctx);
-  const auto ns = static_cast<std::uint64_t>(
-      std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - t0).count());
-  s.stats.calls++;
-  s.stats.total_ns += ns;
-  s.stats.last_ns = ns;
-  s.stats.max_ns = std::max(s.stats.max_ns, ns);
+  try {
+    if (!should_run(w, s)) {
+      s.stats.skipped++;
+      return;
+    }
+    SystemContext ctx(w, s.commands, *pool_, s.access, s.name, &s.locals);
+    const auto t0 = std::chrono::steady_clock::now();
+    s.run(ctx);
+    const auto ns = static_cast<std::uint64_t>(
+        std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - t0).count());
+    s.stats.calls++;
+    s.stats.total_ns += ns;
+    s.stats.last_ns = ns;
+    s.stats.max_ns = std::max(s.stats.max_ns, ns);
+  } catch (const SystemError&) {
+    throw;  // a nested scheduler's system: it is named already
+  } catch (const std::exception& e) {
+    throw SystemError(s.name, stage_name(s.stage), e.what(), std::current_exception());
+  } catch (...) {
+    throw SystemError(s.name, stage_name(s.stage), "unknown exception", std::current_exception());
+  }
 }
 
 void Scheduler::run_stage(World& w, Stage st) {
@@ -252,38 +508,76 @@ void Scheduler::run_stage(World& w, Stage st) {
   const std::size_t n = g.order.size();
   if (n == 0) return;
 
+  // A failed system poisons its successors (they are skipped, and poison theirs);
+  // the first failure in the stage's order is the one reported.
+  std::size_t first_failed = SIZE_MAX;
+  std::exception_ptr error;
   if (pool_->size() == 1 || n == 1) {
-    for (std::size_t k = 0; k < n; ++k) run_one(w, *systems_[g.order[k]]);
+    std::vector<char> poisoned(n, 0);
+    for (std::size_t k = 0; k < n; ++k) {
+      System& sys = *systems_[g.order[k]];
+      bool failed = poisoned[k] != 0;
+      if (failed) {
+        sys.stats.skipped++;
+      } else {
+        try {
+          run_one(w, sys);
+        } catch (...) {
+          failed = true;
+          if (k < first_failed) {
+            first_failed = k;
+            error = std::current_exception();
+          }
+        }
+      }
+      if (failed)
+        for (std::size_t s : g.successors[k]) poisoned[s] = 1;
+    }
   } else {
     // Dependency counting: a system is submitted when its last predecessor ends.
     struct Run {
       std::vector<std::atomic<std::size_t>> left;
+      std::vector<std::atomic<char>> poisoned;
       std::atomic<std::size_t> done{0};
-      std::exception_ptr error;
       std::mutex error_mutex;
-      explicit Run(std::size_t m) : left(m) {}
+      explicit Run(std::size_t m) : left(m), poisoned(m) {}
     } run(n);
-    for (std::size_t k = 0; k < n; ++k) run.left[k].store(g.indegree[k]);
+    for (std::size_t k = 0; k < n; ++k) {
+      run.left[k].store(g.indegree[k]);
+      run.poisoned[k].store(0);
+    }
     std::function<void(std::size_t)> start = [&](std::size_t k) {
       pool_->submit([&, k] {
-        try {
-          run_one(w, *systems_[g.order[k]]);
-        } catch (...) {
-          std::lock_guard lock(run.error_mutex);
-          if (!run.error) run.error = std::current_exception();
+        System& sys = *systems_[g.order[k]];
+        bool failed = run.poisoned[k].load() != 0;
+        if (failed) {
+          sys.stats.skipped++;
+        } else {
+          try {
+            run_one(w, sys);
+          } catch (...) {
+            failed = true;
+            std::lock_guard lock(run.error_mutex);
+            if (k < first_failed) {
+              first_failed = k;
+              error = std::current_exception();
+            }
+          }
         }
-        for (std::size_t s : g.successors[k])
+        for (std::size_t s : g.successors[k]) {
+          if (failed) run.poisoned[s].store(1);
           if (run.left[s].fetch_sub(1) == 1) start(s);
+        }
         if (run.done.fetch_add(1) + 1 == n) pool_->notify();
       });
     };
     for (std::size_t k = 0; k < n; ++k)
       if (g.indegree[k] == 0) start(k);
     pool_->help_until([&] { return run.done.load() == n; });
-    if (run.error) {
-      for (std::size_t k = 0; k < n; ++k) systems_[g.order[k]]->commands.clear();
-      std::rethrow_exception(run.error);
-    }
+  }
+  if (error) {
+    for (std::size_t k = 0; k < n; ++k) systems_[g.order[k]]->commands.clear();
+    std::rethrow_exception(error);
   }
   // The stage's sync point: deferred commands, in the stage's deterministic order.
   for (std::size_t k = 0; k < n; ++k) systems_[g.order[k]]->commands.apply(w);
@@ -293,6 +587,7 @@ FrameReport Scheduler::frame(World& w, double real_dt) {
   if (!std::isfinite(real_dt) || real_dt < 0 || real_dt > 1e6)
     throw Error("Scheduler::frame: frame time must be a finite number of seconds in [0, 1e6]");
   ensure_built();
+  update_events(w);
   Time* t = w.try_resource<Time>();
   if (!t) t = &w.emplace_resource<Time>();
   t->fixed_dt = options_.fixed_dt;

@@ -33,7 +33,7 @@ struct Group {
 /// does not know the component type (destroying an entity, group maintenance).
 class PoolBase : public SparseSet {
  public:
-  explicit PoolBase(std::string_view name) : name_(name) {}
+  PoolBase(std::string_view name, TypeId id) : name_(name), id_(id) {}
   /// Removes e's component; e must be present.
   virtual void erase(Entity e) = 0;
   virtual void clear() = 0;
@@ -41,6 +41,7 @@ class PoolBase : public SparseSet {
   virtual void swap_at(std::uint32_t i, std::uint32_t j) = 0;
 
   std::string_view name() const { return name_; }
+  TypeId id() const { return id_; }
   Group* group() const { return group_; }
   /// Incremented by every structural change; cheap change detection.
   std::uint64_t version() const { return version_; }
@@ -63,6 +64,7 @@ class PoolBase : public SparseSet {
   }
 
   std::string_view name_;
+  TypeId id_;
   Group* group_ = nullptr;
   std::uint64_t version_ = 0;
 };
@@ -75,7 +77,7 @@ class Storage final : public PoolBase {
 
  public:
   using value_type = T;
-  Storage() : PoolBase(type_name<T>()) {}
+  Storage() : PoolBase(type_name<T>(), type_id<T>()) {}
 
   /// Adds a component to e (which must not have one) and returns it.
   template <typename... Args>

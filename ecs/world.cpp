@@ -37,8 +37,24 @@ Entity World::create() {
 void World::destroy(Entity e) {
   check_structural();
   if (!alive(e)) throw Error("cannot destroy " + describe(e));
+  // The whole subtree goes, leaves first, so no destroy has to orphan anything.
+  std::vector<Entity> all{e};
+  for (std::size_t k = 0; k < all.size(); ++k)
+    for (Entity c : children(all[k])) all.push_back(c);
+  for (auto it = all.rbegin(); it != all.rend(); ++it)
+    if (alive(*it)) destroy_one(*it);  // a hook may already have destroyed it
+}
+
+void World::destroy_one(Entity e) {
+  if (!remove_hooks_.empty()) {
+    std::vector<TypeId> hooked;
+    for (PoolBase* p : active_pools_)
+      if (p->id() < remove_hooks_.size() && !remove_hooks_[p->id()].empty() && p->contains(e)) hooked.push_back(p->id());
+    for (TypeId id : hooked) run_hooks(remove_hooks_, id, e);
+    if (!alive(e)) return;
+  }
   if (has<Parent>(e) || has<Children>(e)) {
-    // Orphan the children (they become roots) and leave the parent's list.
+    // Children left by a hook become roots; then leave the parent's list.
     std::vector<Entity> kids(children(e).begin(), children(e).end());
     for (Entity c : kids) detach(c);
     detach(e);
@@ -52,21 +68,17 @@ void World::destroy(Entity e) {
   free_.push_back(e.index);
 }
 
-void World::destroy_recursive(Entity e) {
-  if (!alive(e)) throw Error("cannot destroy " + describe(e));
-  std::vector<Entity> stack{e}, all;
-  while (!stack.empty()) {
-    const Entity x = stack.back();
-    stack.pop_back();
-    all.push_back(x);
-    for (Entity c : children(x)) stack.push_back(c);
-  }
-  // Leaves first, so no destroy has to orphan anything.
-  for (auto it = all.rbegin(); it != all.rend(); ++it) destroy(*it);
-}
-
 void World::clear() {
   check_structural();
+  if (!remove_hooks_.empty()) {
+    // Hooks see every component that goes; what they create meanwhile goes too.
+    std::vector<std::pair<TypeId, Entity>> hooked;
+    for (PoolBase* p : active_pools_)
+      if (p->id() < remove_hooks_.size() && !remove_hooks_[p->id()].empty())
+        for (Entity e : p->entities()) hooked.emplace_back(p->id(), e);
+    for (const auto& [id, e] : hooked)
+      if (alive(e)) run_hooks(remove_hooks_, id, e);
+  }
   for (PoolBase* p : active_pools_) p->clear();
   free_.clear();
   for (std::uint32_t i = static_cast<std::uint32_t>(generations_.size()); i-- > 0;) {
@@ -78,6 +90,20 @@ void World::clear() {
     free_.push_back(i);
   }
   ++hierarchy_version_;
+}
+
+void World::add_hook(std::vector<std::vector<Hook>>& table, TypeId id, Hook hook) {
+  if (!hook) throw Error("a hook needs a function");
+  if (id >= table.size()) table.resize(id + 1);
+  table[id].push_back(std::move(hook));
+}
+
+void World::run_hooks(const std::vector<std::vector<Hook>>& table, TypeId id, Entity e) {
+  if (id >= table.size() || table[id].empty()) return;
+  // Copied: a hook may add another hook of the same type.
+  const std::vector<Hook> hooks = table[id];
+  for (const Hook& h : hooks)
+    if (alive(e)) h(*this, e);
 }
 
 Group& World::make_group(std::vector<PoolBase*> pools) {

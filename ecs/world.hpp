@@ -11,8 +11,10 @@
 // distinct component types may run on several threads at once (the scheduler's job).
 #pragma once
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <mutex>
 #include <span>
@@ -36,6 +38,57 @@ template <typename... Us>
 struct Exclude {};
 template <typename... Us>
 inline constexpr Exclude<Us...> exclude{};
+
+// Query terms. A query lists terms; each is one of
+//   T, const T     the entity must have a T; the callback gets T& (a write) or const T& (a read)
+//   With<T>        the entity must have a T; no access, nothing passed (a filter)
+//   Without<T>     the entity must not have a T; no access, nothing passed
+//   Opt<T>         an optional T: the callback gets T* (Opt<const T>: const T*), null when absent
+// At least one term must be required (T, const T or With<T>): the smallest of
+// their storages drives the walk.
+//
+//   w.each<const Person, Opt<const Walker>, Without<Agent>>(
+//       [](Entity e, const Person& p, const Walker* walker) { ... });
+template <typename T>
+struct With {};
+template <typename T>
+struct Without {};
+template <typename T>
+struct Opt {};
+
+namespace detail {
+/// How a query term behaves; see the list above.
+template <typename T>
+struct Term {
+  using Component = std::remove_const_t<T>;
+  static constexpr bool required = true, data = true, optional = false, excluded = false;
+  static constexpr bool write = !std::is_const_v<T>;
+};
+template <typename T>
+struct Term<With<T>> {
+  using Component = std::remove_const_t<T>;
+  static constexpr bool required = true, data = false, optional = false, excluded = false, write = false;
+};
+template <typename T>
+struct Term<Without<T>> {
+  using Component = std::remove_const_t<T>;
+  static constexpr bool required = false, data = false, optional = false, excluded = true, write = false;
+};
+template <typename T>
+struct Term<Opt<T>> {
+  using Component = std::remove_const_t<T>;
+  static constexpr bool required = false, data = true, optional = true, excluded = false;
+  static constexpr bool write = !std::is_const_v<T>;
+};
+/// True when every term is a plain component (T or const T): the fast path.
+template <typename... Ts>
+inline constexpr bool plain_terms_v = ((Term<Ts>::required && Term<Ts>::data) && ...);
+/// True when no term writes (a query a const World can run).
+template <typename... Ts>
+inline constexpr bool read_only_terms_v = (!Term<Ts>::write && ...);
+template <typename... Ts>
+inline constexpr bool has_required_term_v = (Term<Ts>::required || ...);
+}  // namespace detail
 
 /// Hierarchy link of a child entity; written only through World::set_parent.
 struct Parent {
@@ -68,12 +121,16 @@ class World {
     const Entity e = create();
     // A new entity has no components yet: emplace without the checks add() makes.
     (storage<std::remove_cvref_t<Ts>>().emplace(e, std::forward<Ts>(components)), ...);
+    if (!add_hooks_.empty()) (run_hooks(add_hooks_, type_id<std::remove_cvref_t<Ts>>(), e), ...);
     return e;
   }
-  /// Destroys e and all its components; its children become roots. Throws on a stale handle.
+  /// Destroys e, its components and every descendant in the hierarchy (a person's
+  /// joints go with the person: nothing is left behind that still acts). To keep
+  /// children, detach them first (set_parent(child, null_entity)). Throws on a
+  /// stale handle.
   void destroy(Entity e);
-  /// Destroys e and, depth first, every descendant.
-  void destroy_recursive(Entity e);
+  /// The same as destroy (kept for callers that say so explicitly).
+  void destroy_recursive(Entity e) { destroy(e); }
   bool alive(Entity e) const {
     return e.index < generations_.size() && generations_[e.index] == e.generation &&
            live_[e.index];
@@ -93,7 +150,11 @@ class World {
     check_alive(e, type_name<T>());
     Storage<T>& s = storage<T>();
     if (s.contains(e)) throw Error(describe(e) + " already has a " + std::string(type_name<T>()));
-    return s.emplace(e, std::forward<Args>(args)...);
+    T& added = s.emplace(e, std::forward<Args>(args)...);
+    if (add_hooks_.empty()) return added;
+    run_hooks(add_hooks_, type_id<T>(), e);
+    if (T* p = s.try_get(e)) return *p;  // a hook may have moved it (or taken it away again)
+    throw Error("an on_add hook removed the " + std::string(type_name<T>()) + " just added to " + describe(e));
   }
   /// Adds or replaces a component.
   template <typename T>
@@ -110,7 +171,8 @@ class World {
     check_alive(e, type_name<T>());
     Storage<T>* s = find_storage<T>();
     if (!s || !s->contains(e)) return false;
-    s->erase(e);
+    run_hooks(remove_hooks_, type_id<T>(), e);  // the component is still there for the hook to read
+    if (s->contains(e)) s->erase(e);
     return true;
   }
   /// The component of e; throws if e is stale or lacks it.
@@ -177,13 +239,15 @@ class World {
   }
 
   // ---- queries --------------------------------------------------------------
-  /// Calls f for every entity that has all of Ts, as f(Ts&...) or f(Entity, Ts&...).
-  /// A const T in Ts gives f a const reference (a read; the scheduler uses this).
+  /// Calls f for every entity that matches the query terms Ts (see the list at the
+  /// top: T, const T, With<T>, Without<T>, Opt<T>), as f(data...) or f(Entity,
+  /// data...), where data are the T& / const T& / T* of the data terms in order.
+  /// A const T gives f a const reference (a read; the scheduler uses this).
   ///
-  /// Order: if an owning group covers exactly Ts, group order; otherwise the dense
-  /// order of the smallest storage among Ts, which is insertion order except that a
-  /// removal moves that storage's last entity into the hole. The same sequence of
-  /// operations always gives the same order.
+  /// Order: if an owning group covers exactly the required types, group order;
+  /// otherwise the dense order of the smallest required storage, which is insertion
+  /// order except that a removal moves that storage's last entity into the hole.
+  /// The same sequence of operations always gives the same order.
   template <typename... Ts, typename F>
   void each(F&& f) {
     each_range<Ts...>(Exclude<>{}, f, 0, SIZE_MAX);
@@ -192,13 +256,24 @@ class World {
   void each(Exclude<Us...> ex, F&& f) {
     each_range<Ts...>(ex, f, 0, SIZE_MAX);
   }
+  /// A query on a const World: every term must be a read (const T, Opt<const T>) or a filter.
+  template <typename... Ts, typename F>
+  void each(F&& f) const {
+    static_assert(detail::read_only_terms_v<Ts...>, "a query on a const World only reads: use const T");
+    const_cast<World*>(this)->each_range<Ts...>(Exclude<>{}, f, 0, SIZE_MAX);
+  }
 
   /// The range-for form of each: `for (auto [e, p, v] : w.view<Position, const Velocity>())`.
   /// Convenient, but every step looks each component up; each() is the fast path.
-  /// Structural changes are refused while the view object is alive.
+  /// Structural changes are refused while the view object (or a copy of it) is alive.
   template <typename... Ts>
   View<Ts...> view() {
     return View<Ts...>(*this);
+  }
+  template <typename... Ts>
+  View<Ts...> view() const {
+    static_assert((std::is_const_v<Ts> && ...), "a view of a const World only reads: use const T");
+    return View<Ts...>(const_cast<World&>(*this));
   }
 
   /// Number of positions a query over Ts walks (an upper bound on matches); with
@@ -214,10 +289,15 @@ class World {
 
   /// Counts entities matching the query.
   template <typename... Ts, typename... Us>
-  std::size_t count(Exclude<Us...> ex = {}) {
+  std::size_t count(Exclude<Us...> ex = {}) const {
     std::size_t n = 0;
-    auto counter = [&n](Entity, const std::remove_const_t<Ts>&...) { ++n; };
-    each_range<const std::remove_const_t<Ts>...>(ex, counter, 0, SIZE_MAX);
+    if constexpr (detail::plain_terms_v<Ts...>) {
+      auto counter = [&n](Entity, const std::remove_const_t<Ts>&...) { ++n; };
+      const_cast<World*>(this)->each_range<const std::remove_const_t<Ts>...>(ex, counter, 0, SIZE_MAX);
+    } else {
+      auto counter = [&n](Entity, auto&&...) { ++n; };
+      const_cast<World*>(this)->each_range<Ts...>(ex, counter, 0, SIZE_MAX);
+    }
     return n;
   }
 
@@ -291,6 +371,23 @@ class World {
     if (id < resources_.size()) resources_[id].reset();
   }
 
+  // ---- hooks ----------------------------------------------------------------
+  /// Called with the world and the entity right after a T is added to it (create,
+  /// add, set on a missing component, a command buffer's add), and right before a T
+  /// is removed from it (remove, destroy, clear), while the T can still be read.
+  /// Hooks run at structural changes, never during a query, so they may make
+  /// structural changes themselves (destroy a person's joints, add a companion
+  /// component). Hooks of one type run in the order they were added.
+  using Hook = std::function<void(World&, Entity)>;
+  template <typename T>
+  void on_add(Hook hook) {
+    add_hook(add_hooks_, type_id<T>(), std::move(hook));
+  }
+  template <typename T>
+  void on_remove(Hook hook) {
+    add_hook(remove_hooks_, type_id<T>(), std::move(hook));
+  }
+
   // ---- state fingerprint ----------------------------------------------------
   /// A 64-bit hash of the listed component types: every (entity, value) pair in
   /// entity-index order, so it depends on state only, not on storage order. Equal
@@ -309,8 +406,12 @@ class World {
  private:
   template <typename... Vs>
   friend class View;
+  // Counts live iterations (queries and View objects). A copy counts as one more,
+  // so copying a View and destroying both leaves the count where it was.
   struct IterationGuard {
     explicit IterationGuard(const World& w) : w_(w) { w_.iterating_.fetch_add(1, std::memory_order_relaxed); }
+    IterationGuard(const IterationGuard& o) : w_(o.w_) { w_.iterating_.fetch_add(1, std::memory_order_relaxed); }
+    IterationGuard& operator=(const IterationGuard&) = delete;
     ~IterationGuard() { w_.iterating_.fetch_sub(1, std::memory_order_relaxed); }
     const World& w_;
   };
@@ -329,13 +430,30 @@ class World {
       throw Error("cannot change " + std::string(what) + " of " + describe(e));
   }
   [[noreturn]] void throw_missing(Entity e, std::string_view what) const;
+  static void add_hook(std::vector<std::vector<Hook>>& table, TypeId id, Hook hook);
+  void run_hooks(const std::vector<std::vector<Hook>>& table, TypeId id, Entity e);
   Group& make_group(std::vector<PoolBase*> pools);
   void detach(Entity child);
+  void destroy_one(Entity e);
+
+  // The storages of the required terms of a query (T, const T, With<T>), in order.
+  template <typename... Ts>
+  auto required_pools() const {
+    constexpr std::size_t n = ((detail::Term<Ts>::required ? 1 : 0) + ... + 0);
+    std::array<const PoolBase*, n> pools{};
+    std::size_t k = 0;
+    ((detail::Term<Ts>::required
+          ? void(pools[k++] = static_cast<const PoolBase*>(find_storage<typename detail::Term<Ts>::Component>()))
+          : void()),
+     ...);
+    return pools;
+  }
 
   template <typename... Ts>
   Driver driver() const {
-    const std::array<const PoolBase*, sizeof...(Ts)> pools{
-        static_cast<const PoolBase*>(find_storage<std::remove_const_t<Ts>>())...};
+    static_assert(detail::has_required_term_v<Ts...>,
+                  "a query needs at least one required term (T, const T or With<T>)");
+    const auto pools = required_pools<Ts...>();
     Driver d;
     for (const PoolBase* p : pools)
       if (!p) return d;
@@ -356,6 +474,10 @@ class World {
     d.size = d.set->size();
     return d;
   }
+
+  // The general query walk (any terms); each_range's plain path is the fast one.
+  template <typename... Ts, typename F>
+  void each_terms(F& f, std::size_t begin, std::size_t end);
 
   template <typename T>
   void hash_type(Hasher& h) const {
@@ -383,6 +505,7 @@ class World {
   std::vector<PoolBase*> active_pools_;           // the non-null pools, creation order
   std::vector<std::unique_ptr<Group>> groups_;
   std::vector<std::shared_ptr<void>> resources_;  // indexed by TypeId
+  std::vector<std::vector<Hook>> add_hooks_, remove_hooks_;  // indexed by TypeId; empty until a hook is added
   mutable std::atomic<int> iterating_{0};
 
   mutable std::mutex hierarchy_mutex_;
@@ -448,9 +571,73 @@ class View {
   typename iterator::Pools pools_{};
 };
 
+template <typename... Ts, typename F>
+void World::each_terms(F& f, std::size_t begin, std::size_t end) {
+  using detail::Term;
+  IterationGuard guard(*this);
+  const Driver d = driver<Ts...>();
+  if (!d.set) return;
+  end = std::min(end, d.size);
+  if (begin >= end) return;
+  constexpr std::size_t n = sizeof...(Ts);
+  const std::tuple<Storage<typename Term<Ts>::Component>*...> pools{
+      find_storage<typename Term<Ts>::Component>()...};
+  const Entity* ents = d.set->data();
+  // The argument a term gives the callback: a reference, a pointer, or nothing.
+  auto arg = [&]<std::size_t I>(std::integral_constant<std::size_t, I>, Entity e, std::uint32_t at) {
+    using T = std::tuple_element_t<I, std::tuple<Ts...>>;
+    using C = typename Term<T>::Component;
+    using Ref = std::conditional_t<Term<T>::write, C, const C>;
+    auto* pool = std::get<I>(pools);
+    if constexpr (!Term<T>::data) {
+      return std::tuple<>{};
+    } else if constexpr (Term<T>::optional) {
+      return std::tuple<Ref*>{pool ? static_cast<Ref*>(pool->try_get(e)) : nullptr};
+    } else {
+      return std::tuple<Ref&>{pool->at(at)};
+    }
+  };
+  for (std::size_t i = begin; i < end; ++i) {
+    const Entity e = ents[i];
+    std::array<std::uint32_t, n> at{};
+    bool match = true;
+    [&]<std::size_t... I>(std::index_sequence<I...>) {
+      ((match = match && [&] {
+          using T = std::tuple_element_t<I, std::tuple<Ts...>>;
+          auto* pool = std::get<I>(pools);
+          if constexpr (Term<T>::excluded) {
+            return !pool || !pool->contains(e);
+          } else if constexpr (Term<T>::required) {
+            // In an exact group every required storage holds e at position i.
+            at[I] = d.group ? static_cast<std::uint32_t>(i) : pool->index_of(e);
+            return at[I] != SparseSet::npos;
+          } else {
+            return true;
+          }
+        }()),
+       ...);
+    }(std::index_sequence_for<Ts...>{});
+    if (!match) continue;
+    [&]<std::size_t... I>(std::index_sequence<I...>) {
+      std::apply(
+          [&](auto&&... a) {
+            if constexpr (std::is_invocable_v<F&, Entity, decltype(a)...>)
+              f(e, std::forward<decltype(a)>(a)...);
+            else
+              f(std::forward<decltype(a)>(a)...);
+          },
+          std::tuple_cat(arg(std::integral_constant<std::size_t, I>{}, e, at[I])...));
+    }(std::index_sequence_for<Ts...>{});
+  }
+}
+
 template <typename... Ts, typename... Us, typename F>
 void World::each_range(Exclude<Us...>, F& f, std::size_t begin, std::size_t end) {
   static_assert(sizeof...(Ts) > 0, "a query needs at least one component type");
+  if constexpr (!detail::plain_terms_v<Ts...>) {
+    each_terms<Ts..., Without<Us>...>(f, begin, end);
+    return;
+  } else {
   IterationGuard guard(*this);
   const Driver d = driver<Ts...>();
   if (!d.set) return;
@@ -497,6 +684,7 @@ void World::each_range(Exclude<Us...>, F& f, std::size_t begin, std::size_t end)
       else
         f(static_cast<Ts&>(std::get<I>(pools)->at(at[I]))...);
     }(std::index_sequence_for<Ts...>{});
+  }
   }
 }
 

@@ -1,6 +1,7 @@
 // The look-decide-act agent (see agent.hpp).
 #include "systems/agent.hpp"
 
+#include <atomic>
 #include <cmath>
 #include <numbers>
 
@@ -27,18 +28,30 @@ namespace {
 
 constexpr float kPi = std::numbers::pi_v<float>;
 
-float wrap(float a) {
-  while (a > kPi) a -= 2 * kPi;
-  while (a < -kPi) a += 2 * kPi;
-  return a;
-}
-
 glm::vec3 forward_of(float heading) { return {std::sin(heading), 0.0f, std::cos(heading)}; }
 /// Heading (radians about +Y, 0 = +Z) that faces from `from` towards `to`.
 float heading_to(glm::vec3 from, glm::vec3 to) { return std::atan2(to.x - from.x, to.z - from.z); }
 float flat_distance(glm::vec3 a, glm::vec3 b) { return glm::length(glm::vec2(a.x - b.x, a.z - b.z)); }
 
 int side_index(Side s) { return static_cast<int>(s); }
+
+// Where the game's events go (the world's queues; made when missing, since the
+// agent system has the world to itself).
+struct Sink {
+  ecs::Events<BallThrown>& thrown;
+  ecs::Events<BallCaught>& caught;
+  ecs::Events<BallDropped>& dropped;
+  ecs::Events<BallPickedUp>& picked;
+  ecs::Events<BallKicked>& kicked;
+};
+template <typename E>
+ecs::Events<E>& queue(ecs::World& w) {
+  if (auto* q = w.try_resource<ecs::Events<E>>()) return *q;
+  return w.emplace_resource<ecs::Events<E>>();
+}
+Sink sink(ecs::World& w) {
+  return {queue<BallThrown>(w), queue<BallCaught>(w), queue<BallDropped>(w), queue<BallPickedUp>(w), queue<BallKicked>(w)};
+}
 
 struct Ctx {
   ecs::World& w;
@@ -49,10 +62,11 @@ struct Ctx {
   Walker& walker;
   double dt;
   double now;
+  Sink& out;
 };
 
 bool walker_idle(const Walker& wk) {
-  return wk.state == WalkState::stationary && std::abs(wk.turn_request) < 1e-4f;
+  return wk.state == WalkState::stationary && std::abs(wk.turn_request) < kTurnEpsilon;
 }
 
 void set_task(Agent& a, AgentTask t) {
@@ -74,27 +88,12 @@ void end_reach(Ctx& c) {
 /// Turns in place (or while walking, at the next footfall) to face `heading`.
 /// Returns true when facing it within `tolerance` and the walker is idle.
 bool face(Ctx& c, float heading, float tolerance) {
-  const float err = wrap(heading - c.root.heading);
+  const float err = wrap_angle(heading - c.root.heading);
   if (std::abs(err) <= tolerance) return walker_idle(c.walker) || c.walker.state != WalkState::stationary;
-  if (std::abs(c.walker.turn_request) < 1e-4f && c.walker.state != WalkState::rotate_left_leg &&
+  if (std::abs(c.walker.turn_request) < kTurnEpsilon && c.walker.state != WalkState::rotate_left_leg &&
       c.walker.state != WalkState::rotate_right_leg)
     turn_by(c.w, c.me, err);
   return false;
-}
-
-/// How far the body still moves forwards if told to stop now: the rest of the step
-/// under way and the half step of stopping (nothing from a turn on the spot).
-float stopping_distance(const Walker& wk) {
-  switch (wk.state) {
-    case WalkState::starting: return wk.step_length * (0.5f * (1 - wk.phase) + 0.5f);
-    case WalkState::left_forward:
-    case WalkState::right_forward: return wk.step_length * ((1 - wk.phase) + 0.5f);
-    case WalkState::stopping: return wk.step_length * 0.5f * (1 - wk.phase);
-    case WalkState::rotate_left_leg:
-    case WalkState::rotate_right_leg:
-      return wk.command == WalkCommand::forward ? wk.step_length * ((1 - wk.phase) + 0.5f) : 0.0f;
-    default: return 0.0f;
-  }
 }
 
 /// Walks towards a floor point; true when within `radius` and standing still.
@@ -104,8 +103,8 @@ float stopping_distance(const Walker& wk) {
 /// a point close behind.
 bool go_to(Ctx& c, glm::vec3 target, float radius) {
   const float dist = flat_distance(c.root.translation, target);
-  const float err = wrap(heading_to(c.root.translation, target) - c.root.heading);
-  const bool turning = std::abs(c.walker.turn_request) > 1e-4f || c.walker.state == WalkState::rotate_left_leg ||
+  const float err = wrap_angle(heading_to(c.root.translation, target) - c.root.heading);
+  const bool turning = std::abs(c.walker.turn_request) > kTurnEpsilon || c.walker.state == WalkState::rotate_left_leg ||
                        c.walker.state == WalkState::rotate_right_leg;
   if (c.walker.state == WalkState::side_left || c.walker.state == WalkState::side_right ||
       c.walker.command == WalkCommand::side_left || c.walker.command == WalkCommand::side_right) {
@@ -181,7 +180,7 @@ void reach_for(Ctx& c, glm::vec3 target, Side side, bool low) {
 void look(Ctx& c, const BallState& ball) {
   const glm::vec3 p(ball.position);
   const glm::vec3 to = p - c.root.translation;
-  const float bearing = std::abs(wrap(std::atan2(to.x, to.z) - c.root.heading));
+  const float bearing = std::abs(wrap_angle(std::atan2(to.x, to.z) - c.root.heading));
   c.a.ball_seen = c.a.holding || bearing <= 0.5f * c.a.field_of_view || glm::length(glm::vec2(to.x, to.z)) < 0.6f;
   if (c.a.ball_seen) c.a.seen_ball = p;
 }
@@ -330,7 +329,7 @@ void do_chase(Ctx& c, const BallState& ball, const RigidBall& rb) {
   }
   walk(c.w, c.me, WalkCommand::stop);
   if (walking) return;
-  const float err = wrap(heading_to(c.root.translation, target) - c.root.heading);
+  const float err = wrap_angle(heading_to(c.root.translation, target) - c.root.heading);
   // Face the ball before reaching, unless it is close enough to reach to the side
   // (turning on the spot with the ball at the feet would kick it away).
   const float allowed = dist < 0.6f ? 1.4f : c.w.has<ReachGoal>(c.me) ? 0.8f : 0.35f;
@@ -392,7 +391,7 @@ bool stand_up(Ctx& c) {
   return false;
 }
 
-void do_aim(Ctx& c, PlayStats&) {
+void do_aim(Ctx& c) {
   if (c.walker.state == WalkState::stationary && !stand_up(c)) return;
   if (c.a.partner == ecs::null_entity || !c.a.throw_back || !c.w.alive(c.a.partner)) {
     walk(c.w, c.me, WalkCommand::stop);
@@ -417,7 +416,7 @@ void do_aim(Ctx& c, PlayStats&) {
   const Agent* pa = c.w.try_get<Agent>(c.a.partner);
   const Walker* pw = c.w.try_get<Walker>(c.a.partner);
   const bool ready = !pa || (pa->task == AgentTask::idle && (!pw || walker_idle(*pw)) &&
-                             std::abs(wrap(heading_to(pr.translation, c.root.translation) - pr.heading)) < 0.2f);
+                             std::abs(wrap_angle(heading_to(pr.translation, c.root.translation) - pr.heading)) < 0.2f);
   if (!ready || c.a.task_time < 0.4f) return;
   c.w.remove<KeyframePlayer>(c.me);
   play_clip(c.w, c.me, c.act.throw_clip[side_index(c.a.hand)]);
@@ -426,7 +425,7 @@ void do_aim(Ctx& c, PlayStats&) {
   c.a.released = false;
 }
 
-void do_throw(Ctx& c, BallState& ball, const RigidBall& rb, BallPlay& play, PlayStats& stats) {
+void do_throw(Ctx& c, BallState& ball, const RigidBall& rb, BallPlay& play) {
   if (!c.a.released && c.a.task_time >= c.act.release_time) {
     const ecs::Entity partner = c.a.partner;
     const RootTransform& pr = c.w.get<RootTransform>(partner);
@@ -453,9 +452,7 @@ void do_throw(Ctx& c, BallState& ball, const RigidBall& rb, BallPlay& play, Play
     c.a.aim_point = aim;
     c.a.released = true;
     c.a.holding = false;
-    ++stats.throws;
-    if (stats.first_throw_time < 0) stats.first_throw_time = c.now;
-    stats.last_throw_time = c.now;
+    c.out.thrown.send(BallThrown{c.a.ball, c.me, partner, aim, c.now});
   }
   if (c.a.released && c.w.has<IgnorePerson>(c.a.ball) &&
       (c.a.task_time > c.act.release_time + 0.5f ||
@@ -473,7 +470,7 @@ void do_throw(Ctx& c, BallState& ball, const RigidBall& rb, BallPlay& play, Play
   }
 }
 
-void do_kick(Ctx& c, PlayStats& stats) {
+void do_kick(Ctx& c) {
   walk(c.w, c.me, WalkCommand::stop);
   if (!c.a.released) {  // "released" marks that the kick clip has started
     if (c.walker.state != WalkState::stationary) return;
@@ -482,7 +479,7 @@ void do_kick(Ctx& c, PlayStats& stats) {
     c.walker.drive_arms = false;
     c.a.released = true;
     c.a.task_time = 0;
-    ++stats.kicks;
+    c.out.kicked.send(BallKicked{c.a.ball, c.me, c.now});
     return;
   }
   const KeyframePlayer* kp = c.w.try_get<KeyframePlayer>(c.me);
@@ -493,7 +490,7 @@ void do_kick(Ctx& c, PlayStats& stats) {
   }
 }
 
-void decide_and_act(Ctx& c, PlayStats& stats) {
+void decide_and_act(Ctx& c) {
   BallState& ball = c.w.get<BallState>(c.a.ball);
   const RigidBall& rb = c.w.get<RigidBall>(c.a.ball);
   BallPlay& play = c.w.get<BallPlay>(c.a.ball);
@@ -501,15 +498,15 @@ void decide_and_act(Ctx& c, PlayStats& stats) {
   c.a.holding = play.holder == c.me;
   look(c, ball);
 
-  if (c.a.task == AgentTask::throwing) return do_throw(c, ball, rb, play, stats);
-  if (c.a.task == AgentTask::kicking) return do_kick(c, stats);
+  if (c.a.task == AgentTask::throwing) return do_throw(c, ball, rb, play);
+  if (c.a.task == AgentTask::kicking) return do_kick(c);
   if (c.a.holding) {
     if (c.a.task != AgentTask::aim) {
       set_task(c.a, AgentTask::aim);
       end_reach(c);
       c.a.approach = 0;
     }
-    return do_aim(c, stats);
+    return do_aim(c);
   }
   if (play.in_flight && play.receiver == c.me) {
     set_task(c.a, AgentTask::receive);
@@ -542,7 +539,7 @@ void decide_and_act(Ctx& c, PlayStats& stats) {
 // Ball bookkeeping before the agents decide: a thrown ball that reached the floor
 // or a wall is a drop (the receiver goes after it), and a free ball nobody is after
 // gets the nearest agent as its chaser.
-void referee(ecs::World& w, ecs::Entity ball_e, const std::vector<ecs::Entity>& players, double now, PlayStats& stats) {
+void referee(ecs::World& w, ecs::Entity ball_e, const std::vector<ecs::Entity>& players, double now, Sink& out) {
   BallPlay& play = w.get<BallPlay>(ball_e);
   const BallState& ball = w.get<BallState>(ball_e);
   const RigidBall& rb = w.get<RigidBall>(ball_e);
@@ -552,7 +549,8 @@ void referee(ecs::World& w, ecs::Entity ball_e, const std::vector<ecs::Entity>& 
       if (glm::dot(glm::normalize(pl.normal), ball.position) - pl.offset - rb.radius < 0.01) touched = true;
     });
     if (touched) {
-      if (play.thrower != ecs::null_entity) ++stats.drops;  // a serve (no thrower) is not a throw
+      if (play.thrower != ecs::null_entity)  // a serve (no thrower) is not a throw
+        out.dropped.send(BallDropped{ball_e, play.thrower, play.receiver, now});
       play.in_flight = false;
       play.chaser = play.receiver;
       play.receiver = ecs::null_entity;
@@ -653,20 +651,19 @@ void agent_system(ecs::World& w) {
   const ecs::Time* time = w.try_resource<ecs::Time>();
   const double dt = time ? time->dt : 1.0 / 60;
   const double now = time ? time->sim_time : 0;
-  if (!w.has_resource<PlayStats>()) w.emplace_resource<PlayStats>();
-  PlayStats& stats = w.resource<PlayStats>();
+  Sink out = sink(w);
   std::vector<ecs::Entity> players, balls;
   w.each<const Agent>([&](ecs::Entity e, const Agent& a) {
     players.push_back(e);
     if (w.alive(a.ball) && w.has<BallPlay>(a.ball) && std::find(balls.begin(), balls.end(), a.ball) == balls.end())
       balls.push_back(a.ball);
   });
-  for (ecs::Entity b : balls) referee(w, b, players, now, stats);
+  for (ecs::Entity b : balls) referee(w, b, players, now, out);
   for (ecs::Entity e : players) {
     Agent& a = w.get<Agent>(e);
     if (!w.alive(a.ball) || !w.has<BallPlay>(a.ball) || !a.actions || !w.has<Walker>(e)) continue;
-    Ctx c{w, e, a, *a.actions, w.get<RootTransform>(e), w.get<Walker>(e), dt, now};
-    decide_and_act(c, stats);
+    Ctx c{w, e, a, *a.actions, w.get<RootTransform>(e), w.get<Walker>(e), dt, now, out};
+    decide_and_act(c);
     // Look at the ball (where it was last seen), as people do.
     if (LookAt* look = w.try_get<LookAt>(e)) look->target = a.seen_ball;
   }
@@ -677,8 +674,8 @@ void catch_system(ecs::World& w) {
   const double dt = time ? time->dt : 1.0 / 60;
   const PhysicsSettings* ps = w.try_resource<PhysicsSettings>();
   const glm::dvec3 g = ps ? ps->gravity : glm::dvec3(0, -9.81, 0);
-  if (!w.has_resource<PlayStats>()) w.emplace_resource<PlayStats>();
-  PlayStats& stats = w.resource<PlayStats>();
+  const double now = time ? time->sim_time : 0;
+  Sink out = sink(w);
   std::vector<ecs::Entity> players;
   w.each<const Agent>([&](ecs::Entity e, const Agent&) { players.push_back(e); });
   for (ecs::Entity e : players) {
@@ -696,15 +693,15 @@ void catch_system(ecs::World& w) {
     BallPlay& play = w.get<BallPlay>(a.ball);
     // grasp_ball clears these; a ball served into the game (no thrower) is not a throw.
     const bool thrown_to_me = play.in_flight && play.receiver == e && play.thrower != ecs::null_entity;
+    const ecs::Entity thrower = play.thrower;
     const int side = static_cast<int>(a.hand);
     grasp_ball(w, a.ball, w.get<Person>(e).joints[a.actions->hand[side]], a.actions->palm[side],
                w.get<RigidBall>(a.ball).radius);
-    if (thrown_to_me) {
-      ++stats.catches;
-      stats.max_aim_error = std::max(stats.max_aim_error, glm::length(glm::dvec3(play.aim) - (p0 + t * d)));
-    } else {
-      ++stats.pickups;
-    }
+    if (thrown_to_me)
+      out.caught.send(BallCaught{a.ball, e, thrower, static_cast<float>(glm::length(glm::dvec3(play.aim) - (p0 + t * d))),
+                                 now});
+    else
+      out.picked.send(BallPickedUp{a.ball, e, now});
     play.in_flight = false;
     play.holder = e;
     play.chaser = ecs::null_entity;
@@ -713,42 +710,55 @@ void catch_system(ecs::World& w) {
   }
 }
 
-void look_at_system(ecs::World& w) {
-  w.each<const Person, const RootTransform, const LookAt>(
-      [&](ecs::Entity, const Person& p, const RootTransform& root, const LookAt& look) {
+void look_at_system(ecs::Query<const Person, const RootTransform, const LookAt> lookers, ecs::Query<Joint> joints) {
+  // Each person's head and neck are its own joint entities: people are independent.
+  lookers.par_each(
+      [&](const Person& p, const RootTransform& root, const LookAt& look) {
+        const int neck = p.body->roles.neck, head = p.body->roles.head;
+        if (neck < 0 || head < 0 || p.joints.size() != p.body->model.joints.size()) return;
         const BodyModel& m = p.body->model;
-        int neck = -1, head = -1;
-        for (std::size_t i = 0; i < m.joints.size(); ++i) {
-          if (m.joints[i].name == "Neck") neck = static_cast<int>(i);
-          if (m.joints[i].name == "Head") head = static_cast<int>(i);
-        }
-        if (neck < 0 || head < 0) return;
         // The eyes are about at the head joint, rest pose: yaw and pitch from there.
         const glm::vec3 eye = root.translation + glm::vec3(glm::rotate(glm::mat4(1.0f), root.heading, glm::vec3(0, 1, 0)) *
                                                            glm::vec4(m.joints[head].centre, 0.0f));
         const glm::vec3 d = look.target - eye;
         const float horizontal = glm::length(glm::vec2(d.x, d.z));
         if (horizontal < 1e-3f && std::abs(d.y) < 1e-3f) return;
-        const float yaw = wrap(std::atan2(d.x, d.z) - root.heading);
+        const float yaw = wrap_angle(std::atan2(d.x, d.z) - root.heading);
         const float pitch = std::atan2(-d.y, std::max(horizontal, 1e-3f));  // +rx bends the head forwards: looking down
-        Joint& jn = w.get<Joint>(p.joints[neck]);
-        Joint& jh = w.get<Joint>(p.joints[head]);
+        Joint* jn = joints.try_get<Joint>(p.joints[neck]);
+        Joint* jh = joints.try_get<Joint>(p.joints[head]);
+        if (!jn || !jh) return;
         const float s = std::clamp(look.neck_share, 0.0f, 1.0f);
-        const glm::vec3 want_neck(s * pitch, s * yaw, jn.angles.z);
-        jn.set_angles(glm::clamp(want_neck, jn.min, jn.max));
-        const glm::vec3 got = jn.angles;
-        jh.set_angles(glm::clamp(glm::vec3(pitch - got.x, yaw - got.y, jh.angles.z), jh.min, jh.max));
-      });
+        const glm::vec3 want_neck(s * pitch, s * yaw, jn->angles.z);
+        jn->set_angles(glm::clamp(want_neck, jn->min, jn->max));
+        const glm::vec3 got = jn->angles;
+        jh->set_angles(glm::clamp(glm::vec3(pitch - got.x, yaw - got.y, jh->angles.z), jh->min, jh->max));
+      },
+      64);
 }
 
-void limit_check_system(ecs::World& w) {
+void limit_check_system(ecs::Query<const Joint> joints, ecs::Res<LimitStats> stats) {
+  // In parallel; a sum does not depend on the order it is added in.
+  std::atomic<std::uint64_t> bad{0}, seen{0};
+  joints.par_each(
+      [&](const Joint& j) {
+        seen.fetch_add(1, std::memory_order_relaxed);
+        const glm::vec3 lo = j.min - 1e-5f, hi = j.max + 1e-5f;
+        if (glm::any(glm::lessThan(j.angles, lo)) || glm::any(glm::greaterThan(j.angles, hi)))
+          bad.fetch_add(1, std::memory_order_relaxed);
+      },
+      2048);
+  stats->violations += bad.load();
+  stats->checked += seen.load();
+}
+
+void update_look_at(ecs::World& w) {
+  look_at_system(ecs::Query<const Person, const RootTransform, const LookAt>(w, nullptr), ecs::Query<Joint>(w, nullptr));
+}
+
+void check_limits(ecs::World& w) {
   if (!w.has_resource<LimitStats>()) w.emplace_resource<LimitStats>();
-  LimitStats& st = w.resource<LimitStats>();
-  w.each<const Joint>([&](const Joint& j) {
-    ++st.checked;
-    const glm::vec3 lo = j.min - 1e-5f, hi = j.max + 1e-5f;
-    if (glm::any(glm::lessThan(j.angles, lo)) || glm::any(glm::greaterThan(j.angles, hi))) ++st.violations;
-  });
+  limit_check_system(ecs::Query<const Joint>(w, nullptr), ecs::Res<LimitStats>(w.resource<LimitStats>()));
 }
 
 void request_kick(ecs::World& w, ecs::Entity person) {
@@ -771,20 +781,21 @@ void request_chase(ecs::World& w, ecs::Entity person) {
   }
 }
 
-void add_behaviour(ecs::Scheduler& s, ecs::World& w) {
-  if (!w.has_resource<PlayStats>()) w.emplace_resource<PlayStats>();
-  if (!w.has_resource<LimitStats>()) w.emplace_resource<LimitStats>();
-  s.add("agents", ecs::Stage::FixedUpdate, agent_system);
-  s.add("walk", ecs::Stage::FixedUpdate, walk_system).after("agents");
-  s.add("keyframes", ecs::Stage::FixedUpdate, keyframe_system).after("walk");
-  s.add("reach", ecs::Stage::FixedUpdate, reach_system).after("keyframes");
-  s.add("reach.root", ecs::Stage::FixedUpdate, reach_root_system).after("reach");
-  s.add("look", ecs::Stage::FixedUpdate, look_at_system).after("reach.root");
-  s.add("skeleton", ecs::Stage::FixedUpdate, update_skeletons_system).after("look");
-  s.add("walk.foot_skate", ecs::Stage::FixedUpdate, foot_skate_system).after("skeleton");
-  s.add("catch", ecs::Stage::FixedUpdate, catch_system).after("walk.foot_skate");
-  s.add("limits", ecs::Stage::FixedUpdate, limit_check_system).after("catch");
-  add_physics(s, w, "limits");
+void game_stats_system(ecs::EventReader<BallThrown> thrown, ecs::EventReader<BallCaught> caught,
+                       ecs::EventReader<BallDropped> dropped, ecs::EventReader<BallPickedUp> picked,
+                       ecs::EventReader<BallKicked> kicked, ecs::Res<PlayStats> stats) {
+  thrown.each([&](const BallThrown& e) {
+    ++stats->throws;
+    if (stats->first_throw_time < 0) stats->first_throw_time = e.time;
+    stats->last_throw_time = e.time;
+  });
+  caught.each([&](const BallCaught& e) {
+    ++stats->catches;
+    stats->max_aim_error = std::max(stats->max_aim_error, static_cast<double>(e.aim_error));
+  });
+  dropped.each([&](const BallDropped&) { ++stats->drops; });
+  picked.each([&](const BallPickedUp&) { ++stats->pickups; });
+  kicked.each([&](const BallKicked&) { ++stats->kicks; });
 }
 
 }  // namespace simhuman::systems

@@ -12,13 +12,18 @@
 // catch_system then closes the hand on the ball when the ball's path over the
 // coming step passes within Agent::catch_radius of the reaching palm.
 //
-// add_behaviour() schedules the whole human, in FixedUpdate, in this order:
-//   agents -> walk -> keyframes -> reach (+ root) -> look -> skeleton -> catch -> limits -> physics
+// What happens in the game is sent as events (components/events.hpp): BallThrown,
+// BallCaught, BallDropped, BallPickedUp, BallKicked; game_stats_system counts them
+// into PlayStats. AgentsPlugin (systems/plugins.hpp) schedules agents in
+// sets::decide, catch in sets::interact and the counting in sets::record.
 #pragma once
 #include <cstdint>
 #include <memory>
 
 #include "components/agent.hpp"
+#include "components/events.hpp"
+#include "components/joint.hpp"
+#include "components/person.hpp"
 #include <glm/vec3.hpp>
 
 #include "ecs/scheduler.hpp"
@@ -41,30 +46,36 @@ void detach_agent(ecs::World& w, ecs::Entity person);
 /// Look, decide and act for every agent (exclusive: it adds and removes components).
 void agent_system(ecs::World& w);
 /// Grasps the ball for an agent whose palm the ball is about to pass (see above).
+/// Exclusive: the grasp takes the ball out of the physics at once.
 void catch_system(ecs::World& w);
+/// Counts the game's events into the PlayStats resource.
+void game_stats_system(ecs::EventReader<BallThrown> thrown, ecs::EventReader<BallCaught> caught,
+                       ecs::EventReader<BallDropped> dropped, ecs::EventReader<BallPickedUp> picked,
+                       ecs::EventReader<BallKicked> kicked, ecs::Res<PlayStats> stats);
 
 /// Turns every person with a LookAt towards its target: yaw (about the body's
-/// vertical) and pitch split between Neck and Head, each within its limits.
-void look_at_system(ecs::World& w);
+/// vertical) and pitch split between Neck and Head (BodyAsset::roles), each within
+/// its limits. People in parallel (each writes only its own two joints).
+void look_at_system(ecs::Query<const Person, const RootTransform, const LookAt> lookers, ecs::Query<Joint> joints);
+/// look_at_system once over a whole world, single-threaded (tests, tools).
+void update_look_at(ecs::World& w);
 
 /// The horizontal distance (m) from a floor point to the nearest wall, i.e.
 /// PlaneCollider with a horizontal normal; 1e9 when there is none.
 float wall_clearance(ecs::World& w, glm::vec3 p);
 
-/// Counts joint angles outside their limits (a resource, added by add_behaviour).
+/// Counts joint angles outside their limits (a resource, added by DiagnosticsPlugin).
 struct LimitStats {
   std::uint64_t violations = 0;  ///< joint-steps with an angle beyond min/max by more than 1e-5 rad
   std::uint64_t checked = 0;     ///< joint-steps checked
 };
-void limit_check_system(ecs::World& w);
+void limit_check_system(ecs::Query<const Joint> joints, ecs::Res<LimitStats> stats);
+/// limit_check_system once over a whole world (adds LimitStats when missing).
+void check_limits(ecs::World& w);
 
 /// Requests for one agent, as the viewer's keys and the facade make them: kick the
 /// ball (it must be near the right foot), or follow and catch it and throw it back.
 void request_kick(ecs::World& w, ecs::Entity person);
 void request_chase(ecs::World& w, ecs::Entity person);
-
-/// Schedules walk, keyframes, reach, look-at, skeleton, catch, the limit check and physics
-/// (the agents first), and adds the resources they need.
-void add_behaviour(ecs::Scheduler& s, ecs::World& w);
 
 }  // namespace simhuman::systems

@@ -5,6 +5,7 @@
 #include <atomic>
 #include <cmath>
 #include <limits>
+#include <mutex>
 #include <numbers>
 #include <unordered_map>
 #include <vector>
@@ -85,11 +86,13 @@ class Grid {
 struct Plane {
   glm::dvec3 n;
   double offset, restitution, friction;
+  ecs::Entity entity;
 };
 struct Limb {
   const LimbPose* pose;
   const BoundingCylinder* cyl;
   ecs::Entity person;
+  ecs::Entity entity;  // the joint
 };
 
 // A contact found on the step's path.
@@ -99,6 +102,7 @@ struct Hit {
   glm::dvec3 surface_velocity{0.0};
   double restitution = 1, friction = 1;
   int kind = 0;                  // 1 plane, 2 limb
+  ecs::Entity other;             // the plane's or the limb's entity
 };
 
 glm::dvec3 at(const glm::dvec3& p0, const glm::dvec3& v0, const glm::dvec3& a, double t) {
@@ -200,7 +204,12 @@ struct StepContext {
 
 struct BallCounters {
   std::uint64_t plane = 0, limb = 0, limit = 0;
+  std::vector<Contact>* impacts = nullptr;  // where impacts are recorded (may be null)
+  double time = 0;                          // sim time at the start of the step, s
 };
+// An impact worth an event: faster than this along the normal (a resting or rolling
+// ball touches its floor every step; that is not news).
+constexpr double kImpactSpeed = 0.1;  // m/s
 
 // Earliest limb contact on the parabola within [0, h] (conservative advancement on
 // the cylinder's distance function, which is 1-Lipschitz, so no contact is skipped).
@@ -230,6 +239,7 @@ void limb_hits(const StepContext& c, const std::vector<std::uint32_t>& candidate
           best.restitution = c.s.limb_restitution;
           best.friction = 1.0;
           best.kind = 2;
+          best.other = l.entity;
         }
         break;
       }
@@ -288,6 +298,7 @@ void step_ball(const StepContext& c, BallState& b, const RigidBall& ball, ApexLo
         best.restitution = pl.restitution;
         best.friction = pl.friction;
         best.kind = 1;
+        best.other = pl.entity;
       }
     }
     if (!c.limbs.empty()) {
@@ -306,6 +317,11 @@ void step_ball(const StepContext& c, BallState& b, const RigidBall& ball, ApexLo
     b.velocity += a * t;
     h -= t;
     if (best.kind == 0) break;
+    const double closing = -glm::dot(b.velocity - best.surface_velocity, best.normal);
+    if (count.impacts && closing > kImpactSpeed)
+      count.impacts->push_back(Contact{ecs::null_entity, best.other, best.kind == 1 ? Contact::With::plane : Contact::With::limb,
+                                       glm::vec3(b.position), static_cast<float>(closing),
+                                       count.time + (c.tick_dt - h)});
     b.velocity = respond(b.velocity, best, ball.restitution * best.restitution, ball.sliding_friction * best.friction);
     if (best.kind == 1) {
       ++count.plane;
@@ -327,13 +343,14 @@ void step_ball(const StepContext& c, BallState& b, const RigidBall& ball, ApexLo
 }
 
 void resolve_ball_pairs(ecs::Query<BallState, const RigidBall>& balls, std::span<const Plane> planes,
-                        std::uint64_t& contacts, double cell) {
+                        std::uint64_t& contacts, double cell, std::vector<Contact>& impacts, double time) {
   struct Item {
     BallState* s;
     const RigidBall* b;
+    ecs::Entity e;
   };
   std::vector<Item> items;
-  balls.each(ecs::exclude<Grasped>, [&](BallState& s, const RigidBall& b) { items.push_back({&s, &b}); });
+  balls.each(ecs::exclude<Grasped>, [&](ecs::Entity e, BallState& s, const RigidBall& b) { items.push_back({&s, &b, e}); });
   if (items.size() < 2) return;
   double max_r = 0;
   for (const Item& i : items) max_r = std::max(max_r, i.b->radius);
@@ -361,6 +378,9 @@ void resolve_ball_pairs(ecs::Query<BallState, const RigidBall>& balls, std::span
       keep_out_of_planes(a, ab.radius, planes);
       keep_out_of_planes(b, bb.radius, planes);
       const double vn = glm::dot(b.velocity - a.velocity, n);
+      if (-vn > kImpactSpeed)
+        impacts.push_back(Contact{items[i].e, items[j].e, Contact::With::ball, glm::vec3(a.position),
+                                  static_cast<float>(-vn), time});
       if (vn < 0) {
         const double e = std::min(ab.restitution, bb.restitution);
         const double j_imp = -(1 + e) * vn / (wa + wb);
@@ -417,29 +437,41 @@ ecs::Entity spawn_ball(ecs::World& w, const RigidBall& ball, glm::dvec3 position
 
 void track_limbs_system(ecs::Query<LimbPose, const JointTransform> limbs,
                         ecs::Query<const BoundingCylinder, const JointTransform> cylinders,
-                        ecs::Query<const Joint> owners, ecs::Commands cmd) {
-  limbs.par_each([](LimbPose& p, const JointTransform& t) {
-    p.previous = p.fresh ? glm::dmat4(t.world) : p.current;
+                        ecs::Query<const Joint> owners, ecs::Commands cmd, ecs::Res<const ecs::Time> time) {
+  const double now = time->sim_time, dt = time->dt;
+  limbs.par_each([now, dt](LimbPose& p, const JointTransform& t) {
+    // A limb not tracked last step (the physics set was skipped with no ball about,
+    // or switched off) has no usable previous pose: it counts as still, not as
+    // having jumped from where it was then.
+    const bool continuous = !p.fresh && now - p.tracked_at <= 1.5 * dt;
+    p.previous = continuous ? p.current : glm::dmat4(t.world);
     p.current = glm::dmat4(t.world);
     p.inverse = glm::inverse(p.current);
     p.fresh = false;
+    p.tracked_at = now;
   });
   cylinders.each(ecs::exclude<LimbPose>, [&](ecs::Entity e, const BoundingCylinder&, const JointTransform& t) {
     const glm::dmat4 m(t.world);
     const Joint* j = owners.try_get<const Joint>(e);
-    cmd->add(e, LimbPose{m, m, glm::inverse(m), true, j ? j->person : ecs::null_entity});
+    cmd->add(e, LimbPose{m, m, glm::inverse(m), true, j ? j->person : ecs::null_entity, now});
   });
 }
 
 void follow_grasp_system(ecs::Query<BallState, const Grasped, const RigidBall> balls,
                          ecs::Query<const JointTransform> joints, ecs::Query<const PlaneCollider> planes,
-                         ecs::Res<const ecs::Time> time) {
+                         ecs::Res<const ecs::Time> time, ecs::Commands cmd) {
   const double dt = time->dt;
   std::vector<Plane> pl;
-  planes.each([&](const PlaneCollider& p) { pl.push_back({glm::normalize(p.normal), p.offset, p.restitution, p.friction}); });
-  balls.each([&](BallState& b, const Grasped& g, const RigidBall& ball) {
+  planes.each([&](ecs::Entity e, const PlaneCollider& p) {
+    pl.push_back({glm::normalize(p.normal), p.offset, p.restitution, p.friction, e});
+  });
+  balls.each([&](ecs::Entity e, BallState& b, const Grasped& g, const RigidBall& ball) {
     const JointTransform* t = joints.try_get<const JointTransform>(g.joint);
-    if (!t) return;
+    if (!t) {
+      // The hand is gone (its person was removed): the ball drops from where it is.
+      cmd->remove<Grasped>(e);
+      return;
+    }
     glm::dvec3 p = transform_point(glm::dmat4(t->world), g.local);
     for (const Plane& q : pl) {
       const double d = glm::dot(q.n, p) - q.offset - ball.radius;
@@ -452,15 +484,15 @@ void follow_grasp_system(ecs::Query<BallState, const Grasped, const RigidBall> b
 }
 
 void physics_system(ecs::Query<BallState, const RigidBall> balls, ecs::Query<ApexLog> apex,
-                    ecs::Query<const IgnorePerson> ignore, ecs::Query<const PlaneCollider> planes, ecs::Query<const LimbPose, const BoundingCylinder> limbs,
-                    ecs::Res<const PhysicsSettings> settings, ecs::Res<PhysicsStats> stats,
-                    ecs::Res<const ecs::Time> time) {
+                    ecs::Query<const IgnorePerson> ignore, ecs::Query<const PlaneCollider> planes,
+                    ecs::Query<const LimbPose, const BoundingCylinder> limbs, ecs::Res<const PhysicsSettings> settings,
+                    ecs::Res<PhysicsStats> stats, ecs::Res<const ecs::Time> time, ecs::EventWriter<Contact> contacts) {
   std::vector<Plane> pl;
-  planes.each([&](const PlaneCollider& p) {
-    pl.push_back({glm::normalize(p.normal), p.offset, p.restitution, p.friction});
+  planes.each([&](ecs::Entity e, const PlaneCollider& p) {
+    pl.push_back({glm::normalize(p.normal), p.offset, p.restitution, p.friction, e});
   });
   std::vector<Limb> lb;
-  limbs.each([&](const LimbPose& p, const BoundingCylinder& c) { lb.push_back({&p, &c, p.person}); });
+  limbs.each([&](ecs::Entity e, const LimbPose& p, const BoundingCylinder& c) { lb.push_back({&p, &c, p.person, e}); });
   Grid grid(settings->broad_phase_cell);
   for (std::uint32_t i = 0; i < lb.size(); ++i) {
     glm::dvec3 lo, hi;
@@ -469,30 +501,54 @@ void physics_system(ecs::Query<BallState, const RigidBall> balls, ecs::Query<Ape
   }
   const StepContext ctx{*settings, pl, lb, grid, time->dt};
   std::atomic<std::uint64_t> plane_n{0}, limb_n{0}, limit_n{0};
+  // Impacts are gathered per ball and sent in entity order, so the events are the
+  // same for any thread count.
+  std::mutex impacts_mutex;
+  std::vector<std::pair<std::uint64_t, std::vector<Contact>>> impacts;
+  const double now = time->sim_time;
   balls.par_each(ecs::exclude<Grasped>, [&](ecs::Entity e, BallState& b, const RigidBall& ball) {
     thread_local std::vector<std::uint32_t> candidates;
+    thread_local std::vector<Contact> mine;
+    mine.clear();
     BallCounters count;
+    count.impacts = &mine;
+    count.time = now;
     const IgnorePerson* skip = ignore.try_get<const IgnorePerson>(e);
     step_ball(ctx, b, ball, apex.try_get<ApexLog>(e), skip ? skip->person : ecs::null_entity, count, candidates);
     if (count.plane) plane_n += count.plane;
     if (count.limb) limb_n += count.limb;
     if (count.limit) limit_n += count.limit;
+    if (!mine.empty()) {
+      for (Contact& c : mine) c.ball = e;
+      std::lock_guard lock(impacts_mutex);
+      impacts.emplace_back(e.bits(), mine);
+    }
   }, 256);
   std::uint64_t pairs = 0;
-  resolve_ball_pairs(balls, pl, pairs, settings->broad_phase_cell);
+  std::vector<Contact> ball_impacts;
+  resolve_ball_pairs(balls, pl, pairs, settings->broad_phase_cell, ball_impacts, now + time->dt);
   stats->plane_contacts = plane_n;
   stats->limb_contacts = limb_n;
   stats->substep_limit_hits = limit_n;
   stats->ball_contacts = pairs;
+  std::sort(impacts.begin(), impacts.end(), [](const auto& x, const auto& y) { return x.first < y.first; });
+  for (const auto& [key, list] : impacts)
+    for (const Contact& c : list) contacts.send(c);
+  for (const Contact& c : ball_impacts) contacts.send(c);
 }
 
-void add_physics(ecs::Scheduler& s, ecs::World& w, const std::string& after) {
+void add_physics(ecs::Scheduler& s, ecs::World& w) {
   if (!w.has_resource<PhysicsSettings>()) w.emplace_resource<PhysicsSettings>();
   if (!w.has_resource<PhysicsStats>()) w.emplace_resource<PhysicsStats>();
-  auto track = s.add("physics.track_limbs", ecs::Stage::FixedUpdate, track_limbs_system);
-  if (!after.empty()) track.after(after);
-  s.add("physics.follow_grasp", ecs::Stage::FixedUpdate, follow_grasp_system).after("physics.track_limbs");
-  s.add("physics.step", ecs::Stage::FixedUpdate, physics_system).after("physics.follow_grasp");
+  s.add_event<Contact>(w);
+  configure_pipeline(s);
+  s.add("physics.track_limbs", ecs::Stage::FixedUpdate, track_limbs_system).in_set(sets::physics);
+  s.add("physics.follow_grasp", ecs::Stage::FixedUpdate, follow_grasp_system)
+      .in_set(sets::physics)
+      .after("physics.track_limbs");
+  s.add("physics.step", ecs::Stage::FixedUpdate, physics_system).in_set(sets::physics).after("physics.follow_grasp");
+  // No ball, nothing to do: the limbs are only tracked for balls to hit.
+  s.configure_set(sets::physics).run_if(ecs::conditions::any_with<RigidBall>());
 }
 
 void step_physics(ecs::World& w, double dt, ecs::ThreadPool* pool) {
@@ -504,15 +560,18 @@ void step_physics(ecs::World& w, double dt, ecs::ThreadPool* pool) {
   ecs::CommandBuffer cmd;
   track_limbs_system(ecs::Query<LimbPose, const JointTransform>(w, pool),
                      ecs::Query<const BoundingCylinder, const JointTransform>(w, pool),
-                     ecs::Query<const Joint>(w, pool), ecs::Commands(cmd));
+                     ecs::Query<const Joint>(w, pool), ecs::Commands(cmd), ecs::Res<const ecs::Time>(t));
   cmd.apply(w);
   follow_grasp_system(ecs::Query<BallState, const Grasped, const RigidBall>(w, pool),
                       ecs::Query<const JointTransform>(w, pool), ecs::Query<const PlaneCollider>(w, pool),
-                      ecs::Res<const ecs::Time>(t));
+                      ecs::Res<const ecs::Time>(t), ecs::Commands(cmd));
+  cmd.apply(w);
   physics_system(ecs::Query<BallState, const RigidBall>(w, pool), ecs::Query<ApexLog>(w, pool),
                  ecs::Query<const IgnorePerson>(w, pool), ecs::Query<const PlaneCollider>(w, pool), ecs::Query<const LimbPose, const BoundingCylinder>(w, pool),
                  ecs::Res<const PhysicsSettings>(w.resource<PhysicsSettings>()),
-                 ecs::Res<PhysicsStats>(w.resource<PhysicsStats>()), ecs::Res<const ecs::Time>(t));
+                 ecs::Res<PhysicsStats>(w.resource<PhysicsStats>()), ecs::Res<const ecs::Time>(t),
+                 ecs::EventWriter<Contact>(w.has_resource<ecs::Events<Contact>>() ? w.resource<ecs::Events<Contact>>()
+                                                                                   : w.emplace_resource<ecs::Events<Contact>>()));
 }
 
 }  // namespace simhuman::systems

@@ -12,22 +12,27 @@
 // cannot tunnel through a thin limb). The ball moves to the contact, responds,
 // and the rest of the step is integrated the same way, up to max_substeps times.
 //
-// Systems (FixedUpdate, in this order, after the skeleton system):
-//   track_limbs_system   LimbPose <- JointTransform (adds LimbPose where missing)
-//   follow_grasp_system  a Grasped ball follows its joint
-//   physics_system       the step above for every free ball, then ball-ball contacts
-//                        (a ball with IgnorePerson skips that person's cylinders)
+// Systems (FixedUpdate, set sets::physics, in this order; the set runs after the
+// skeleton and only while some entity has a RigidBall):
+//   physics.track_limbs   LimbPose <- JointTransform (adds LimbPose where missing)
+//   physics.follow_grasp  a Grasped ball follows its joint (and drops when the joint is gone)
+//   physics.step          the step above for every free ball, then ball-ball contacts
+//                         (a ball with IgnorePerson skips that person's cylinders);
+//                         impacts faster than 0.1 m/s along the normal are sent as
+//                         Contact events (components/events.hpp), in ball order
 #pragma once
 #include <cstdint>
 #include <span>
 
 #include "components/bounding_cylinder.hpp"
+#include "components/events.hpp"
 #include "components/joint.hpp"
 #include "components/physics.hpp"
 #include "components/transform.hpp"
 #include "ecs/resources.hpp"
 #include "ecs/scheduler.hpp"
 #include "ecs/system.hpp"
+#include "systems/sets.hpp"
 
 namespace simhuman::systems {
 
@@ -53,21 +58,21 @@ struct PhysicsStats {
 
 void track_limbs_system(ecs::Query<LimbPose, const JointTransform> limbs,
                         ecs::Query<const BoundingCylinder, const JointTransform> cylinders,
-                        ecs::Query<const Joint> owners, ecs::Commands cmd);
+                        ecs::Query<const Joint> owners, ecs::Commands cmd, ecs::Res<const ecs::Time> time);
 /// A held ball follows its hand, but never into a wall or the floor: a hand that
 /// reaches through a plane leaves the ball on the plane's surface.
 void follow_grasp_system(ecs::Query<BallState, const Grasped, const RigidBall> balls,
                          ecs::Query<const JointTransform> joints, ecs::Query<const PlaneCollider> planes,
-                         ecs::Res<const ecs::Time> time);
+                         ecs::Res<const ecs::Time> time, ecs::Commands cmd);
 void physics_system(ecs::Query<BallState, const RigidBall> balls, ecs::Query<ApexLog> apex,
                     ecs::Query<const IgnorePerson> ignore,
                     ecs::Query<const PlaneCollider> planes, ecs::Query<const LimbPose, const BoundingCylinder> limbs,
                     ecs::Res<const PhysicsSettings> settings, ecs::Res<PhysicsStats> stats,
-                    ecs::Res<const ecs::Time> time);
+                    ecs::Res<const ecs::Time> time, ecs::EventWriter<Contact> contacts);
 
-/// Adds the three systems above to a scheduler's FixedUpdate stage (after a system
-/// named `after`, e.g. the skeleton's, when not empty), and the resources they need.
-void add_physics(ecs::Scheduler& s, ecs::World& w, const std::string& after = "");
+/// Adds the three systems above to a scheduler's FixedUpdate stage in sets::physics,
+/// the resources they need and the Contact event (PhysicsPlugin does this).
+void add_physics(ecs::Scheduler& s, ecs::World& w);
 
 /// Runs one physics step of dt seconds directly (tests, tools): tracks limbs,
 /// follows grasps and steps the balls, with the world's PhysicsSettings (created

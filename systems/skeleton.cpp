@@ -238,11 +238,10 @@ void attach_skeletons(ecs::World& w) {
 
 void update_skeletons_system(ecs::Query<const Person, const RootTransform, Skeleton> persons,
                              ecs::Query<const Joint, JointTransform> joints) {
-  // The query declares write access to JointTransform; the storages exist when any
-  // person has a Skeleton (attach_skeleton creates them) and do not change mid-stage.
-  ecs::World& w = const_cast<ecs::World&>(joints.world());
-  const ecs::Storage<Joint>* js = w.find_storage<Joint>();
-  ecs::Storage<JointTransform>* ts = w.find_storage<JointTransform>();
+  // The storages exist when any person has a Skeleton (attach_skeleton creates
+  // them) and do not change mid-stage; the kernel walks them directly.
+  const ecs::Storage<Joint>* js = joints.storage<const Joint>();
+  ecs::Storage<JointTransform>* ts = joints.storage<JointTransform>();
   if (!js || !ts) return;
   persons.par_each([&](const Person& p, const RootTransform& r, Skeleton& s) { update_person(p, r, s, 0, SIZE_MAX, *js, *ts); },
                    16);

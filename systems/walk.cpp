@@ -22,8 +22,6 @@ using Key = WalkStep::Key;
 using Pose = std::vector<glm::vec3>;
 
 constexpr float kPi = std::numbers::pi_v<float>;
-// A turn request smaller than this is done (0.01°).
-constexpr float kTurnEpsilon = 1.75e-4f;
 // Angles this close outside a limit are rounding (the twist's Euler decomposition
 // of an angle exactly at a limit) and are snapped onto it; anything further out is
 // clamped too, and counted in Walker::clamped.
@@ -807,6 +805,19 @@ void attach_walker(ecs::World& w, ecs::Entity person, std::shared_ptr<const Gait
   w.set<FootSkate>(person, FootSkate{});
 }
 
+float stopping_distance(const Walker& wk) {
+  switch (wk.state) {
+    case WalkState::starting: return wk.step_length * (0.5f * (1 - wk.phase) + 0.5f);
+    case WalkState::left_forward:
+    case WalkState::right_forward: return wk.step_length * ((1 - wk.phase) + 0.5f);
+    case WalkState::stopping: return wk.step_length * 0.5f * (1 - wk.phase);
+    case WalkState::rotate_left_leg:
+    case WalkState::rotate_right_leg:
+      return wk.command == WalkCommand::forward ? wk.step_length * ((1 - wk.phase) + 0.5f) : 0.0f;
+    default: return 0.0f;
+  }
+}
+
 void walk(ecs::World& w, ecs::Entity person, WalkCommand command) {
   if (static_cast<unsigned>(command) > static_cast<unsigned>(WalkCommand::side_right))
     throw std::invalid_argument("walk: expected a WalkCommand, got " + std::to_string(static_cast<unsigned>(command)));
@@ -841,12 +852,12 @@ const char* walk_state_name(WalkState s) {
   return "unknown";
 }
 
-void walk_system(ecs::Query<Walker, RootTransform, FootSkate, const Person> walkers, ecs::Query<Joint> joints,
-                 ecs::Res<const ecs::Time> time) {
+void walk_system(ecs::Query<Walker, RootTransform, const Person> walkers, ecs::Query<Joint> joints,
+                 ecs::Res<const ecs::Time> time, ecs::EventWriter<Footfall> footfalls) {
   const double dt = time->dt;
   if (!(dt > 0)) return;
   walkers.par_each(
-      [&](Walker& wk, RootTransform& root, FootSkate&, const Person& person) {
+      [&](Walker& wk, RootTransform& root, const Person& person) {
         if (!wk.gait || !wk.keys || person.joints.size() != wk.gait->joint_count) return;
         if (wk.step.kind == Kind::none && wk.command == WalkCommand::stop && !turn_pending(wk)) return;  // idle
         if (!(wk.cadence > 0) || !std::isfinite(wk.cadence)) return;
@@ -862,6 +873,14 @@ void walk_system(ecs::Query<Walker, RootTransform, FootSkate, const Person> walk
         }
       },
       16);
+  // Footfalls are announced after the parallel part, in query order, so the events
+  // are the same for any thread count. The foot that landed is the new stance foot
+  // (none: both feet are down after a stop, so it was the one that was swinging).
+  const double now = time->sim_time + dt;
+  walkers.each([&](ecs::Entity e, Walker& wk, const RootTransform& root, const Person&) {
+    for (; wk.steps_announced != wk.steps; ++wk.steps_announced)
+      footfalls.send(Footfall{e, wk.planted, root.translation, now});
+  });
 }
 
 void foot_skate_system(ecs::Query<const Walker, FootSkate, const Person> walkers,
@@ -906,17 +925,21 @@ void foot_skate_system(ecs::Query<const Walker, FootSkate, const Person> walkers
       16);
 }
 
-void add_walking(ecs::Scheduler& s, const std::string& skeleton) {
-  s.add("walk", ecs::Stage::FixedUpdate, walk_system).before(skeleton);
-  s.add("walk.foot_skate", ecs::Stage::FixedUpdate, foot_skate_system).after(skeleton);
+void add_walking(ecs::Scheduler& s, ecs::World& w) {
+  s.add_event<Footfall>(w);
+  configure_pipeline(s);
+  s.add("walk", ecs::Stage::FixedUpdate, walk_system).in_set(sets::locomotion);
+  s.add("walk.foot_skate", ecs::Stage::FixedUpdate, foot_skate_system).in_set(sets::measure);
 }
 
 void step_walking(ecs::World& w, double dt) {
   if (!w.has_resource<ecs::Time>()) w.emplace_resource<ecs::Time>();
   ecs::Time& t = w.resource<ecs::Time>();
   t.dt = dt;
-  walk_system(ecs::Query<Walker, RootTransform, FootSkate, const Person>(w, nullptr), ecs::Query<Joint>(w, nullptr),
-              ecs::Res<const ecs::Time>(t));
+  ecs::Events<Footfall>* steps = w.try_resource<ecs::Events<Footfall>>();
+  if (!steps) steps = &w.emplace_resource<ecs::Events<Footfall>>();
+  walk_system(ecs::Query<Walker, RootTransform, const Person>(w, nullptr), ecs::Query<Joint>(w, nullptr),
+              ecs::Res<const ecs::Time>(t), ecs::EventWriter<Footfall>(*steps));
   update_skeletons(w);
   foot_skate_system(ecs::Query<const Walker, FootSkate, const Person>(w, nullptr),
                     ecs::Query<const JointTransform>(w, nullptr));

@@ -44,9 +44,9 @@
 //   contact points of a rigid foot rolling over its sole move a few millimetres
 //   while they are near the floor); `simhuman gait` prints it per mode.
 //
-// Scheduling: walk_system runs in FixedUpdate before the skeleton system (which
-// turns the angles into JointTransforms); foot_skate_system after it. add_walking
-// registers both.
+// Scheduling: walk_system runs in FixedUpdate in sets::locomotion, before the
+// skeleton (which turns the angles into JointTransforms); foot_skate_system in
+// sets::measure, after it. add_walking (and LocomotionPlugin) register both.
 //
 //   auto gait = systems::make_gait(body, rest, walk1, walk2, side1, side2);  // or io::load_gait
 //   systems::attach_walker(w, person, gait, 1.75f);
@@ -60,6 +60,7 @@
 #include <glm/vec3.hpp>
 
 #include "components/body_model.hpp"
+#include "components/events.hpp"
 #include "components/joint.hpp"
 #include "components/person.hpp"
 #include "components/posture.hpp"
@@ -69,6 +70,7 @@
 #include "ecs/scheduler.hpp"
 #include "ecs/system.hpp"
 #include "ecs/world.hpp"
+#include "systems/sets.hpp"
 
 namespace simhuman::systems {
 
@@ -105,6 +107,9 @@ GaitSize gait_size(float stature);
 /// ecs::Error if the entity is not a person.
 void attach_walker(ecs::World& w, ecs::Entity person, std::shared_ptr<const GaitAsset> gait, float stature);
 
+/// How far (m) the body still moves forwards if told to stop now: the rest of the
+/// step under way and the half step of stopping (nothing from a turn on the spot).
+float stopping_distance(const Walker& wk);
 /// Sets the walker's command (taken up at the next footfall, or at once when stationary).
 void walk(ecs::World& w, ecs::Entity person, WalkCommand command);
 /// Adds `radians` to the walker's turn request (+ = to the left).
@@ -119,16 +124,18 @@ const char* walk_state_name(WalkState s);
 
 /// One fixed step: advances every walker by Time::dt, writes its joints (set_angles)
 /// and moves its RootTransform. Walkers are processed in parallel when the query
-/// has a thread pool. FixedUpdate, before the skeleton system.
-void walk_system(ecs::Query<Walker, RootTransform, FootSkate, const Person> walkers, ecs::Query<Joint> joints,
-                 ecs::Res<const ecs::Time> time);
+/// has a thread pool; then each footfall is sent as a Footfall event (in query
+/// order). FixedUpdate, sets::locomotion.
+void walk_system(ecs::Query<Walker, RootTransform, const Person> walkers, ecs::Query<Joint> joints,
+                 ecs::Res<const ecs::Time> time, ecs::EventWriter<Footfall> footfalls);
 
 /// Measures foot skate (FootSkate) from the JointTransforms. FixedUpdate, after the skeleton system.
 void foot_skate_system(ecs::Query<const Walker, FootSkate, const Person> walkers,
                        ecs::Query<const JointTransform> transforms);
 
-/// Registers "walk" (before `skeleton`) and "walk.foot_skate" (after it) in FixedUpdate.
-void add_walking(ecs::Scheduler& s, const std::string& skeleton = "skeleton");
+/// Registers "walk" (sets::locomotion) and "walk.foot_skate" (sets::measure) in
+/// FixedUpdate and the Footfall event (LocomotionPlugin does this).
+void add_walking(ecs::Scheduler& s, ecs::World& w);
 
 /// Runs walk_system, update_skeletons and foot_skate_system once with dt (tests,
 /// tools). Creates the Time resource if missing and sets its dt.

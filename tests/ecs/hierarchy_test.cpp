@@ -1,5 +1,5 @@
 // Tests for the hierarchy part of ecs/world.hpp: parent links, cycles, ordering in
-// which every parent comes before its children, orphaning on destroy.
+// which every parent comes before its children, destroying subtrees.
 #include <gtest/gtest.h>
 
 #include <map>
@@ -86,16 +86,16 @@ TEST(Hierarchy, CyclesAndSelfParentingAreRefused) {
   EXPECT_EQ(w.parent(a), null_entity) << "failed calls change nothing";
 }
 
-TEST(Hierarchy, DestroyOrphansChildren) {
+TEST(Hierarchy, DestroyingAChildLeavesTheParentWithoutIt) {
   World w;
   const Entity a = w.create(), b = w.create(), c = w.create();
   w.set_parent(b, a);
   w.set_parent(c, b);
   w.destroy(b);
-  EXPECT_EQ(w.parent(c), null_entity);
+  EXPECT_FALSE(w.alive(c)) << "c went with b";
   EXPECT_TRUE(w.children(a).empty());
   EXPECT_FALSE(w.has<Children>(a));
-  EXPECT_TRUE(w.hierarchy_order().empty()) << "a and c are now unlinked singletons";
+  EXPECT_TRUE(w.hierarchy_order().empty()) << "a is now an unlinked singleton";
 }
 
 TEST(Hierarchy, EachInHierarchyPropagatesParentToChild) {

@@ -4,6 +4,7 @@
 // partner (the ball passes within 20 cm of the aim point), kicking, the field of
 // view, and a short run of the demo game meeting the catch target.
 #include "systems/agent.hpp"
+#include "systems/plugins.hpp"
 
 #include <gtest/gtest.h>
 
@@ -53,7 +54,8 @@ const Body& woman() {
 class AgentTest : public ::testing::Test {
  protected:
   ecs::World w;
-  ecs::Scheduler sched{{.threads = 1, .fixed_dt = 1.0 / 60, .max_fixed_steps = 1000000}};
+  ecs::App app{w, {.threads = 1, .fixed_dt = 1.0 / 60, .max_fixed_steps = 1000000}};
+  ecs::Scheduler& sched = app.scheduler();
   ecs::Entity him, her, ball;
 
   ecs::Entity person(const Body& b, glm::vec3 at, float heading) {
@@ -73,7 +75,7 @@ class AgentTest : public ::testing::Test {
     ball = systems::spawn_ball(w, RigidBall{}, at, v);
     systems::attach_agent(w, him, ball, her, man().actions);
     systems::attach_agent(w, her, ball, him, woman().actions);
-    systems::add_behaviour(sched, w);
+    if (app.plugins().empty()) app.add_plugins(systems::default_plugins());
     sched.build();
   }
   void run(double seconds) {
@@ -243,17 +245,17 @@ TEST_F(AgentTest, LookAtTurnsNeckAndHeadWithinTheirLimits) {
   const glm::vec3 head = joint("Head").centre + glm::vec3(0, 0, -1.6f);
   const float yaw = 0.7f;
   w.add<LookAt>(him, LookAt{head + 2.0f * glm::vec3(std::sin(yaw), 0, std::cos(yaw))});
-  systems::look_at_system(w);
+  systems::update_look_at(w);
   EXPECT_NEAR(joint("Neck").angles.y + joint("Head").angles.y, yaw, 0.02f);
   EXPECT_NEAR(joint("Neck").angles.y, 0.4f * yaw, 0.01f);
   EXPECT_NEAR(joint("Neck").angles.x + joint("Head").angles.x, 0.0f, 0.02f);
   // Down at his feet: the head bends forwards (+x), within the limits.
   w.get<LookAt>(him).target = glm::vec3(0, 0, -1.2f);
-  systems::look_at_system(w);
+  systems::update_look_at(w);
   EXPECT_GT(joint("Neck").angles.x + joint("Head").angles.x, 0.8f);
   // Straight behind: as far round as the limits allow, never past them.
   w.get<LookAt>(him).target = head + glm::vec3(0.01f, 0, -3.0f);
-  systems::look_at_system(w);
+  systems::update_look_at(w);
   for (const char* n : {"Neck", "Head"}) {
     const Joint& j = joint(n);
     EXPECT_TRUE(glm::all(glm::greaterThanEqual(j.angles, j.min)) && glm::all(glm::lessThanEqual(j.angles, j.max))) << n;
@@ -263,12 +265,12 @@ TEST_F(AgentTest, LookAtTurnsNeckAndHeadWithinTheirLimits) {
 
 TEST_F(AgentTest, LimitCheckCountsAnglesBeyondTheLimits) {
   play({0, 0.11, 3});
-  systems::limit_check_system(w);
+  systems::check_limits(w);
   EXPECT_EQ(w.resource<systems::LimitStats>().violations, 0u);
   EXPECT_GT(w.resource<systems::LimitStats>().checked, 30u);
   Joint& knee = w.get<Joint>(systems::find_joint(w, him, "Left_Shin"));
   knee.angles.x = knee.max.x + 0.1f;  // written past set_angles, as a buggy system would
-  systems::limit_check_system(w);
+  systems::check_limits(w);
   EXPECT_EQ(w.resource<systems::LimitStats>().violations, 1u);
 }
 

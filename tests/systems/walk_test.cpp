@@ -631,8 +631,8 @@ TEST(Walk, RunsInTheSchedulerBeforeTheSkeleton) {
     systems::attach_walker(w, people.back(), b.gait, b.stature);
   }
   ecs::Scheduler sched({.threads = 2, .fixed_dt = kDt, .max_fixed_steps = 1, .strict = true});
-  sched.add("skeleton", ecs::Stage::FixedUpdate, systems::update_skeletons_system);
-  systems::add_walking(sched);
+  sched.add("skeleton", ecs::Stage::FixedUpdate, systems::update_skeletons_system).in_set(systems::sets::skeleton);
+  systems::add_walking(sched, w);
   sched.build();
   const auto order = sched.order(ecs::Stage::FixedUpdate);
   ASSERT_EQ(order.size(), 3u);
