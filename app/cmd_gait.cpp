@@ -118,7 +118,8 @@ void run(const GaitOptions& o) {
   const BodyModel model = io::load_body(model_path);
   const std::filesystem::path data =
       o.data.empty() ? std::filesystem::path(model_path).parent_path() : std::filesystem::path(o.data);
-  const auto gait = io::load_gait(model, data.empty() ? std::filesystem::path(".") : data);
+  const auto gait =
+      systems::make_gait(model, io::read_gait_postures(model, data.empty() ? std::filesystem::path(".") : data));
   const auto asset = make_body_asset(model);
   const float stature = stature_of(model);
   const systems::GaitSize size = systems::gait_size(stature);

@@ -27,6 +27,7 @@
 #include <glm/vec3.hpp>
 
 #include "components/keyframe.hpp"
+#include "components/posture.hpp"
 
 namespace simhuman {
 
@@ -58,6 +59,13 @@ enum class WalkState : std::uint8_t {
 };
 
 enum class Foot : std::uint8_t { none, left, right };
+
+/// The five key postures a GaitAsset is made from (systems::make_gait): the
+/// dissertation's rest, walk1, walk2, side1 and side2 (Results §1.2). Plain data;
+/// io::read_gait_postures reads them from a folder of .pos files.
+struct GaitPostures {
+  Posture rest, walk1, walk2, side1, side2;
+};
 
 /// One leg of a GaitAsset: its joints and the sole of its foot.
 struct GaitLeg {

@@ -618,6 +618,10 @@ void level_back_leg(const GaitAsset& g, Pose& pose) {
 
 }  // namespace
 
+std::shared_ptr<const GaitAsset> make_gait(const BodyModel& body, const GaitPostures& p) {
+  return make_gait(body, p.rest, p.walk1, p.walk2, p.side1, p.side2);
+}
+
 std::shared_ptr<const GaitAsset> make_gait(const BodyModel& body, const Posture& rest, const Posture& walk1,
                                            const Posture& walk2, const Posture& side1, const Posture& side2) {
   auto g = std::make_shared<GaitAsset>();

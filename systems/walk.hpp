@@ -48,7 +48,8 @@
 // turns the angles into JointTransforms); foot_skate_system after it. add_walking
 // registers both.
 //
-//   auto gait = systems::make_gait(body, rest, walk1, walk2, side1, side2);  // or io::load_gait
+//   auto gait = systems::make_gait(body, rest, walk1, walk2, side1, side2);
+//   // or, from the .pos files: systems::make_gait(body, io::read_gait_postures(body, dir))
 //   systems::attach_walker(w, person, gait, 1.75f);
 //   systems::walk(w, person, WalkCommand::forward);
 //   systems::turn_by(w, person, glm::radians(90.0f));
@@ -79,6 +80,8 @@ namespace simhuman::systems {
 /// body lacks.
 std::shared_ptr<const GaitAsset> make_gait(const BodyModel& body, const Posture& rest, const Posture& walk1,
                                            const Posture& walk2, const Posture& side1, const Posture& side2);
+/// make_gait over the five postures of `p`.
+std::shared_ptr<const GaitAsset> make_gait(const BodyModel& body, const GaitPostures& p);
 
 /// The walk keys for a step length (m): walk1 / walk2 with the leg swing scaled so
 /// one step moves the body step_length (within 1 mm), levelled so front heel and

@@ -42,7 +42,7 @@ const Body& body(const std::string& name) {
     Body b;
     b.model = io::load_body(kData + "/" + name + ".dat");
     b.asset = make_body_asset(b.model);
-    b.gait = io::load_gait(b.model, kData);
+    b.gait = systems::make_gait(b.model, io::read_gait_postures(b.model, kData));
     b.stature = name == "man" ? 1.75f : 1.65f;  // the shipped bodies' statures (io/bodygen)
     it = cache.emplace(name, std::move(b)).first;
   }
@@ -200,7 +200,7 @@ TEST(Gait, KeysMakeTheRequestedStepAndTouchTheFloorWithBothFeet) {
 
 TEST(Gait, RejectsWhatItCannotUse) {
   const Body& b = body("man");
-  const io::GaitPostures p = io::read_gait_postures(b.model, kData);
+  const GaitPostures p = io::read_gait_postures(b.model, kData);
   // A body without a left foot.
   BodyModel lame = b.model;
   lame.joints[static_cast<std::size_t>(lame.find_joint("Left_Foot"))].name = "Left_Hoof";
@@ -218,7 +218,7 @@ TEST(Gait, RejectsWhatItCannotUse) {
   for (float step : {0.0f, -0.5f, 5.0f, NAN, INFINITY})
     EXPECT_THROW((void)systems::gait_keys(*b.gait, step), std::invalid_argument) << step;
   // Missing posture files.
-  EXPECT_ANY_THROW((void)io::load_gait(b.model, kData + "/scenes"));
+  EXPECT_ANY_THROW((void)io::read_gait_postures(b.model, kData + "/scenes"));
 }
 
 // ---- the state machine (Fig. 4.8) ---------------------------------------------------
