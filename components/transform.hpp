@@ -3,7 +3,7 @@
 // A joint's world matrix takes the rest-pose, model-space vertices of the joint's
 // segment to world space: W = Root · M(root joint) · ... · M(joint), where a
 // joint's local matrix is M = T(c)·Rx(rx)·Ry(ry)·Rz(rz)·T(−c) about its rest
-// centre c (see io/bodygen.hpp for the rotation convention) and Root is the
+// centre c (see components/joint.hpp for the rotation convention) and Root is the
 // person's RootTransform, translate(translation)·rotateY(heading). Because the
 // rest pose is the bind pose, W is also the joint's skinning matrix: no inverse
 // bind matrices are needed.

@@ -21,34 +21,9 @@
 //   glenohumeral joints, elbows, wrists, sternoclavicular joints, C7/T1 (Neck),
 //   the skull base (Head), L3/L4 (Abdomen), T12/L1 (Chest), mid-pelvis (Hip).
 //
-// ## Rotation convention (postures and joint limits)
+// Rotation convention of postures and joint limits: see components/joint.hpp.
 //
-// A joint's angles (rx, ry, rz) rotate its segment and all descendants about the
-// joint centre c by M = T(c) · Rx(rx) · Ry(ry) · Rz(rz) · T(−c) (the dissertation's
-// Implementation §5.2 order), each R the right-hand-rule rotation about the fixed
-// model axis (glm::rotate with a positive angle; note that the dissertation's own
-// glRotatef calls negate the angles, i.e. its signs are the opposite). Joint
-// frames are the model axes in the rest pose: x = flexion/extension (sagittal
-// plane), y = axial rotation (twist about the vertical), z = abduction/adduction
-// or lateral bending (frontal plane). What that means per joint:
-//
-// * segments that hang down (thigh, shin, upper arm, forearm, hand): +rx swings the
-//   distal end backwards (−Z): hip and shoulder extension, knee flexion; −rx swings
-//   it forwards: hip and shoulder flexion, elbow flexion. +rz swings the distal end
-//   towards +X: abduction of a left limb, adduction of a right one.
-// * segments that point up (Abdomen, Chest, Neck, Head): +rx bends forwards
-//   (flexion), +rz bends to the body's right, +ry turns the front to the body's
-//   left.
-// * the foot (points forwards): +rx is plantarflexion (toes down), −rx
-//   dorsiflexion; +rz everts the left foot and inverts the right one.
-// * the hand, palm facing the thigh: rz is wrist flexion (towards the palm:
-//   −rz on the left, +rz on the right) / extension, rx is radial (−rx, thumb side,
-//   forwards) / ulnar (+rx) deviation, ry is forearm pronation/supination at the
-//   Forearm joint (+ry supinates the left forearm, pronates the right one).
-// * the collar (clavicle, points sideways): rz raises/lowers the shoulder
-//   (+rz elevates the left one), ry protracts/retracts it.
-//
-// Limits come from the range-of-motion table in shared/ANTHROPOMETRY.md §4 (Merck
+// Limits come from the range-of-motion table in docs/anthropometry.md §4 (Merck
 // Manual, Kurz, an unattributed ROM sheet, AMA thoracolumbar rotation, the
 // dm_control CMU humanoid for the clavicle); see joint_limits() in
 // bodygen_postures.cpp for the value and source of each number.

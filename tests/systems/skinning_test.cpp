@@ -142,7 +142,7 @@ TEST(Skinning, WeightsAreWellFormed) {
 
 TEST(Skinning, BentElbowLeavesNoCrackAndKeepsVolume) {
   const auto body = make_body_asset(test_bodies::tube_arm(24, 16));
-  // Elbow flexion: -rx swings the forearm forwards (bodygen.hpp's convention), 100°.
+  // Elbow flexion: -rx swings the forearm forwards (the convention of components/joint.hpp), 100°.
   std::vector<glm::vec3> angles(3);
   angles[1] = {-1.75f, 0, 0};
   const auto bent = pose(body->model, angles, RootTransform{{0.5f, 0, -1}, 0.7f});
