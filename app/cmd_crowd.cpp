@@ -35,7 +35,7 @@ struct DemoOptions {
 /// speed (m/s). The heading drifts by a per-person random walk.
 struct Wander {
   float heading = 0;
-  float speed = 1.4f;     ///< preferred walking speed, m/s (adult mean, see ANTHROPOMETRY.md)
+  float speed = 1.4f;     ///< preferred walking speed, m/s (adult figure, docs/anthropometry.md §5)
   std::uint32_t rng = 1;  ///< per-person xorshift state, so people turn independently in parallel
 };
 /// A ball: radius (m) and coefficient of restitution.

@@ -56,7 +56,7 @@ struct ReachChain {
   std::uint16_t feet[2] = {0, 0};     ///< foot joint indices (left, right), used when pin_feet
   /// pin_feet balance, one per joint (empty: no balance check): the centre of mass
   /// of the segment the joint moves (rest pose, model space, metres) in xyz and
-  /// its share of the body's mass in w (Dempster via Winter, ANTHROPOMETRY.md §2).
+  /// its share of the body's mass in w (Dempster via Winter, docs/anthropometry.md §2).
   std::vector<glm::vec4> masses;
   /// pin_feet balance: where the centre of mass may be, horizontally (model x and
   /// z), relative to the mean of the two ankles in the rest pose, metres.

@@ -1,7 +1,8 @@
 // Body dimensions for generate_body(): landmark heights, joint positions,
 // breadths and girths for a sex, stature, BMI and seed.
 //
-// Sources (numbers as tabulated in shared/ANTHROPOMETRY.md; keys as there):
+// Sources (the figures and their sources are listed in docs/anthropometry.md
+// §1 and §3; keys as there):
 //  [DC] Drillis R. & Contini R. 1966, Body Segment Parameters, NYU TR 1166.03, as
 //       printed in Winter D.A., Biomechanics and Motor Control of Human Movement,
 //       4th ed. 2009, Fig. 4.1 — landmark heights and segment lengths as fractions
@@ -60,7 +61,7 @@ struct Measure {
   double male_mean, male_sd, female_mean, female_sd;
 };
 
-// [AN] Table "ANSUR II body dimensions" of ANTHROPOMETRY.md §3.
+// [AN] Table "ANSUR II body dimensions" of docs/anthropometry.md §3.
 constexpr Measure kChestCirc{1.059, 0.087, 0.947, 0.083};
 constexpr Measure kWaistCirc{0.941, 0.112, 0.861, 0.100};
 constexpr Measure kHipCirc{1.020, 0.077, 1.021, 0.076};  // buttock circumference

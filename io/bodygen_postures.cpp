@@ -1,16 +1,15 @@
 // Joint limits and keyframe postures of generated bodies.
 //
-// Axes and signs are defined in io/bodygen.hpp (right-hand rule about the fixed
+// Axes and signs are defined in components/joint.hpp (right-hand rule about the fixed
 // model axes, M = T(c) Rx Ry Rz T(-c)). Ranges of motion, in degrees from the
-// anatomical neutral position, from shared/ANTHROPOMETRY.md §4:
+// anatomical neutral position, from docs/anthropometry.md §4:
 //  [Me] Merck Manual Professional, "Normal Values for Range of Motion of Joints";
 //  [RS] an unattributed "Normal ROM" sheet (Scribd 247726428);
 //  [Ku] T. Kurz, Stretching Scientifically, as tabulated on yoga-age.com;
-//  [Ex] ExRx.net "Joint Range of Motion";
 //  [AMA] thoracolumbar rotation 45° each side (American Medical Association, via
 //        E. Kosmahl's goniometry page);
 //  [CMU] google-deepmind/dm_control humanoid_CMU.xml clavicle hinges (reading of
-//        that model's geometry, as in ANTHROPOMETRY.md).
+//        that model's geometry, as in docs/anthropometry.md §4).
 // Where one motion is shared by two joints of our tree (trunk: Abdomen + Chest;
 // neck: Neck + Head) the split is ours (assumption) and the sums equal the source.
 #include <cmath>

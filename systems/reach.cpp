@@ -730,7 +730,7 @@ glm::vec3 mesh_centre(const Mesh& m) {
 }
 
 // Segment masses for the balance check: Dempster's fractions of body mass (via
-// Winter Table 4.1, ANTHROPOMETRY.md §2) at the centre of each segment's mesh
+// Winter Table 4.1, docs/anthropometry.md §2) at the centre of each segment's mesh
 // vertices. The trunk's thorax / abdomen / pelvis go to Chest / Abdomen / Hip, head
 // and neck together to Head; collars and the neck carry none of their own.
 void balance_model(const BodyModel& body, ReachChain& c) {

@@ -763,7 +763,7 @@ glm::vec3 step_displacement(const GaitAsset& g, const std::vector<glm::vec3>& fr
 }
 
 GaitSize gait_size(float stature) {
-  // ANTHROPOMETRY.md §5, everyday walking measured by smartphone GPS [Ob]: men step
+  // docs/anthropometry.md §5, everyday walking measured by smartphone GPS [Ob]: men step
   // 0.705 m at 116.5 steps/min, women 0.635 m at 120.8 steps/min. Over the ANSUR II
   // mean statures (1.756 m, 1.629 m) both steps are 0.40 of the stature (the same
   // section's derived figure; the pedometer rule says 0.413–0.415), and the

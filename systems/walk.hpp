@@ -95,7 +95,7 @@ std::shared_ptr<const GaitKeys> gait_keys(const GaitAsset& gait, float step_leng
 glm::vec3 step_displacement(const GaitAsset& gait, const std::vector<glm::vec3>& from,
                             const std::vector<glm::vec3>& to, Foot planted);
 
-/// Step length and cadence for a stature (m), from ANTHROPOMETRY.md §5.
+/// Step length and cadence for a stature (m), from docs/anthropometry.md §5.
 struct GaitSize {
   float step_length = 0;  ///< m
   float cadence = 0;      ///< steps per second

@@ -342,7 +342,7 @@ TEST(BodyGen, HAnimDefaultPose) {
 }
 
 // Drillis & Contini via Winter (2009) Fig. 4.1, fractions of stature ([DC] in
-// shared/ANTHROPOMETRY.md §1). Lengths are measured on the generated model:
+// docs/anthropometry.md §1). Lengths are measured on the generated model:
 // joint-centre distances and mesh extents.
 void check_drillis_contini_lengths(const BodyParams& p) {
   const BodyModel& m = model_of(p);
@@ -400,7 +400,7 @@ TEST(BodyGen, WomanProportionsFollowDrillisContiniAndAnsur) {
 
 TEST(BodyGen, GirthsMatchAnsurMeansAtTheAnsurMeanBody) {
   // At the ANSUR II mean stature and BMI the tape-measure girths of the mesh
-  // match the ANSUR II means ([AN], ANTHROPOMETRY.md §3).
+  // match the ANSUR II means ([AN], docs/anthropometry.md §3).
   struct Case {
     Sex sex;
     double stature, bmi, chest, waist, hip, thigh, calf, neck;
@@ -829,7 +829,7 @@ TEST(BodyGen, JointLimitsAreAnatomicalAndMirrored) {
     }
   }
   auto lim = [&](const std::string& n) { return m.joints[static_cast<std::size_t>(m.find_joint(n))]; };
-  // A few values from ANTHROPOMETRY.md §4 with our signs (bodygen.hpp).
+  // A few values from docs/anthropometry.md §4 with our signs (components/joint.hpp).
   EXPECT_NEAR(lim("Left_Thigh").min.x, -125 * kDeg, 1e-4);      // hip flexion 125 [Me][RS]
   EXPECT_NEAR(lim("Left_Thigh").max.z, 45 * kDeg, 1e-4);        // left hip abduction 45
   EXPECT_NEAR(lim("Right_Thigh").min.z, -45 * kDeg, 1e-4);      // right hip abduction 45

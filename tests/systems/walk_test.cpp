@@ -136,7 +136,7 @@ TEST(Gait, FindsTheLegsAndTheSolesOfTheShippedBodies) {
     EXPECT_GT(g.foot_length, 0.2f);
     EXPECT_LT(g.foot_length, 0.3f);
     EXPECT_NEAR(g.leg_length, b.model.joints[g.legs[0].thigh].centre.y, 1e-5);
-    EXPECT_NEAR(g.max_pivot, kPi / 4, 1e-5) << "the thighs turn 45° about the vertical (ANTHROPOMETRY.md §4)";
+    EXPECT_NEAR(g.max_pivot, kPi / 4, 1e-5) << "the thighs turn 45° about the vertical (docs/anthropometry.md §4)";
     // The levelled side1 has both soles on the floor together, and the mirrored
     // keys step the other way.
     ecs::World w;
@@ -163,7 +163,7 @@ TEST(Gait, SizeFromStatureFollowsTheCitedGaitFigures) {
   EXPECT_GE(man.cadence, 1.9f);
   EXPECT_LE(man.cadence, 2.0f);
   EXPECT_GT(woman.cadence, man.cadence) << "shorter people step faster";
-  EXPECT_NEAR(man.step_length * man.cadence, 1.36f, 0.03f);  // ANTHROPOMETRY.md §5 [Ob]: 1.35-1.38 m/s
+  EXPECT_NEAR(man.step_length * man.cadence, 1.36f, 0.03f);  // docs/anthropometry.md §5 [Ob]: 1.35-1.38 m/s
   EXPECT_NEAR(woman.step_length * woman.cadence, 1.32f, 0.03f);
 }
 
