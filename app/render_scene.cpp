@@ -38,7 +38,7 @@ std::shared_ptr<const BodyAsset> load_render_body(const fs::path& model) {
   if (auto it = cache.find(key); it != cache.end()) return it->second;
   std::shared_ptr<const BodyAsset> body;
   if (fs::exists(model)) {
-    body = make_body_asset(io::load_model(model));
+    body = make_body_asset(io::load_model_with_joints(model));
   } else {
 #ifdef SIMHUMAN_RENDER_HAS_BODYGEN
     const std::string stem = model.stem().string();
@@ -48,7 +48,7 @@ std::shared_ptr<const BodyAsset> load_render_body(const fs::path& model) {
       body = make_body_asset(io::generate_body(p));
     }
 #endif
-    if (!body) throw std::runtime_error("cannot open model " + model.string());
+    if (!body) throw std::runtime_error("cannot open model '" + model.generic_string() + "'");
   }
   cache.emplace(key, body);
   return body;

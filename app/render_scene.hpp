@@ -2,7 +2,8 @@
 // file (io/scene.hpp) or from a single model file, with the renderer's stage (room,
 // lights) and the scene's camera.
 //
-// Models: a scene human's model path is loaded with io::load_model. When the file
+// Models: a scene human's model path is loaded with io::load_model_with_joints (a
+// .wrl with its .dat beside it gets the .dat's joints). When the file
 // does not exist and its stem is "man" or "woman", and the body generator
 // (io/bodygen.hpp) is part of the build, the body is generated instead; likewise a
 // missing posture file whose stem names a keyframe ("walk1", "bend", ...).

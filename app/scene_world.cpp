@@ -2,6 +2,7 @@
 #include "app/scene_world.hpp"
 
 #include "components/joint.hpp"
+#include "components/person.hpp"
 #include "components/physics.hpp"
 #include "io/model_file.hpp"
 #include "io/posture_file.hpp"
@@ -17,7 +18,7 @@ std::shared_ptr<const BodyAsset> BodyCache::get(const std::filesystem::path& mod
   if (ec) key = model;
   auto it = bodies_.find(key);
   if (it != bodies_.end()) return it->second;
-  auto asset = make_body_asset(io::load_model(model));
+  auto asset = make_body_asset(io::load_model_with_joints(model));
   bodies_.emplace(key, asset);
   return asset;
 }
@@ -25,6 +26,10 @@ std::shared_ptr<const BodyAsset> BodyCache::get(const std::filesystem::path& mod
 void apply_posture(ecs::World& w, ecs::Entity person, const Posture& posture) {
   for (const JointAngles& ja : posture.joints) {
     const ecs::Entity j = systems::find_joint(w, person, ja.joint);
+    if (j.is_null() && w.get<Person>(person).joints.empty())
+      throw ecs::Error("posture '" + posture.name + "' names joint '" + ja.joint +
+                       "', but the body has no joints (a plain VRML model holds only meshes: load its joint "
+                       "hierarchy file, the .dat, instead)");
     if (j.is_null()) throw ecs::Error("posture '" + posture.name + "' names joint '" + ja.joint + "' the body lacks");
     w.get<Joint>(j).set_angles(ja.angles);
   }
@@ -44,10 +49,23 @@ SceneWorld build_scene_world(ecs::World& w, const io::Scene& scene, const SceneL
   ps.air_density = scene.physics.air_density;
   ps.limb_restitution = scene.physics.limb_restitution;
   for (const io::SceneHuman& h : scene.humans) {
-    auto body = load.body(h.model);
+    // Errors in the files the scene names say where the scene names them.
+    std::shared_ptr<const BodyAsset> body;
+    try {
+      body = load.body(h.model);
+    } catch (...) {
+      io::rethrow_in_scene(h.model_field);
+    }
     const ecs::Entity p = systems::spawn_person(w, body, RootTransform{h.position, h.heading});
-    const std::filesystem::path& posture = options.posture_override.empty() ? h.posture : options.posture_override;
-    if (!posture.empty()) apply_posture(w, p, load.posture(posture, body->model));
+    if (!options.posture_override.empty()) {
+      apply_posture(w, p, load.posture(options.posture_override, body->model));
+    } else if (!h.posture.empty()) {
+      try {
+        apply_posture(w, p, load.posture(h.posture, body->model));
+      } catch (...) {
+        io::rethrow_in_scene(h.posture_field);
+      }
+    }
     out.humans.push_back(p);
   }
   systems::attach_skeletons(w);

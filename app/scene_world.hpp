@@ -16,7 +16,8 @@
 
 namespace simhuman::app {
 
-/// Loaded bodies, keyed by canonical path, so humans of one file share one asset.
+/// Loaded bodies (io::load_model_with_joints), keyed by canonical path, so humans of
+/// one file share one asset.
 class BodyCache {
  public:
   std::shared_ptr<const BodyAsset> get(const std::filesystem::path& model);

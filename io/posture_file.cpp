@@ -61,6 +61,10 @@ Posture parse_posture(std::string_view text, std::string_view file_name, const B
     if (prev != seen.end())
       sc.fail(t.offset, "expected each joint once, found '" + std::string(t.text) + "' again (first at line " +
                             line_of(prev->second) + ")");
+    if (body && body->joints.empty())
+      sc.fail(t.offset, "expected a joint of body '" + body->name + "', found '" + std::string(t.text) +
+                            "', but the body has no joints (a plain VRML model holds only meshes: load its joint "
+                            "hierarchy file, the .dat, instead)");
     if (body && body->find_joint(t.text) < 0)
       sc.fail(t.offset, "expected a joint of body '" + body->name + "', found unknown joint '" + std::string(t.text) +
                             "'");

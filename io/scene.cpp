@@ -3,12 +3,14 @@
 // point at the offending value.
 #include "io/scene.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
 #include <map>
 #include <set>
 #include <sstream>
+#include <stdexcept>
 
 #include <nlohmann/json.hpp>
 
@@ -151,7 +153,34 @@ class Reader {
 
   [[noreturn]] void fail(const std::string& ptr, const std::string& what) const {
     const Pos p = loc_.at(ptr);
-    throw ParseError(file_, p.line, p.column, (ptr.empty() ? std::string("scene") : ptr) + ": " + what);
+    throw ParseError(file_, p.line, p.column, field_name(ptr) + ": " + what);
+  }
+  SceneField field(const std::string& ptr) const {
+    const Pos p = loc_.at(ptr);
+    return SceneField{file_, p.line, p.column, field_name(ptr)};
+  }
+  /// A JSON pointer as a field name: "/humans/0/model" -> "humans[0].model",
+  /// "" -> "scene".
+  static std::string field_name(const std::string& ptr) {
+    if (ptr.empty()) return "scene";
+    std::string out;
+    std::size_t i = 1;
+    while (i <= ptr.size()) {
+      const std::size_t j = std::min(ptr.find('/', i), ptr.size());
+      std::string seg;  // RFC 6901 unescape: ~1 is '/', ~0 is '~'
+      for (std::size_t k = i; k < j; ++k) {
+        if (ptr[k] == '~' && k + 1 < j) {
+          seg += ptr[k + 1] == '1' ? '/' : '~';
+          ++k;
+        } else {
+          seg += ptr[k];
+        }
+      }
+      const bool index = !seg.empty() && seg.find_first_not_of("0123456789") == std::string::npos && !out.empty();
+      out += index ? "[" + seg + "]" : (out.empty() ? "" : ".") + seg;
+      i = j + 1;
+    }
+    return out;
   }
   static std::string kind(const json& v) {
     return v.is_null() ? "null" : v.is_boolean() ? "a boolean" : v.is_number() ? "a number" : v.is_string() ? "a string"
@@ -271,6 +300,8 @@ Scene parse_scene(std::string_view text, std::string_view file_name, const std::
     h.position = glm::vec3(pos);
     h.heading = static_cast<float>(r.number(o, p, "heading", 0, -1e3, 1e3));
     h.posture = r.path(o, p, "posture");
+    h.model_field = r.field(p + "/model");
+    if (!h.posture.empty()) h.posture_field = r.field(p + "/posture");
     s.humans.push_back(std::move(h));
   }
   const json& balls = r.array(root, "balls");
@@ -317,9 +348,26 @@ Scene parse_scene(std::string_view text, std::string_view file_name, const std::
   return s;
 }
 
+std::string SceneField::where() const {
+  return file + ":" + std::to_string(line) + ":" + std::to_string(column) + ": " + name;
+}
+
+void rethrow_in_scene(const SceneField& field) {
+  if (field.name.empty()) throw;  // not from a scene file
+  try {
+    throw;
+  } catch (const FileError& e) {
+    throw FileError(field.where() + ": " + e.what());
+  } catch (const ParseError& e) {
+    throw ParseError(field.file, field.line, field.column, field.name + ": " + e.what());
+  } catch (const std::exception& e) {
+    throw std::runtime_error(field.where() + ": " + e.what());
+  }
+}
+
 Scene read_scene(const std::filesystem::path& path) {
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw FileError("cannot open scene file " + path.string());
+  if (!in) throw FileError("cannot open scene file '" + display_name(path) + "'");
   std::ostringstream os;
   os << in.rdbuf();
   Scene s = parse_scene(os.str(), path.string(), path.parent_path());

@@ -18,8 +18,11 @@
 //                  "pitch": 0.35, "fov": 0.8 }                    // mode: standard|trace|eye|debug
 //   }
 //
-// Errors are io::ParseError naming the file, line and column of the offending value
-// and what was expected.
+// Errors are io::ParseError naming the file, line and column of the offending value,
+// the field (e.g. "humans[0].position") and what was expected. A file the scene names
+// (a human's model or posture) is only opened by whoever builds the scene; its errors
+// should go through rethrow_in_scene(), which prefixes the scene file and the field:
+// "scenes/x.json:4:16: humans[0].model: cannot open 'scenes/nope.dat' for reading".
 #pragma once
 #include <filesystem>
 #include <string>
@@ -39,12 +42,23 @@ struct ScenePhysics {
   double air_density = 0;
   double limb_restitution = 0.6;
 };
+/// Where a value was given in a scene file: for errors about what it names.
+struct SceneField {
+  std::string file;  ///< the scene file as named to parse_scene / read_scene
+  int line = 1, column = 1;
+  std::string name;  ///< e.g. "humans[0].model"
+  /// "<file>:<line>:<column>: <name>"
+  std::string where() const;
+};
+
 struct SceneHuman {
   std::filesystem::path model;    ///< resolved against the scene file's folder
   std::string name;
   glm::vec3 position{0.0f};
   float heading = 0;
   std::filesystem::path posture;  ///< empty: the rest pose
+  SceneField model_field;         ///< where `model` was given
+  SceneField posture_field;       ///< where `posture` was given (when it was)
 };
 struct SceneBall {
   glm::dvec3 position{0.0, 1.0, 0.0};
@@ -76,5 +90,14 @@ struct Scene {
 Scene parse_scene(std::string_view text, std::string_view file_name, const std::filesystem::path& base_dir = {});
 /// Reads a scene file (FileError if unreadable, ParseError for bad content).
 Scene read_scene(const std::filesystem::path& path);
+
+/// Call from a catch block around loading a file the scene names at `field` (a
+/// human's model or posture): rethrows the exception being handled with
+/// field.where() in front of its message. A FileError stays a FileError; a
+/// ParseError (of the named file) becomes a ParseError at the scene's field, its
+/// message "<field>: <the named file's error>"; anything else derived from
+/// std::exception becomes a std::runtime_error. Other exceptions, and any for a
+/// field with no name (a scene not read from a file), pass unchanged.
+[[noreturn]] void rethrow_in_scene(const SceneField& field);
 
 }  // namespace simhuman::io

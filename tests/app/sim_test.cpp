@@ -67,3 +67,12 @@ TEST(SimCommand, BadSceneNamesFileAndLine) {
   EXPECT_EQ(run_simhuman("sim /nonexistent.json").first, 2) << "a missing file is a usage error";
   EXPECT_EQ(run_simhuman("sim " + scene.string() + " --dt -1").first, 2);
 }
+
+TEST(SimCommand, MissingModelNamesTheSceneFileAndField) {
+  const fs::path scene = write("simhuman-sim-nomodel.json", "{\n  \"humans\": [{\"model\": \"nope.dat\"}]\n}\n");
+  const auto [rc, text] = run_simhuman("sim " + scene.string());
+  EXPECT_EQ(rc, 1);
+  EXPECT_NE(text.find("simhuman-sim-nomodel.json:2:24: humans[0].model: cannot open '"), std::string::npos) << text;
+  EXPECT_NE(text.find("nope.dat"), std::string::npos) << text;
+  fs::remove(scene);
+}

@@ -3,7 +3,14 @@
 #include "io/scene.hpp"
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
+#include <filesystem>
+#include <fstream>
+#include <stdexcept>
+#include <string>
+
+#include "io/model_file.hpp"
 #include "io/text_scanner.hpp"
 
 using namespace simhuman;
@@ -64,7 +71,7 @@ TEST(Scene, EmptyObjectIsAnEmptyDefaultRoom) {
 }
 
 TEST(Scene, ErrorsPointAtTheValue) {
-  expect_error("{\n  \"balls\": [\n    {\"radius\": -1}\n  ]\n}", 3, "/balls/0/radius: expected a number in [0.001, 10]");
+  expect_error("{\n  \"balls\": [\n    {\"radius\": -1}\n  ]\n}", 3, "balls[0].radius: expected a number in [0.001, 10]");
   expect_error("{\n\"room\": {\"half_x\": 4},\n\"humnas\": []\n}", 3, "unknown key 'humnas'");
   expect_error("{\"humans\": [{\"name\": \"x\"}]}", 1, "needs a \"model\"");
   expect_error("{\n\"humans\": [\n{\"model\": \"m.dat\", \"position\": [0, 0]}]}", 3, "array of three numbers");
@@ -83,4 +90,61 @@ TEST(Scene, SyntaxErrorsGiveLineAndColumn) {
 
 TEST(Scene, UnreadableFileIsAFileError) {
   EXPECT_THROW(read_scene("/nonexistent/scene.json"), FileError);
+}
+
+// A file the scene names is opened by whoever builds the scene (io::load_model, a
+// renderer's loader); rethrow_in_scene puts the scene file, the line and column and
+// the field in front of that loader's error.
+TEST(Scene, MissingModelErrorNamesTheSceneFileAndField) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / ("simhuman-scene-test-" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  const fs::path file = dir / "x.json";
+  std::ofstream(file) << "{\n  \"humans\": [\n    {\"name\": \"a\",\n     \"model\": \"nope.dat\"}\n  ]\n}\n";
+  const Scene s = read_scene(file);
+  ASSERT_EQ(s.humans.size(), 1u);
+  EXPECT_EQ(s.humans[0].model_field.name, "humans[0].model");
+  EXPECT_EQ(s.humans[0].model_field.line, 4);
+  EXPECT_EQ(s.humans[0].model_field.column, 15);
+  try {
+    try {
+      (void)load_model(s.humans[0].model);
+    } catch (...) {
+      rethrow_in_scene(s.humans[0].model_field);
+    }
+    ADD_FAILURE() << "expected a FileError";
+  } catch (const FileError& e) {
+    const std::string what = e.what();
+    EXPECT_EQ(what.rfind(file.string() + ":4:15: humans[0].model: cannot open '", 0), 0u) << what;
+    EXPECT_NE(what.find("nope.dat"), std::string::npos) << what;
+  }
+  // A model that does not parse: a ParseError at the scene's field, the model's own
+  // error (its file and line) in the message.
+  std::ofstream(dir / "nope.dat") << "MESH nope.wrl\nNODE Hip\n";
+  try {
+    try {
+      (void)load_model(s.humans[0].model);
+    } catch (...) {
+      rethrow_in_scene(s.humans[0].model_field);
+    }
+    ADD_FAILURE() << "expected a ParseError";
+  } catch (const ParseError& e) {
+    EXPECT_EQ(e.file(), file.string());
+    EXPECT_EQ(e.line(), 4);
+    EXPECT_NE(e.message().find("humans[0].model: "), std::string::npos) << e.what();
+    EXPECT_NE(e.message().find("nope.dat:"), std::string::npos) << e.what();
+  }
+  // A posture is named the same way; an unnamed field passes errors unchanged.
+  const Scene p = parse_scene("{\"humans\": [{\"model\": \"m.dat\",\n \"posture\": \"p.pos\"}]}", "p.json", dir);
+  EXPECT_EQ(p.humans[0].posture_field.where(), "p.json:2:13: humans[0].posture");
+  try {
+    try {
+      throw std::runtime_error("boom");
+    } catch (...) {
+      rethrow_in_scene(SceneField{});
+    }
+  } catch (const std::runtime_error& e) {
+    EXPECT_STREQ(e.what(), "boom");
+  }
+  fs::remove_all(dir);
 }
