@@ -1,0 +1,165 @@
+// The body builder behind generate_body() (not installed API): the segments and
+// their joint tree, the level-of-detail ring counts, and BodyBuilder, which lays the
+// whole skin into one meshkit::MeshBuilder pool, part by part. Its members are
+// defined by body part:
+//   bodygen.cpp            build order, mirroring of the limbs, cutting the pool into meshes, colours
+//   bodygen_trunk.cpp      the trunk's sections and girth fit, Hip / Abdomen / Chest, the crotch
+//   bodygen_shoulders.cpp  the shoulder girdle: armpit ring and bridges, collar patches, neck base
+//   bodygen_arms.cpp       arm placement, upper arm, forearm, hand with thumb and fingers
+//   bodygen_legs.cpp       thigh, shin, foot
+//   bodygen_head.cpp       neck, head with the face features, hair
+#pragma once
+#include <array>
+#include <cstdint>
+#include <functional>
+#include <vector>
+
+#include "io/bodygen.hpp"
+#include "io/bodygen_detail.hpp"
+#include "io/mesh_toolkit.hpp"
+
+namespace simhuman::io::bodygen_detail {
+
+using meshkit::dvec2;
+using meshkit::dvec3;
+using meshkit::Profile;
+using meshkit::Ring;
+
+// Segments, in joint-tree order (depth first, parents first).
+enum Seg : int {
+  kHip,
+  kAbdomen,
+  kChest,
+  kNeck,
+  kHead,
+  kLCollar,
+  kLShoulder,
+  kLForearm,
+  kLHand,
+  kRCollar,
+  kRShoulder,
+  kRForearm,
+  kRHand,
+  kLThigh,
+  kLShin,
+  kLFoot,
+  kRThigh,
+  kRShin,
+  kRFoot,
+  kSegCount
+};
+inline constexpr std::array<const char*, kSegCount> kSegNames = {
+    "Hip",           "Abdomen",      "Chest",       "Neck",          "Head",
+    "Left_Collar",   "Left_Shoulder", "Left_Forearm", "Left_Hand",    "Right_Collar",
+    "Right_Shoulder", "Right_Forearm", "Right_Hand",  "Left_Thigh",   "Left_Shin",
+    "Left_Foot",     "Right_Thigh",  "Right_Shin",  "Right_Foot"};
+inline constexpr std::array<int, kSegCount> kSegParent = {-1, kHip,      kAbdomen,   kChest,     kNeck,
+                                                          kChest,        kLCollar,   kLShoulder, kLForearm,
+                                                          kChest,        kRCollar,   kRShoulder, kRForearm,
+                                                          kHip,          kLThigh,    kLShin,     kHip,
+                                                          kRThigh,       kRShin};
+
+// Level-of-detail counts. Every ring count that meets another segment's ring is
+// derived from these, so seams match at both levels.
+struct Counts {
+  int torso;          ///< hip / abdomen / chest ring vertices (multiple of 4)
+  int crotch_bridge;  ///< interior vertices of the crotch bridge
+  int leg;            ///< thigh / shin rings
+  int arm;            ///< upper arm / forearm rings
+  int shoulder;       ///< armpit ring, shoulder loft, neck (multiple of 4)
+  int armpit_bridge;
+  int hip_levels, abdomen_levels, chest_levels;
+  int blob_levels, neck_levels;
+  int head_around, head_rings;
+  int thigh_levels, shin_levels, upper_arm_levels, forearm_levels;
+  int hand_around, palm_levels, finger_levels, thumb_around, thumb_levels;
+  int foot_around, foot_fan, foot_forward;
+};
+Counts counts_for(BodyLod lod);
+
+class BodyBuilder {
+ public:
+  explicit BodyBuilder(const Anthro& a) : a_(a), d_(a_.d), n_(counts_for(a.params.lod)), H_(a.H) {}
+
+  /// Fit the trunk to the girths and hang the arms clear of it; after this
+  /// dims() holds the final dimensions.
+  void prepare();
+  const BodyDimensions& dims() const { return d_; }
+  /// prepare(), then the whole skin into b and the joint centres into centre.
+  void build();
+
+  meshkit::MeshBuilder b;
+  // Joint centres, by segment.
+  std::array<dvec3, kSegCount> centre{};
+  // Head frame, for face colouring.
+  dvec3 head_centre{0}, head_axis{0, 1, 0};
+  double head_scale = 1;  ///< head height / the 1.75 m man's (feature sizes scale with it)
+  double sleeve_y = 0;
+  bool long_sleeves = false;
+
+  double hair_thickness() const { return a_.long_hair ? 0.008 : 0.004; }
+  /// Head-local coordinates (metres of the 1.75 m man): 1 on the hairy scalp,
+  /// 0 on the skin, a smooth 3 mm transition at the hairline.
+  double hair_weight(const dvec3& q) const;
+  bool hair_region(const dvec3& q) const { return hair_weight(q) > 0.5; }
+
+ private:
+  Anthro a_;
+  BodyDimensions& d_;
+  Counts n_;
+  double H_;
+
+  // Rings shared between parts.
+  Ring armpit_left_loop_, armpit_right_loop_;
+  Ring crotch_left_loop_, crotch_right_loop_;
+  Ring neck_base_;
+  dvec3 neck_base_centre_{0};
+  double torso_z_ = 0;  ///< z of the trunk's section centres (coronal reference)
+
+  // --- Trunk (bodygen_trunk.cpp) ---------------------------------------------
+  struct Section {
+    double a, front, back, e;
+  };
+  double y_split() const { return d_.crotch_height + 0.012 * H_; }
+  double y_rc() const { return d_.armpit_height - 0.012 * H_; }
+  Section trunk_section(double y) const;
+  double e_hip_ = 2.3, e_waist_ = 2.3, e_chest_ = 2.5;
+  double k_hip_ = 1, k_waist_ = 1, k_chest_ = 1;
+  void fit_girths();
+  /// Soft-tissue bumps of the trunk, as a z displacement at (x, y) on the front
+  /// or back.
+  double trunk_bump(double x, double y, double z) const;
+  std::vector<dvec3> trunk_ring_points(double y, int n) const;
+  void build_trunk();
+
+  // --- Shoulder girdle (bodygen_shoulders.cpp) ---------------------------------
+  void build_shoulders(const Ring& rc);
+
+  // --- Arms (bodygen_arms.cpp) ---------------------------------------------------
+  /// The soft-tissue axis of the upper arm, from below the shoulder to the elbow.
+  dvec3 arm_axis_at(int side, double y) const;
+  double arm_z0() const { return torso_z_ - 0.004 * H_; }
+  double elbow_z() const { return torso_z_ - 0.012 * H_; }
+  double wrist_z() const { return torso_z_ + 0.004 * H_; }
+  double upper_arm_r() const { return d_.upper_arm_circumference / meshkit::kTwoPi; }
+  double elbow_r() const { return 0.9 * d_.forearm_circumference / meshkit::kTwoPi; }
+  /// Radius along the upper arm (0 = arm ring below the armpit, 1 = elbow).
+  Profile upper_arm_profile() const;
+  /// Radius along the forearm (0 = elbow, 1 = wrist) and its flattening: the
+  /// wrist is wider front-back than side to side (radius and ulna side by side).
+  Profile forearm_profile() const;
+  static Profile forearm_flat();
+  double y_armring() const { return d_.armpit_height - 0.02 * H_; }
+  void place_arms();
+  void build_arm(int side);
+  void build_hand(int side, const Ring& wrist_ring, const dvec3& wrist, double wtx, double wtz);
+
+  // --- Legs (bodygen_legs.cpp) ------------------------------------------------------
+  void build_leg(int side);
+  void build_foot(int side, const Ring& ankle_ring, const dvec3& ac, double anr);
+
+  // --- Neck and head (bodygen_head.cpp) ------------------------------------------
+  void build_neck_and_head();
+};
+
+}  // namespace simhuman::io::bodygen_detail
