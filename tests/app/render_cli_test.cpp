@@ -15,7 +15,12 @@ using simhuman::testing_cli::run_simhuman;
 
 const fs::path kData = SIMHUMAN_SOURCE_DIR "/data";
 
-std::string q(const fs::path& p) { return "'" + p.string() + "'"; }
+std::string q(const fs::path& p) {
+  std::string s(1, '\'');
+  s += p.string();
+  s += '\'';
+  return s;
+}
 }  // namespace
 
 TEST(RenderCommand, WrlWithItsDatBesideItTakesThePosture) {
