@@ -42,7 +42,7 @@ const Body& body(const std::string& name) {
     Body b;
     b.model = io::load_body(kData + "/" + name + ".dat");
     b.asset = make_body_asset(b.model);
-    b.gait = io::load_gait(b.model, kData);
+    b.gait = systems::make_gait(b.model, io::read_gait_postures(b.model, kData));
     b.stature = name == "man" ? 1.75f : 1.65f;  // the shipped bodies' statures (io/bodygen)
     it = cache.emplace(name, std::move(b)).first;
   }
@@ -136,7 +136,7 @@ TEST(Gait, FindsTheLegsAndTheSolesOfTheShippedBodies) {
     EXPECT_GT(g.foot_length, 0.2f);
     EXPECT_LT(g.foot_length, 0.3f);
     EXPECT_NEAR(g.leg_length, b.model.joints[g.legs[0].thigh].centre.y, 1e-5);
-    EXPECT_NEAR(g.max_pivot, kPi / 4, 1e-5) << "the thighs turn 45° about the vertical (ANTHROPOMETRY.md §4)";
+    EXPECT_NEAR(g.max_pivot, kPi / 4, 1e-5) << "the thighs turn 45° about the vertical (docs/anthropometry.md §4)";
     // The levelled side1 has both soles on the floor together, and the mirrored
     // keys step the other way.
     ecs::World w;
@@ -163,7 +163,7 @@ TEST(Gait, SizeFromStatureFollowsTheCitedGaitFigures) {
   EXPECT_GE(man.cadence, 1.9f);
   EXPECT_LE(man.cadence, 2.0f);
   EXPECT_GT(woman.cadence, man.cadence) << "shorter people step faster";
-  EXPECT_NEAR(man.step_length * man.cadence, 1.36f, 0.03f);  // ANTHROPOMETRY.md §5 [Ob]: 1.35-1.38 m/s
+  EXPECT_NEAR(man.step_length * man.cadence, 1.36f, 0.03f);  // docs/anthropometry.md §5 [Ob]: 1.35-1.38 m/s
   EXPECT_NEAR(woman.step_length * woman.cadence, 1.32f, 0.03f);
 }
 
@@ -200,7 +200,7 @@ TEST(Gait, KeysMakeTheRequestedStepAndTouchTheFloorWithBothFeet) {
 
 TEST(Gait, RejectsWhatItCannotUse) {
   const Body& b = body("man");
-  const io::GaitPostures p = io::read_gait_postures(b.model, kData);
+  const GaitPostures p = io::read_gait_postures(b.model, kData);
   // A body without a left foot.
   BodyModel lame = b.model;
   lame.joints[static_cast<std::size_t>(lame.find_joint("Left_Foot"))].name = "Left_Hoof";
@@ -218,7 +218,7 @@ TEST(Gait, RejectsWhatItCannotUse) {
   for (float step : {0.0f, -0.5f, 5.0f, NAN, INFINITY})
     EXPECT_THROW((void)systems::gait_keys(*b.gait, step), std::invalid_argument) << step;
   // Missing posture files.
-  EXPECT_ANY_THROW((void)io::load_gait(b.model, kData + "/scenes"));
+  EXPECT_ANY_THROW((void)io::read_gait_postures(b.model, kData + "/scenes"));
 }
 
 // ---- the state machine (Fig. 4.8) ---------------------------------------------------
