@@ -32,6 +32,7 @@
 #include "systems/agent.hpp"
 #include "systems/render/context.hpp"
 #include "systems/render/image.hpp"
+#include "systems/render/render_plugin.hpp"
 
 namespace {
 
@@ -223,7 +224,14 @@ Report render_video(const DemoOptions& o) {
   const int frames = std::max(1, static_cast<int>(std::lround(seconds * o.fps)));
   render::HeadlessContext gl;
   render::Renderer renderer;
-  render::FrameOptions fo;
+  // The render plugin draws each frame in the schedule's Render stage, after the
+  // frame's fixed steps, into the target's image.
+  g.sim->app().add_plugin<render::RenderPlugin>();
+  render::RenderTarget& target = g.scene.world->resource<render::RenderTarget>();
+  target.renderer = &renderer;
+  target.stage = g.scene.stage;
+  target.width = o.width;
+  target.height = o.height;
   const float aspect = static_cast<float>(o.width) / static_cast<float>(o.height);
   const std::string cmd = "ffmpeg -loglevel error -y -f rawvideo -pix_fmt rgba -s " + std::to_string(o.width) + "x" +
                           std::to_string(o.height) + " -r " + std::to_string(o.fps) +
@@ -234,28 +242,30 @@ Report render_video(const DemoOptions& o) {
   g.scene.mode = render::CameraMode::trace;
   // The Trace camera, as a film camera would do it: it eases towards whoever is
   // after the ball instead of cutting, and stays inside the room's walls.
-  glm::vec3 target = g.scene.world->get<RootTransform>(focus(g)).translation + glm::vec3(0, 1.0f, 0);
+  glm::vec3 look = g.scene.world->get<RootTransform>(focus(g)).translation + glm::vec3(0, 1.0f, 0);
   const render::OrbitCamera& cam = g.scene.camera;
   const glm::vec3 dir(std::cos(cam.pitch) * std::sin(cam.yaw), std::sin(cam.pitch), std::cos(cam.pitch) * std::cos(cam.yaw));
   try {
     for (int f = 0; f < frames; ++f) {
       const glm::vec3 want = g.scene.world->get<RootTransform>(focus(g)).translation + glm::vec3(0, 1.0f, 0);
-      target += (want - target) * static_cast<float>(1.0 - std::exp(-2.5 / o.fps));
-      glm::vec3 eye = target + dir * 4.2f;
+      look += (want - look) * static_cast<float>(1.0 - std::exp(-2.5 / o.fps));
+      glm::vec3 eye = look + dir * 4.2f;
       eye.x = std::clamp(eye.x, static_cast<float>(-g.half_x + 0.3), static_cast<float>(g.half_x - 0.3));
       eye.z = std::clamp(eye.z, static_cast<float>(-g.half_z + 0.3), static_cast<float>(g.half_z - 0.3));
       eye.y = std::clamp(eye.y, 1.3f, 2.6f);
       render::View v = render::camera_view(render::CameraMode::standard, cam, *g.scene.world, ecs::null_entity, aspect);
       v.eye = eye;
-      v.view = glm::lookAt(eye, target, glm::vec3(0, 1, 0));
-      const render::Image img = renderer.render(*g.scene.world, g.scene.stage, v, fo, o.width, o.height);
+      v.view = glm::lookAt(eye, look, glm::vec3(0, 1, 0));
+      target.view = v;
+      // Whole fixed steps per frame (the scheduler's accumulator carries the rest),
+      // then the render plugin draws them.
+      g.sim->advance(1.0 / o.fps);
+      observe(g, r);
+      const render::Image& img = target.image;
       if (std::fwrite(img.rgba.data(), 1, img.rgba.size(), pipe) != img.rgba.size())
         throw std::runtime_error("ffmpeg stopped accepting frames");
       ++r.frames;
       progress(f + 1, frames);
-      // Whole fixed steps per frame: the scheduler's accumulator carries the rest.
-      g.sim->advance(1.0 / o.fps);
-      observe(g, r);
     }
   } catch (...) {
     pclose(pipe);

@@ -19,6 +19,7 @@
 #include <filesystem>
 #include <map>
 #include <memory>
+#include <string>
 #include <string_view>
 #include <vector>
 
@@ -100,6 +101,18 @@ class Simulation {
   /// speeds): step length and cadence both change, as people's do (speed ∝
   /// step × cadence, each scaled by the square root of the ratio). Taken up at the next step.
   void set_speed(ecs::Entity human, float metres_per_second);
+  /// Calls `fn(const E&)` for every event of type E from now on (BallCaught,
+  /// GoalReached, Footfall, ... in components/events.hpp, or your own registered
+  /// with app().add_event<E>()), once per frame, so none is missed however long a
+  /// step() is (an EventCursor read after step() sees only the last two frames').
+  template <typename E, typename F>
+  void on(F fn) {
+    app_.add_event<E>();
+    const std::string name = "on." + std::string(ecs::type_name<E>()) + "." + std::to_string(++subscriptions_);
+    scheduler().add(name, ecs::Stage::Update, [fn = std::move(fn)](ecs::EventReader<E> events) mutable {
+      events.each([&](const E& e) { fn(e); });
+    });
+  }
   /// Runs every system for `seconds` of simulated time (whole fixed steps).
   void step(double seconds);
   /// Runs the schedule for one display frame of `frame_seconds` (a viewer's or a
@@ -125,6 +138,7 @@ class Simulation {
   SimulationOptions options_;
   ecs::App app_;
   ecs::World* world_;
+  int subscriptions_ = 0;
   std::map<std::filesystem::path, std::shared_ptr<const BodyAsset>> bodies_;
   std::map<const BodyAsset*, std::shared_ptr<const GaitAsset>> gaits_;
   std::map<const BodyAsset*, std::shared_ptr<const ActionSet>> action_sets_;

@@ -106,6 +106,15 @@ SystemBuilder& SystemBuilder::exclusive() {
   access().exclusive = true;
   return *this;
 }
+SystemBuilder& SystemBuilder::sync_point() {
+  s_.systems_[i_]->sync = true;
+  s_.built_ = false;
+  return *this;
+}
+SystemBuilder& SystemBuilder::on_main_thread() {
+  s_.systems_[i_]->main_thread = true;
+  return *this;
+}
 
 SetBuilder& SetBuilder::after(std::string name) {
   s_.sets_[i_]->after.push_back(std::move(name));
@@ -394,8 +403,9 @@ void Scheduler::build() {
       for (std::size_t b = a + 1; b < n; ++b) {
         if (ordered[a][b] || ordered[b][a]) continue;
         auto on = Access::conflicts(systems_[members[a]]->effective, systems_[members[b]]->effective);
-        if (on.empty()) continue;
-        if (!accepted.count({std::min(members[a], members[b]), std::max(members[a], members[b])}))
+        const bool sync = systems_[members[a]]->sync || systems_[members[b]]->sync;
+        if (on.empty() && !sync) continue;
+        if (!on.empty() && !accepted.count({std::min(members[a], members[b]), std::max(members[a], members[b])}))
           ambiguities_.push_back({systems_[members[a]]->name, systems_[members[b]]->name, on,
                                   sets_of(systems_[members[a]]->name), sets_of(systems_[members[b]]->name)});
         edge[a][b] = 1;
@@ -487,6 +497,7 @@ void Scheduler::run_one(World& w, System& s) {
     SystemContext ctx(w, s.commands, *pool_, s.access, s.name, &s.locals);
     const auto t0 = std::chrono::steady_clock::now();
     s.run(ctx);
+    if (s.sync) s.commands.apply(w);  // nothing else of the stage is running now
     const auto ns = static_cast<std::uint64_t>(
         std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - t0).count());
     s.stats.calls++;
@@ -540,14 +551,28 @@ void Scheduler::run_stage(World& w, Stage st) {
       std::vector<std::atomic<char>> poisoned;
       std::atomic<std::size_t> done{0};
       std::mutex error_mutex;
+      std::mutex main_mutex;
+      std::vector<std::size_t> main_ready;  // ready systems that must run on this thread
       explicit Run(std::size_t m) : left(m), poisoned(m) {}
     } run(n);
     for (std::size_t k = 0; k < n; ++k) {
       run.left[k].store(g.indegree[k]);
       run.poisoned[k].store(0);
     }
+    std::function<void(std::size_t)> execute;
     std::function<void(std::size_t)> start = [&](std::size_t k) {
-      pool_->submit([&, k] {
+      if (systems_[g.order[k]]->main_thread) {
+        {
+          std::lock_guard lock(run.main_mutex);
+          run.main_ready.push_back(k);
+        }
+        pool_->notify();
+        return;
+      }
+      pool_->submit([&, k] { execute(k); });
+    };
+    execute = [&](std::size_t k) {
+      {
         System& sys = *systems_[g.order[k]];
         bool failed = run.poisoned[k].load() != 0;
         if (failed) {
@@ -569,11 +594,23 @@ void Scheduler::run_stage(World& w, Stage st) {
           if (run.left[s].fetch_sub(1) == 1) start(s);
         }
         if (run.done.fetch_add(1) + 1 == n) pool_->notify();
-      });
+      }
     };
     for (std::size_t k = 0; k < n; ++k)
       if (g.indegree[k] == 0) start(k);
-    pool_->help_until([&] { return run.done.load() == n; });
+    auto main_pending = [&] {
+      std::lock_guard lock(run.main_mutex);
+      return !run.main_ready.empty();
+    };
+    while (run.done.load() != n) {
+      pool_->help_until([&] { return run.done.load() == n || main_pending(); });
+      std::vector<std::size_t> mine;
+      {
+        std::lock_guard lock(run.main_mutex);
+        mine.swap(run.main_ready);
+      }
+      for (std::size_t k : mine) execute(k);
+    }
   }
   if (error) {
     for (std::size_t k = 0; k < n; ++k) systems_[g.order[k]]->commands.clear();

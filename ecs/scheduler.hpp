@@ -151,6 +151,17 @@ class SystemBuilder {
   template <typename... Ts>
   SystemBuilder& writes_resource() { (access().resource<Ts>(true), ...); return *this; }
   SystemBuilder& exclusive();
+  /// Runs the system on the thread that calls frame() / run_stage (one that owns a
+  /// GL context or a window), never on a pool worker. Other systems may still run
+  /// on the workers at the same time.
+  SystemBuilder& on_main_thread();
+  /// Makes the system a sync point: its commands are applied as soon as it returns,
+  /// so the systems after it in the stage see its spawns, adds and removes in the
+  /// same step. Nothing else in the stage runs at the same time as it (it is ordered
+  /// against every other system of its stage, by registration where nothing else
+  /// orders them, without reporting those pairs). Commands applied this way stay
+  /// applied if a later system of the stage fails.
+  SystemBuilder& sync_point();
 
  private:
   friend class Scheduler;
@@ -277,6 +288,8 @@ class Scheduler {
     std::vector<Condition> conditions;
     std::vector<std::size_t> all_sets;  // indices into sets_, transitive (build)
     bool enabled = true;
+    bool main_thread = false;
+    bool sync = false;
     std::function<void(SystemContext&)> run;
     SystemStats stats;
     CommandBuffer commands;

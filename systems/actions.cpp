@@ -117,16 +117,21 @@ Posture mirror_posture(const Posture& p) {
   return m;
 }
 
+Grasped make_grasp(ecs::Entity hand_joint, const glm::mat4& hand_world, const glm::dvec3& ball_position, glm::vec3 palm,
+                   double ball_radius) {
+  const glm::dmat4 inv = glm::inverse(glm::dmat4(hand_world));
+  const glm::dvec3 local = glm::dvec3(inv * glm::dvec4(ball_position, 1.0));
+  glm::dvec3 dir = local - glm::dvec3(palm);
+  const double len = glm::length(dir);
+  dir = len > 1e-6 ? dir / len : glm::dvec3(0, -1, 0);
+  return Grasped{hand_joint, glm::dvec3(palm) + dir * (ball_radius + 0.01)};
+}
+
 void grasp_ball(ecs::World& w, ecs::Entity ball, ecs::Entity hand_joint, glm::vec3 palm, double ball_radius) {
   if (!w.alive(ball) || !w.has<BallState>(ball)) throw ecs::Error("grasp_ball: " + w.describe(ball) + " is not a ball");
   const JointTransform* t = w.try_get<JointTransform>(hand_joint);
   if (!t) throw ecs::Error("grasp_ball: " + w.describe(hand_joint) + " is not a joint with a transform");
-  const glm::dmat4 inv = glm::inverse(glm::dmat4(t->world));
-  const glm::dvec3 local = glm::dvec3(inv * glm::dvec4(w.get<BallState>(ball).position, 1.0));
-  glm::dvec3 dir = local - glm::dvec3(palm);
-  const double len = glm::length(dir);
-  dir = len > 1e-6 ? dir / len : glm::dvec3(0, -1, 0);
-  w.set<Grasped>(ball, Grasped{hand_joint, glm::dvec3(palm) + dir * (ball_radius + 0.01)});
+  w.set<Grasped>(ball, make_grasp(hand_joint, t->world, w.get<BallState>(ball).position, palm, ball_radius));
   if (BallPlay* play = w.try_get<BallPlay>(ball)) {
     const Joint* j = w.try_get<Joint>(hand_joint);
     play->holder = j ? j->person : ecs::null_entity;

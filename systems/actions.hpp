@@ -6,6 +6,7 @@
 #pragma once
 #include <vector>
 
+#include <glm/mat4x4.hpp>
 #include <glm/vec3.hpp>
 
 #include "components/agent.hpp"
@@ -42,6 +43,11 @@ Posture mirror_posture(const Posture& p);
 /// on the side it was caught from; the ball's BallPlay (if any) records the
 /// hand's person as its holder. Throws ecs::Error for a dead ball or joint.
 void grasp_ball(ecs::World& w, ecs::Entity ball, ecs::Entity hand_joint, glm::vec3 palm, double ball_radius);
+/// The Grasped that grasp_ball gives a ball at `ball_position` (world, m) for a
+/// hand whose joint has the world matrix `hand_world` (for systems that add it
+/// through their commands).
+Grasped make_grasp(ecs::Entity hand_joint, const glm::mat4& hand_world, const glm::dvec3& ball_position, glm::vec3 palm,
+                   double ball_radius);
 /// Lets go of the ball with a velocity (its BallPlay, if any, has no holder then);
 /// while it carries IgnorePerson{ignore}
 /// (when not null) it passes through that person's cylinders.

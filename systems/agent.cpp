@@ -669,46 +669,49 @@ void agent_system(ecs::World& w) {
   }
 }
 
-void catch_system(ecs::World& w) {
-  const ecs::Time* time = w.try_resource<ecs::Time>();
-  const double dt = time ? time->dt : 1.0 / 60;
-  const PhysicsSettings* ps = w.try_resource<PhysicsSettings>();
-  const glm::dvec3 g = ps ? ps->gravity : glm::dvec3(0, -9.81, 0);
-  const double now = time ? time->sim_time : 0;
-  Sink out = sink(w);
-  std::vector<ecs::Entity> players;
-  w.each<const Agent>([&](ecs::Entity e, const Agent&) { players.push_back(e); });
-  for (ecs::Entity e : players) {
-    Agent& a = w.get<Agent>(e);
-    if (a.task != AgentTask::receive && a.task != AgentTask::chase) continue;
-    if (!w.has<ReachGoal>(e) || !a.actions || !w.alive(a.ball) || w.has<Grasped>(a.ball)) continue;
-    const BallState& s = w.get<BallState>(a.ball);
-    const glm::dvec3 palm(palm_position(w, e, *a.actions, a.hand));
+void catch_system(ecs::Query<Agent, const Person, ecs::With<ReachGoal>> agents,
+                  ecs::Query<const BallState, const RigidBall, BallPlay, ecs::Opt<const Grasped>> balls,
+                  ecs::Query<const JointTransform> joints, ecs::OptRes<const PhysicsSettings> settings,
+                  ecs::Res<const ecs::Time> time, ecs::EventWriter<BallCaught> caught,
+                  ecs::EventWriter<BallPickedUp> picked, ecs::Commands cmd) {
+  const double dt = time->dt, now = time->sim_time;
+  const glm::dvec3 g = settings ? settings->gravity : glm::dvec3(0, -9.81, 0);
+  // Agents one at a time: two may reach for one ball, and the first to touch it has it.
+  agents.each([&](ecs::Entity e, Agent& a, const Person& person) {
+    if (a.task != AgentTask::receive && a.task != AgentTask::chase) return;
+    if (!a.actions || !balls.alive(a.ball) || !balls.has<BallState>(a.ball) || !balls.has<BallPlay>(a.ball)) return;
+    BallPlay& play = balls.get<BallPlay>(a.ball);
+    if (balls.has<Grasped>(a.ball) || play.holder != ecs::null_entity) return;  // held already (or just now)
+    const int side = static_cast<int>(a.hand);
+    const ecs::Entity hand = person.joints[a.actions->hand[side]];
+    const JointTransform* ht = joints.try_get<const JointTransform>(hand);
+    if (!ht) return;
+    const BallState& s = balls.get<const BallState>(a.ball);
+    const glm::dvec3 palm(ht->world * glm::vec4(a.actions->palm[side], 1.0f));
     // Closest approach of the ball's path over the coming step to the palm.
     const glm::dvec3 p0 = s.position, p1 = s.position + s.velocity * dt + 0.5 * g * dt * dt;
     const glm::dvec3 d = p1 - p0;
     const double len2 = glm::dot(d, d);
     const double t = len2 > 0 ? std::clamp(glm::dot(palm - p0, d) / len2, 0.0, 1.0) : 0.0;
-    if (glm::length(p0 + t * d - palm) > a.catch_radius) continue;
-    BallPlay& play = w.get<BallPlay>(a.ball);
-    // grasp_ball clears these; a ball served into the game (no thrower) is not a throw.
+    if (glm::length(p0 + t * d - palm) > a.catch_radius) return;
+    // A ball served into the game (no thrower) is not a throw.
     const bool thrown_to_me = play.in_flight && play.receiver == e && play.thrower != ecs::null_entity;
-    const ecs::Entity thrower = play.thrower;
-    const int side = static_cast<int>(a.hand);
-    grasp_ball(w, a.ball, w.get<Person>(e).joints[a.actions->hand[side]], a.actions->palm[side],
-               w.get<RigidBall>(a.ball).radius);
+    cmd->add(a.ball, make_grasp(hand, ht->world, s.position, a.actions->palm[side],
+                                balls.get<const RigidBall>(a.ball).radius));
+    cmd->remove<IgnorePerson>(a.ball);
     if (thrown_to_me)
-      out.caught.send(BallCaught{a.ball, e, thrower, static_cast<float>(glm::length(glm::dvec3(play.aim) - (p0 + t * d))),
-                                 now});
+      caught.send(BallCaught{a.ball, e, play.thrower,
+                             static_cast<float>(glm::length(glm::dvec3(play.aim) - (p0 + t * d))), now});
     else
-      out.picked.send(BallPickedUp{a.ball, e, now});
+      picked.send(BallPickedUp{a.ball, e, now});
     play.in_flight = false;
     play.holder = e;
     play.chaser = ecs::null_entity;
     play.receiver = ecs::null_entity;
     a.holding = true;
-  }
+  });
 }
+
 
 void look_at_system(ecs::Query<const Person, const RootTransform, const LookAt> lookers, ecs::Query<Joint> joints) {
   // Each person's head and neck are its own joint entities: people are independent.

@@ -24,6 +24,10 @@
 #include "components/events.hpp"
 #include "components/joint.hpp"
 #include "components/person.hpp"
+#include "components/physics.hpp"
+#include "components/reach.hpp"
+#include "components/transform.hpp"
+#include "ecs/system.hpp"
 #include <glm/vec3.hpp>
 
 #include "ecs/scheduler.hpp"
@@ -45,9 +49,14 @@ void detach_agent(ecs::World& w, ecs::Entity person);
 
 /// Look, decide and act for every agent (exclusive: it adds and removes components).
 void agent_system(ecs::World& w);
-/// Grasps the ball for an agent whose palm the ball is about to pass (see above).
-/// Exclusive: the grasp takes the ball out of the physics at once.
-void catch_system(ecs::World& w);
+/// Grasps the ball for an agent whose palm the ball is about to pass (see above):
+/// adds Grasped (and takes IgnorePerson off) through its commands, which AgentsPlugin
+/// makes a sync point so the physics, later in the step, already carries the ball.
+void catch_system(ecs::Query<Agent, const Person, ecs::With<ReachGoal>> agents,
+                  ecs::Query<const BallState, const RigidBall, BallPlay, ecs::Opt<const Grasped>> balls,
+                  ecs::Query<const JointTransform> joints, ecs::OptRes<const PhysicsSettings> settings,
+                  ecs::Res<const ecs::Time> time, ecs::EventWriter<BallCaught> caught,
+                  ecs::EventWriter<BallPickedUp> picked, ecs::Commands cmd);
 /// Counts the game's events into the PlayStats resource.
 void game_stats_system(ecs::EventReader<BallThrown> thrown, ecs::EventReader<BallCaught> caught,
                        ecs::EventReader<BallDropped> dropped, ecs::EventReader<BallPickedUp> picked,

@@ -49,7 +49,8 @@ void AgentsPlugin::build(ecs::App& app) {
   app.add_event<BallPickedUp>();
   app.add_event<BallKicked>();
   s.add("agents", Stage::FixedUpdate, agent_system).in_set(sets::plan);
-  s.add("catch", Stage::FixedUpdate, catch_system).in_set(sets::interact);
+  // A sync point: the ball it grasps is out of the physics in the same step.
+  s.add("catch", Stage::FixedUpdate, catch_system).in_set(sets::interact).sync_point();
   s.add("game.stats", Stage::FixedUpdate, game_stats_system).in_set(sets::record);
 }
 

@@ -4,7 +4,7 @@
 find_path(SIMHUMAN_EPOXY_INCLUDE epoxy/gl.h REQUIRED)
 find_path(SIMHUMAN_STB_INCLUDE stb/stb_image_write.h REQUIRED)
 simhuman_library(NAME render
-  SOURCES camera.cpp context.cpp image.cpp renderer.cpp
+  SOURCES camera.cpp context.cpp image.cpp renderer.cpp render_plugin.cpp
   DEPS simhuman::systems simhuman::components simhuman::ecs)
 target_include_directories(simhuman_render PRIVATE ${SIMHUMAN_EPOXY_INCLUDE} ${SIMHUMAN_STB_INCLUDE})
 # A plain library name, so the installed package needs no imported target for it.

@@ -265,6 +265,7 @@ struct Renderer::Impl {
   GLuint msaa_fbo = 0, msaa_color = 0, msaa_depth = 0, fbo = 0, color = 0;
   int fb_w = 0, fb_h = 0;
   std::vector<float> scratch;
+  std::vector<glm::mat4> mats;  // per-person joint matrices, reused
 
   BodyGpu& body(const std::shared_ptr<const BodyAsset>& asset, SkinMode mode) {
     for (auto& b : bodies)
@@ -412,14 +413,18 @@ struct Renderer::Impl {
   }
   GLsizei floor_count = 0;
 
-  void upload_joints(const ecs::World& w, const Person& p) {
-    scratch.resize(16 * p.joints.size());
+  // A person's joint matrices (identity for a joint without a transform yet).
+  static void joint_matrices(const ecs::World& w, const Person& p, std::vector<glm::mat4>& mats) {
+    mats.resize(p.joints.size());
     for (std::size_t i = 0; i < p.joints.size(); ++i) {
       const JointTransform* t = w.try_get<JointTransform>(p.joints[i]);
-      const glm::mat4 m = t ? t->world : glm::mat4(1.0f);
-      std::copy(glm::value_ptr(m), glm::value_ptr(m) + 16, &scratch[16 * i]);
+      mats[i] = t ? t->world : glm::mat4(1.0f);
     }
-    joints.upload(scratch.data(), scratch.size() * 4, GL_STREAM_DRAW);
+  }
+
+  void upload_joints(const ecs::World& w, const Person& p) {
+    joint_matrices(w, p, mats);
+    joints.upload(mats.data(), mats.size() * sizeof(glm::mat4), GL_STREAM_DRAW);
   }
 
   void set_lighting(const Stage& s, const View& v) {
@@ -437,11 +442,8 @@ struct Renderer::Impl {
 
   // Draws every human with the mesh program as currently configured (lit or shadow).
   void draw_humans(const ecs::World& w, const FrameOptions& o, bool lit) {
-    auto* persons = w.find_storage<Person>();
-    if (!persons) return;
-    for (std::uint32_t k = 0; k < persons->size(); ++k) {
-      const Person& p = persons->at(k);
-      if (!p.body || p.joints.empty()) continue;
+    w.each<const Person>([&](const Person& p) {
+      if (!p.body || p.joints.empty()) return;
       BodyGpu& b = body(p.body, o.skin_mode);
       glActiveTexture(GL_TEXTURE1);
       glBindTexture(GL_TEXTURE_BUFFER, b.faces.tex);
@@ -453,11 +455,7 @@ struct Renderer::Impl {
         glUniform1i(mesh.loc("u_skinning"), 1);
         glBindVertexArray(b.vao);
       } else {
-        std::vector<glm::mat4> mats(p.joints.size());
-        for (std::size_t i = 0; i < p.joints.size(); ++i) {
-          const JointTransform* t = w.try_get<JointTransform>(p.joints[i]);
-          mats[i] = t ? t->world : glm::mat4(1.0f);
-        }
+        joint_matrices(w, p, mats);
         SkinnedMesh sm;
         systems::skin_vertices(*b.skin, mats, sm);
         scratch.resize(6 * sm.count);
@@ -470,26 +468,138 @@ struct Renderer::Impl {
         glBindVertexArray(b.cpu_vao);
       }
       glDrawElements(GL_TRIANGLES, b.count, GL_UNSIGNED_INT, nullptr);
-    }
+    });
     glBindVertexArray(0);
   }
 
-  // Balls as shadow casters (flat colour set by the caller).
-  void draw_ball_shadows(const ecs::World& w) {
-    auto* balls = w.find_storage<RigidBall>();
-    if (!balls) return;
+  // Every ball as the sphere, lit with its face colours or flat (a shadow caster:
+  // the colour is set by the caller).
+  void draw_balls(const ecs::World& w, bool lit) {
     glUniform1i(mesh.loc("u_skinning"), 0);
-    glUniform1i(mesh.loc("u_face_mode"), 0);
+    glUniform1i(mesh.loc("u_face_mode"), lit ? 1 : 0);
+    if (lit) {
+      glActiveTexture(GL_TEXTURE1);
+      glBindTexture(GL_TEXTURE_BUFFER, sphere.faces.tex);
+    }
     glBindVertexArray(sphere.vao);
-    for (std::uint32_t k = 0; k < balls->size(); ++k) {
-      const BallState* st = w.try_get<BallState>(balls->data()[k]);
-      if (!st) continue;
-      const auto r = static_cast<float>(balls->at(k).radius);
-      const glm::mat4 m = glm::scale(glm::translate(glm::mat4(1.0f), glm::vec3(st->position)), glm::vec3(r));
+    w.each<const RigidBall, const BallState>([&](const RigidBall& ball, const BallState& st) {
+      const auto r = static_cast<float>(ball.radius);
+      const glm::mat4 m = glm::scale(glm::translate(glm::mat4(1.0f), glm::vec3(st.position)), glm::vec3(r));
       glUniformMatrix4fv(mesh.loc("u_model"), 1, GL_FALSE, glm::value_ptr(m));
       glDrawElements(GL_TRIANGLES, sphere.count, GL_UNSIGNED_INT, nullptr);
-    }
+    });
     glBindVertexArray(0);
+  }
+
+  // One static mesh of the room (floor or walls) with its face colours.
+  void draw_static(const StaticMesh& g, GLsizei count) {
+    glUniform1i(mesh.loc("u_skinning"), 0);
+    glUniform1i(mesh.loc("u_face_mode"), 1);
+    glUniformMatrix4fv(mesh.loc("u_model"), 1, GL_FALSE, glm::value_ptr(glm::mat4(1.0f)));
+    glActiveTexture(GL_TEXTURE1);
+    glBindTexture(GL_TEXTURE_BUFFER, g.faces.tex);
+    glBindVertexArray(g.vao);
+    glDrawElements(GL_TRIANGLES, count, GL_UNSIGNED_INT, nullptr);
+    glBindVertexArray(0);
+  }
+
+  // ---- the passes of a frame, in the order Renderer::draw runs them ----
+
+  void begin_frame(const Stage& stage, const View& view, int width, int height, const glm::mat4& vp) {
+    build_room(stage);
+    glViewport(0, 0, width, height);
+    glClearColor(std::pow(stage.sky.r, 1 / 2.2f), std::pow(stage.sky.g, 1 / 2.2f), std::pow(stage.sky.b, 1 / 2.2f), 1);
+    glClearStencil(0);
+    glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT | GL_STENCIL_BUFFER_BIT);
+    glEnable(GL_DEPTH_TEST);
+    glDepthFunc(GL_LEQUAL);
+    glEnable(GL_CULL_FACE);
+    glCullFace(GL_BACK);
+    glUseProgram(mesh.id);
+    glUniform1i(mesh.loc("u_joint_mats"), 0);
+    glUniform1i(mesh.loc("u_face_colors"), 1);
+    glUniformMatrix4fv(mesh.loc("u_viewproj"), 1, GL_FALSE, glm::value_ptr(vp));
+    glUniformMatrix4fv(mesh.loc("u_shadow"), 1, GL_FALSE, glm::value_ptr(glm::mat4(1.0f)));
+    glUniform1f(mesh.loc("u_alpha"), 1.0f);
+    glUniform1f(mesh.loc("u_specular"), 0.15f);
+    glUniform1f(mesh.loc("u_shininess"), 24.0f);
+    glUniform1i(mesh.loc("u_lit"), 1);
+    set_lighting(stage, view);
+  }
+
+  // The floor, marking its pixels in the stencil for the shadows.
+  void floor_pass() {
+    glEnable(GL_STENCIL_TEST);
+    glStencilFunc(GL_ALWAYS, 1, 0xFF);
+    glStencilOp(GL_KEEP, GL_KEEP, GL_REPLACE);
+    draw_static(room, floor_count);
+  }
+
+  // Humans and balls flattened onto the floor from the first light, each floor
+  // pixel darkened at most once (stencil 1 -> 2).
+  void shadow_pass(const ecs::World& w, const Stage& stage, const FrameOptions& o) {
+    if (o.shadows && !stage.lights.empty() && stage.lights[0].position.y > 0.05f) {
+      glStencilFunc(GL_EQUAL, 1, 0xFF);
+      glStencilOp(GL_KEEP, GL_KEEP, GL_INCR);
+      glEnable(GL_BLEND);
+      glBlendFunc(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
+      glDepthMask(GL_FALSE);
+      glDisable(GL_CULL_FACE);
+      glEnable(GL_POLYGON_OFFSET_FILL);
+      glPolygonOffset(-2.0f, -2.0f);
+      const glm::mat4 sm = shadow_matrix(stage.lights[0].position, 0.0f);
+      glUniformMatrix4fv(mesh.loc("u_shadow"), 1, GL_FALSE, glm::value_ptr(sm));
+      glUniform1i(mesh.loc("u_lit"), 0);
+      glUniform3f(mesh.loc("u_color"), 0.0f, 0.0f, 0.0f);
+      glUniform1f(mesh.loc("u_alpha"), 0.55f);
+      draw_humans(w, o, false);
+      draw_balls(w, false);
+      glUniformMatrix4fv(mesh.loc("u_shadow"), 1, GL_FALSE, glm::value_ptr(glm::mat4(1.0f)));
+      glUniform1i(mesh.loc("u_lit"), 1);
+      glUniform1f(mesh.loc("u_alpha"), 1.0f);
+      glDisable(GL_POLYGON_OFFSET_FILL);
+      glDepthMask(GL_TRUE);
+      glDisable(GL_BLEND);
+      glEnable(GL_CULL_FACE);
+    }
+    glDisable(GL_STENCIL_TEST);
+  }
+
+  // Debug: bounding cylinders in wireframe, drawn over everything.
+  void cylinder_pass(const ecs::World& w, const glm::mat4& vp) {
+    glDisable(GL_DEPTH_TEST);
+    w.each<const Person>([&](const Person& p) {
+      for (ecs::Entity j : p.joints) {
+        const BoundingCylinder* c = w.try_get<BoundingCylinder>(j);
+        const JointTransform* t = w.try_get<JointTransform>(j);
+        if (!c || !t || c->length <= 0) continue;
+        glm::mat4 axis(1.0f);
+        if (c->axis == 0) axis = glm::rotate(glm::mat4(1.0f), -std::numbers::pi_v<float> / 2, glm::vec3(0, 0, 1));
+        if (c->axis == 2) axis = glm::rotate(glm::mat4(1.0f), std::numbers::pi_v<float> / 2, glm::vec3(1, 0, 0));
+        const glm::mat4 m = t->world * glm::translate(glm::mat4(1.0f), c->centre) * axis *
+                            glm::scale(glm::mat4(1.0f), glm::vec3(c->radius, c->length, c->radius));
+        draw_lines(vp * m, glm::vec3(1.0f, 0.85f, 0.1f), cyl_vao, cyl_count);
+      }
+    });
+    glEnable(GL_DEPTH_TEST);
+  }
+
+  // Debug: short lines along the CPU-skinned vertex normals.
+  void normal_pass(const ecs::World& w, const FrameOptions& o, const glm::mat4& vp) {
+    std::vector<float> lines;
+    w.each<const Person>([&](const Person& p) {
+      if (!p.body) return;
+      joint_matrices(w, p, mats);
+      SkinnedMesh sm;
+      systems::skin_vertices(*body(p.body, o.skin_mode).skin, mats, sm);
+      for (std::uint32_t i = 0; i < sm.count; ++i) {
+        const glm::vec3 a = sm.position(i), b = a + 0.03f * sm.normal(i);
+        lines.insert(lines.end(), {a.x, a.y, a.z, b.x, b.y, b.z});
+      }
+    });
+    glBindBuffer(GL_ARRAY_BUFFER, line_vbo);
+    glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(lines.size() * 4), lines.data(), GL_STREAM_DRAW);
+    draw_lines(vp, glm::vec3(0.2f, 0.9f, 1.0f), line_vao, static_cast<GLsizei>(lines.size() / 3));
   }
 
   void draw_lines(const glm::mat4& mvp, glm::vec3 colour, GLuint vao, GLsizei count) {
@@ -581,143 +691,15 @@ std::shared_ptr<const SkinAsset> Renderer::skin_for(const std::shared_ptr<const 
 void Renderer::draw(const ecs::World& w, const Stage& stage, const View& view, const FrameOptions& o, int width,
                     int height) {
   Impl& im = *impl_;
-  im.build_room(stage);
-  glViewport(0, 0, width, height);
-  glClearColor(std::pow(stage.sky.r, 1 / 2.2f), std::pow(stage.sky.g, 1 / 2.2f), std::pow(stage.sky.b, 1 / 2.2f), 1);
-  glClearStencil(0);
-  glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT | GL_STENCIL_BUFFER_BIT);
-  glEnable(GL_DEPTH_TEST);
-  glDepthFunc(GL_LEQUAL);
-  glEnable(GL_CULL_FACE);
-  glCullFace(GL_BACK);
   const glm::mat4 vp = view.projection * view.view;
-
-  glUseProgram(im.mesh.id);
-  glUniform1i(im.mesh.loc("u_joint_mats"), 0);
-  glUniform1i(im.mesh.loc("u_face_colors"), 1);
-  glUniformMatrix4fv(im.mesh.loc("u_viewproj"), 1, GL_FALSE, glm::value_ptr(vp));
-  glUniformMatrix4fv(im.mesh.loc("u_shadow"), 1, GL_FALSE, glm::value_ptr(glm::mat4(1.0f)));
-  glUniform1f(im.mesh.loc("u_alpha"), 1.0f);
-  glUniform1f(im.mesh.loc("u_specular"), 0.15f);
-  glUniform1f(im.mesh.loc("u_shininess"), 24.0f);
-  glUniform1i(im.mesh.loc("u_lit"), 1);
-  im.set_lighting(stage, view);
-
-  // Floor, marking its pixels in the stencil for the shadows.
-  glEnable(GL_STENCIL_TEST);
-  glStencilFunc(GL_ALWAYS, 1, 0xFF);
-  glStencilOp(GL_KEEP, GL_KEEP, GL_REPLACE);
-  glUniform1i(im.mesh.loc("u_skinning"), 0);
-  glUniform1i(im.mesh.loc("u_face_mode"), 1);
-  glUniformMatrix4fv(im.mesh.loc("u_model"), 1, GL_FALSE, glm::value_ptr(glm::mat4(1.0f)));
-  glActiveTexture(GL_TEXTURE1);
-  glBindTexture(GL_TEXTURE_BUFFER, im.room.faces.tex);
-  glBindVertexArray(im.room.vao);
-  glDrawElements(GL_TRIANGLES, im.floor_count, GL_UNSIGNED_INT, nullptr);
-
-  // Shadows: humans and balls flattened onto the floor from the first light, each
-  // floor pixel darkened at most once (stencil 1 -> 2).
-  if (o.shadows && !stage.lights.empty() && stage.lights[0].position.y > 0.05f) {
-    glStencilFunc(GL_EQUAL, 1, 0xFF);
-    glStencilOp(GL_KEEP, GL_KEEP, GL_INCR);
-    glEnable(GL_BLEND);
-    glBlendFunc(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
-    glDepthMask(GL_FALSE);
-    glDisable(GL_CULL_FACE);
-    glEnable(GL_POLYGON_OFFSET_FILL);
-    glPolygonOffset(-2.0f, -2.0f);
-    const glm::mat4 sm = shadow_matrix(stage.lights[0].position, 0.0f);
-    glUniformMatrix4fv(im.mesh.loc("u_shadow"), 1, GL_FALSE, glm::value_ptr(sm));
-    glUniform1i(im.mesh.loc("u_lit"), 0);
-    glUniform3f(im.mesh.loc("u_color"), 0.0f, 0.0f, 0.0f);
-    glUniform1f(im.mesh.loc("u_alpha"), 0.55f);
-    im.draw_humans(w, o, false);
-    im.draw_ball_shadows(w);
-    glUniformMatrix4fv(im.mesh.loc("u_shadow"), 1, GL_FALSE, glm::value_ptr(glm::mat4(1.0f)));
-    glUniform1i(im.mesh.loc("u_lit"), 1);
-    glUniform1f(im.mesh.loc("u_alpha"), 1.0f);
-    glDisable(GL_POLYGON_OFFSET_FILL);
-    glDepthMask(GL_TRUE);
-    glDisable(GL_BLEND);
-    glEnable(GL_CULL_FACE);
-  }
-  glDisable(GL_STENCIL_TEST);
-
-  // Walls (their backs are culled, so the camera sees in from outside).
-  glUniform1i(im.mesh.loc("u_skinning"), 0);
-  glUniform1i(im.mesh.loc("u_face_mode"), 1);
-  glUniformMatrix4fv(im.mesh.loc("u_model"), 1, GL_FALSE, glm::value_ptr(glm::mat4(1.0f)));
-  glActiveTexture(GL_TEXTURE1);
-  glBindTexture(GL_TEXTURE_BUFFER, im.walls.faces.tex);
-  glBindVertexArray(im.walls.vao);
-  glDrawElements(GL_TRIANGLES, im.walls.count, GL_UNSIGNED_INT, nullptr);
-  glBindVertexArray(0);
-
+  im.begin_frame(stage, view, width, height, vp);
+  im.floor_pass();
+  im.shadow_pass(w, stage, o);
+  im.draw_static(im.walls, im.walls.count);  // their backs are culled: the camera sees in from outside
   im.draw_humans(w, o, true);
-
-  // Balls.
-  {
-    auto* balls = w.find_storage<RigidBall>();
-    if (balls) {
-      glUniform1i(im.mesh.loc("u_skinning"), 0);
-      glBindVertexArray(im.sphere.vao);
-      for (std::uint32_t k = 0; k < balls->size(); ++k) {
-        const BallState* st = w.try_get<BallState>(balls->data()[k]);
-        if (!st) continue;
-        const auto r = static_cast<float>(balls->at(k).radius);
-        const glm::mat4 m = glm::scale(glm::translate(glm::mat4(1.0f), glm::vec3(st->position)), glm::vec3(r));
-        glUniformMatrix4fv(im.mesh.loc("u_model"), 1, GL_FALSE, glm::value_ptr(m));
-        glUniform1i(im.mesh.loc("u_face_mode"), 1);
-        glActiveTexture(GL_TEXTURE1);
-        glBindTexture(GL_TEXTURE_BUFFER, im.sphere.faces.tex);
-        glDrawElements(GL_TRIANGLES, im.sphere.count, GL_UNSIGNED_INT, nullptr);
-      }
-      glBindVertexArray(0);
-    }
-  }
-
-  // Debug: bounding cylinders, drawn over everything.
-  if (o.cylinders || view.show_cylinders) {
-    glDisable(GL_DEPTH_TEST);
-    auto* persons = w.find_storage<Person>();
-    for (std::uint32_t k = 0; persons && k < persons->size(); ++k) {
-      const Person& p = persons->at(k);
-      for (std::size_t j = 0; j < p.joints.size(); ++j) {
-        const BoundingCylinder* c = w.try_get<BoundingCylinder>(p.joints[j]);
-        const JointTransform* t = w.try_get<JointTransform>(p.joints[j]);
-        if (!c || !t || c->length <= 0) continue;
-        glm::mat4 axis(1.0f);
-        if (c->axis == 0) axis = glm::rotate(glm::mat4(1.0f), -std::numbers::pi_v<float> / 2, glm::vec3(0, 0, 1));
-        if (c->axis == 2) axis = glm::rotate(glm::mat4(1.0f), std::numbers::pi_v<float> / 2, glm::vec3(1, 0, 0));
-        const glm::mat4 m = t->world * glm::translate(glm::mat4(1.0f), c->centre) * axis *
-                            glm::scale(glm::mat4(1.0f), glm::vec3(c->radius, c->length, c->radius));
-        im.draw_lines(vp * m, glm::vec3(1.0f, 0.85f, 0.1f), im.cyl_vao, im.cyl_count);
-      }
-    }
-    glEnable(GL_DEPTH_TEST);
-  }
-  if (o.normals) {
-    std::vector<float> lines;
-    auto* persons = w.find_storage<Person>();
-    for (std::uint32_t k = 0; persons && k < persons->size(); ++k) {
-      const Person& p = persons->at(k);
-      if (!p.body) continue;
-      std::vector<glm::mat4> mats(p.joints.size());
-      for (std::size_t i = 0; i < p.joints.size(); ++i) {
-        const JointTransform* t = w.try_get<JointTransform>(p.joints[i]);
-        mats[i] = t ? t->world : glm::mat4(1.0f);
-      }
-      SkinnedMesh sm;
-      systems::skin_vertices(*im.body(p.body, o.skin_mode).skin, mats, sm);
-      for (std::uint32_t i = 0; i < sm.count; ++i) {
-        const glm::vec3 a = sm.position(i), b = a + 0.03f * sm.normal(i);
-        lines.insert(lines.end(), {a.x, a.y, a.z, b.x, b.y, b.z});
-      }
-    }
-    glBindBuffer(GL_ARRAY_BUFFER, im.line_vbo);
-    glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(lines.size() * 4), lines.data(), GL_STREAM_DRAW);
-    im.draw_lines(vp, glm::vec3(0.2f, 0.9f, 1.0f), im.line_vao, static_cast<GLsizei>(lines.size() / 3));
-  }
+  im.draw_balls(w, true);
+  if (o.cylinders || view.show_cylinders) im.cylinder_pass(w, vp);
+  if (o.normals) im.normal_pass(w, o, vp);
   glUseProgram(0);
 }
 

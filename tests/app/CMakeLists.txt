@@ -1,5 +1,8 @@
 # Tests for app/: run the built simhuman executable and check its output and exit codes.
 simhuman_test(NAME simhuman_app_tests SOURCES cli_test.cpp sim_test.cpp bodygen_cli_test.cpp demo_test.cpp gait_test.cpp render_cli_test.cpp DEPS nlohmann_json::nlohmann_json)
+
+# The facade (app/simulation.hpp), linked as a library.
+simhuman_test(NAME simhuman_simulation_tests SOURCES simulation_test.cpp DEPS simhuman::simulation)
 target_compile_definitions(simhuman_app_tests PRIVATE
   SIMHUMAN_EXE="$<TARGET_FILE:simhuman>"
   SIMHUMAN_VERSION="${PROJECT_VERSION}")
@@ -18,3 +21,6 @@ add_dependencies(simhuman_viewer_tests simhuman)
 # when the human did not walk, turn and reach as told.
 add_test(NAME Examples.HelloHuman COMMAND hello_human ${PROJECT_SOURCE_DIR}/data)
 set_tests_properties(Examples.HelloHuman PROPERTIES TIMEOUT 120 PASS_REGULAR_EXPRESSION "^.*ok\n$")
+# The composition example: plugins plus its own greeting system, in strict mode.
+add_test(NAME Examples.Greeting COMMAND greeting ${PROJECT_SOURCE_DIR}/data)
+set_tests_properties(Examples.Greeting PROPERTIES TIMEOUT 120 PASS_REGULAR_EXPRESSION "^.*ok\n$")

@@ -5,6 +5,9 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <thread>
 
 #include "components/motion.hpp"
 #include "ecs/scheduler.hpp"
@@ -262,5 +265,41 @@ TEST(SystemFailure, TheFirstFailureInOrderIsReported) {
     } catch (const SystemError& e) {
       EXPECT_EQ(e.system(), "a") << threads;
     }
+  }
+}
+
+TEST(Scheduler, MainThreadSystemsRunOnTheCallersThread) {
+  World w;
+  Scheduler s({.threads = 3});
+  const std::thread::id me = std::this_thread::get_id();
+  std::atomic<int> wrong{0}, ran{0};
+  for (int i = 0; i < 6; ++i) {
+    const bool main = i % 2 == 0;
+    static const char* const names[] = {"s0", "s1", "s2", "s3", "s4", "s5"};
+    auto b = s.add(names[i], Stage::Update, [&, main](Local<int>) {
+      ++ran;
+      if (main && std::this_thread::get_id() != me) ++wrong;
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    });
+    if (main) b.on_main_thread();
+  }
+  for (int f = 0; f < 20; ++f) s.frame(w, 0.01);
+  EXPECT_EQ(ran.load(), 120);
+  EXPECT_EQ(wrong.load(), 0);
+}
+
+TEST(Scheduler, ASyncPointsCommandsAreSeenLaterInTheSameStage) {
+  for (unsigned threads : {1u, 2u}) {
+    World w;
+    Scheduler s({.threads = threads, .strict = true});
+    s.add("spawn", Stage::Update, [](Commands cmd) { cmd->add(cmd->spawn(), Position{}); }).sync_point();
+    std::size_t seen = 0;
+    s.add("count", Stage::Update, [&](Query<const Position> q) { seen = q.count(); }).after("spawn");
+    s.add("other", Stage::Update, [](Query<Velocity>) {});  // unordered: kept apart from the sync point silently
+    EXPECT_NO_THROW(s.build());
+    s.frame(w, 0.01);
+    EXPECT_EQ(seen, 1u) << threads;
+    s.frame(w, 0.01);
+    EXPECT_EQ(seen, 2u) << threads;
   }
 }
