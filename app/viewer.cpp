@@ -433,7 +433,7 @@ void stop_at_walls(Viewer& v) {
                           : wk->command == WalkCommand::backward ? -fwd
                           : wk->command == WalkCommand::side_left ? left
                                                                   : -left;
-    if (systems::wall_clearance(w, r.translation + dir * (1.5f * wk->step_length)) < 0.3f) {
+    if (const auto wall = systems::wall_clearance(w, r.translation + dir * (1.5f * wk->step_length)); wall && *wall < 0.3f) {
       systems::walk(w, h, WalkCommand::stop);
       v.message = "stopped at the wall";
     }

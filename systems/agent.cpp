@@ -3,6 +3,8 @@
 
 #include <atomic>
 #include <cmath>
+#include <limits>
+#include <optional>
 #include <numbers>
 
 #include <glm/geometric.hpp>
@@ -143,21 +145,22 @@ bool go_to(Ctx& c, glm::vec3 target, float radius) {
 struct Intercept {
   Side side = Side::right;
   glm::vec3 point{0.0f};
-  float distance = 1e9f;  ///< from the shoulder, m
-  float time = 0;         ///< until the ball is there, s
+  float distance = 0;  ///< from the shoulder, m
+  float time = 0;      ///< until the ball is there, s
 };
-Intercept plan_intercept(Ctx& c, const BallState& ball, const RigidBall& rb) {
+/// None when the ball's path stays below knee height from now on.
+std::optional<Intercept> plan_intercept(Ctx& c, const BallState& ball, const RigidBall& rb) {
   const PhysicsSettings* ps = c.w.try_resource<PhysicsSettings>();
   const PhysicsSettings settings = ps ? *ps : PhysicsSettings{};
   const auto path = predict_flight(ball, rb, settings, 2.0, 1.0 / 120);
-  Intercept best;
+  std::optional<Intercept> best;
   for (Side side : {Side::left, Side::right}) {
     const glm::vec3 s = shoulder_position(c.w, c.me, c.act, side);
     for (std::size_t i = 0; i < path.size(); ++i) {
       const glm::dvec3& p = path[i];
       if (p.y < 0.45) break;
       const float d = glm::length(glm::vec3(p) - s);
-      if (d < best.distance) best = {side, glm::vec3(p), d, static_cast<float>(i) / 120.0f};
+      if (!best || d < best->distance) best = Intercept{side, glm::vec3(p), d, static_cast<float>(i) / 120.0f};
     }
   }
   return best;
@@ -202,11 +205,12 @@ float next_normal(std::uint32_t& s) {  // xorshift32 + Box-Muller: one standard 
 }
 
 void do_receive(Ctx& c, const BallState& ball, const RigidBall& rb) {
-  const Intercept ic = plan_intercept(c, ball, rb);
-  if (ic.distance > 1e8f) {
+  const std::optional<Intercept> planned = plan_intercept(c, ball, rb);
+  if (!planned) {
     walk(c.w, c.me, WalkCommand::stop);
     return;
   }
+  const Intercept& ic = *planned;
   // Out of arm's reach where it passes: step towards where it comes down to chest
   // height — sideways when it is off to a side, else forwards or back.
   WalkCommand move = WalkCommand::stop;
@@ -235,7 +239,7 @@ void do_receive(Ctx& c, const BallState& ball, const RigidBall& rb) {
                           : move == WalkCommand::forward    ? fwd
                           : move == WalkCommand::backward   ? -fwd
                                                             : glm::vec3(0.0f);
-    if (move != WalkCommand::stop && wall_clearance(c.w, c.root.translation + 0.5f * dir) < 0.35f)
+    if (const auto wall = wall_clearance(c.w, c.root.translation + 0.5f * dir); move != WalkCommand::stop && wall && *wall < 0.35f)
       move = WalkCommand::stop;
   }
   walk(c.w, c.me, move);
@@ -342,10 +346,9 @@ void do_chase(Ctx& c, const BallState& ball, const RigidBall& rb) {
   glm::vec3 point = target;
   Side side = side_towards(c, target);
   if (ball.position.y > 0.5 && glm::length(ball.velocity) > 1.0) {
-    const Intercept ic = plan_intercept(c, ball, rb);
-    if (ic.distance < 1e8f) {
-      point = ic.point;
-      side = ic.side;
+    if (const std::optional<Intercept> ic = plan_intercept(c, ball, rb)) {
+      point = ic->point;
+      side = ic->side;
     }
   }
   reach_for(c, point, side, point.y < 0.8f);
@@ -399,7 +402,7 @@ void do_aim(Ctx& c) {
   }
   // Too near a wall to swing the arm back: first walk a little towards the partner.
   const RootTransform& proot = c.w.get<RootTransform>(c.a.partner);
-  if (wall_clearance(c.w, c.root.translation) < 0.8f) {
+  if (const auto wall = wall_clearance(c.w, c.root.translation); wall && *wall < 0.8f) {
     const glm::vec3 to = proot.translation - c.root.translation;
     const float len = glm::length(glm::vec2(to.x, to.z));
     if (len > 1.0f) {
@@ -559,7 +562,7 @@ void referee(ecs::World& w, ecs::Entity ball_e, const std::vector<ecs::Entity>& 
   if (play.holder != ecs::null_entity && !w.alive(play.holder)) play.holder = ecs::null_entity;
   if (play.chaser != ecs::null_entity && !w.alive(play.chaser)) play.chaser = ecs::null_entity;
   if (!play.in_flight && play.holder == ecs::null_entity && play.chaser == ecs::null_entity) {
-    float best = 1e30f;
+    float best = std::numeric_limits<float>::infinity();
     for (ecs::Entity e : players) {
       const Agent& a = w.get<Agent>(e);
       if (a.ball != ball_e || !a.fetch) continue;
@@ -593,12 +596,13 @@ const char* agent_task_name(AgentTask t) {
 
 namespace simhuman::systems {
 
-float wall_clearance(ecs::World& w, glm::vec3 p) {
-  float d = 1e9f;
+std::optional<float> wall_clearance(const ecs::World& w, glm::vec3 p) {
+  std::optional<float> d;
   w.each<const PlaneCollider>([&](const PlaneCollider& pl) {
     const glm::dvec3 n = glm::normalize(pl.normal);
     if (std::abs(n.y) > 0.5) return;
-    d = std::min(d, static_cast<float>(glm::dot(n, glm::dvec3(p)) - pl.offset));
+    const auto here = static_cast<float>(glm::dot(n, glm::dvec3(p)) - pl.offset);
+    d = d ? std::min(*d, here) : here;
   });
   return d;
 }

@@ -19,6 +19,7 @@
 #pragma once
 #include <cstdint>
 #include <memory>
+#include <optional>
 
 #include "components/agent.hpp"
 #include "components/events.hpp"
@@ -70,8 +71,8 @@ void look_at_system(ecs::Query<const Person, const RootTransform, const LookAt> 
 void update_look_at(ecs::World& w);
 
 /// The horizontal distance (m) from a floor point to the nearest wall, i.e.
-/// PlaneCollider with a horizontal normal; 1e9 when there is none.
-float wall_clearance(ecs::World& w, glm::vec3 p);
+/// PlaneCollider with a horizontal normal; none when there is no wall.
+std::optional<float> wall_clearance(const ecs::World& w, glm::vec3 p);
 
 /// Counts joint angles outside their limits (a resource, added by DiagnosticsPlugin).
 struct LimitStats {
