@@ -50,6 +50,7 @@
 #include <glm/vec3.hpp>
 
 #include "ecs/entity.hpp"
+#include "ecs/hash.hpp"
 
 namespace simhuman {
 
@@ -73,5 +74,18 @@ struct Joint {
     return c == a;
   }
 };
+
+/// For World::hash: the joint's state by value (its name is a view into the body,
+/// whose address differs from run to run; the name is hashed as text).
+inline void hash_append(ecs::Hasher& h, const Joint& j) {
+  h.str(j.name);
+  h.u64(j.person.bits());
+  h.u64((static_cast<std::uint64_t>(j.index) << 16) | static_cast<std::uint16_t>(j.mesh));
+  h.bytes(&j.centre, sizeof(j.centre));
+  h.bytes(&j.angles, sizeof(j.angles));
+  h.bytes(&j.min, sizeof(j.min));
+  h.bytes(&j.max, sizeof(j.max));
+  h.u64(j.fixed ? 1 : 0);
+}
 
 }  // namespace simhuman

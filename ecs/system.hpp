@@ -184,6 +184,9 @@ class Query {
       return s;
   }
   std::size_t count() const { return world_->count<Ts...>(); }
+  /// The scheduler's thread pool (null outside a scheduler, or for a const world's
+  /// query), for a system that splits its own work into independent parts.
+  ThreadPool* pool() const { return pool_; }
   /// Formats a handle (for error messages).
   std::string describe(Entity e) const { return world_->describe(e); }
 

@@ -29,6 +29,7 @@ namespace simhuman::systems {
 namespace {
 
 constexpr float kPi = std::numbers::pi_v<float>;
+using ecs::Opt;
 
 glm::vec3 forward_of(float heading) { return {std::sin(heading), 0.0f, std::cos(heading)}; }
 /// Heading (radians about +Y, 0 = +Z) that faces from `from` towards `to`.
@@ -37,35 +38,113 @@ float flat_distance(glm::vec3 a, glm::vec3 b) { return glm::length(glm::vec2(a.x
 
 int side_index(Side s) { return static_cast<int>(s); }
 
-// Where the game's events go (the world's queues; made when missing, since the
-// agent system has the world to itself).
-struct Sink {
-  ecs::Events<BallThrown>& thrown;
-  ecs::Events<BallCaught>& caught;
-  ecs::Events<BallDropped>& dropped;
-  ecs::Events<BallPickedUp>& picked;
-  ecs::Events<BallKicked>& kicked;
+// What the agent system reaches, through its typed parameters.
+struct Scene {
+  const AgentQuery& agents;
+  const BallQuery& balls;
+  const ecs::Query<Joint>& joints;
+  const ecs::Query<JointTransform>& transforms;
+  const ecs::Query<const PlaneCollider>& planes;
+  PhysicsSettings settings;
+  double dt, now;
 };
-template <typename E>
-ecs::Events<E>& queue(ecs::World& w) {
-  if (auto* q = w.try_resource<ecs::Events<E>>()) return *q;
-  return w.emplace_resource<ecs::Events<E>>();
-}
-Sink sink(ecs::World& w) {
-  return {queue<BallThrown>(w), queue<BallCaught>(w), queue<BallDropped>(w), queue<BallPickedUp>(w), queue<BallKicked>(w)};
-}
+
+// One game (the agents playing with one ball): its structural edits and events,
+// kept apart so games can be decided in parallel and merged in a fixed order.
+struct Game {
+  std::vector<std::size_t> agents;  // positions in the query order
+  ecs::Entity ball;
+  ecs::CommandBuffer cmd;
+  std::vector<BallThrown> thrown;
+  std::vector<BallDropped> dropped;
+  std::vector<BallKicked> kicked;
+};
 
 struct Ctx {
-  ecs::World& w;
+  const Scene& s;
+  Game& out;
   ecs::Entity me;
   Agent& a;
   const ActionSet& act;
   RootTransform& root;
   Walker& walker;
+  const Person& person;
+  Skeleton* skeleton;
+  LookAt* look;
   double dt;
   double now;
-  Sink& out;
+  // The person's ReachGoal and KeyframePlayer as this step has left them: the
+  // components as they were, or what replaces or removes them (sent to the
+  // commands when the agent is done, applied before the walker runs).
+  ReachGoal* goal = nullptr;
+  std::optional<ReachGoal> new_goal;
+  bool goal_removed = false;
+  const KeyframePlayer* player = nullptr;
+  std::optional<KeyframePlayer> new_player;
+  bool player_removed = false;
 };
+
+ReachGoal* goal_of(Ctx& c) { return c.new_goal ? &*c.new_goal : c.goal_removed ? nullptr : c.goal; }
+bool reaching(Ctx& c) { return goal_of(c) != nullptr; }
+const KeyframePlayer* player_of(Ctx& c) {
+  return c.new_player ? &*c.new_player : c.player_removed ? nullptr : c.player;
+}
+void drop_reach(Ctx& c) {
+  c.new_goal.reset();
+  c.goal_removed = true;
+}
+void begin_reach(Ctx& c, glm::vec3 target, const std::shared_ptr<const ReachChain>& chain) {
+  if (ReachGoal* g = goal_of(c); g && g->chain == chain && g->solver == ReachSolverKind::adaptive && g->layout) {
+    g->target = target;
+    g->active = true;
+    return;
+  }
+  std::shared_ptr<const SkeletonLayout> layout =
+      c.skeleton && c.skeleton->layout ? c.skeleton->layout : make_skeleton_layout(c.person.body->model);
+  c.new_goal = make_reach_goal(std::move(layout), target, chain);
+}
+void stop_clip(Ctx& c) {
+  c.new_player.reset();
+  c.player_removed = true;
+}
+void start_clip(Ctx& c, const std::shared_ptr<const KeyframeClip>& clip) {
+  std::vector<glm::vec3> start;
+  start.reserve(c.person.joints.size());
+  for (ecs::Entity j : c.person.joints) start.push_back(c.s.joints.get<const Joint>(j).angles);
+  c.new_player = make_player(clip, std::move(start));
+}
+// Sends the agent's structural edits to its game's commands.
+void commit(Ctx& c) {
+  if (c.new_goal)
+    c.out.cmd.add(c.me, std::move(*c.new_goal));
+  else if (c.goal_removed && c.goal)
+    c.out.cmd.remove<ReachGoal>(c.me);
+  if (c.new_player)
+    c.out.cmd.add(c.me, std::move(*c.new_player));
+  else if (c.player_removed && c.player)
+    c.out.cmd.remove<KeyframePlayer>(c.me);
+}
+void command(Ctx& c, WalkCommand w) { c.walker.command = w; }
+void turn(Ctx& c, float radians) { c.walker.turn_request += radians; }
+glm::vec3 joint_point(const Ctx& c, std::uint16_t joint, glm::vec3 local) {
+  return glm::vec3(c.s.transforms.get<const JointTransform>(c.person.joints[joint]).world * glm::vec4(local, 1.0f));
+}
+glm::vec3 shoulder_of(const Ctx& c, Side side) {
+  const auto s = static_cast<std::size_t>(side);
+  return joint_point(c, c.act.shoulder[s], c.person.body->model.joints[c.act.shoulder[s]].centre);
+}
+std::optional<float> clearance(const Ctx& c, glm::vec3 p) {
+  std::optional<float> d;
+  c.s.planes.each([&](const PlaneCollider& pl) {
+    const glm::dvec3 n = glm::normalize(pl.normal);
+    if (std::abs(n.y) > 0.5) return;
+    const auto here = static_cast<float>(glm::dot(n, glm::dvec3(p)) - pl.offset);
+    d = d ? std::min(*d, here) : here;
+  });
+  return d;
+}
+bool partner_alive(const Ctx& c) { return c.a.partner != ecs::null_entity && c.s.agents.has<RootTransform>(c.a.partner); }
+const RootTransform& partner_root(const Ctx& c) { return c.s.agents.get<const RootTransform>(c.a.partner); }
 
 bool walker_idle(const Walker& wk) {
   return wk.state == WalkState::stationary && std::abs(wk.turn_request) < kTurnEpsilon;
@@ -80,9 +159,9 @@ void set_task(Agent& a, AgentTask t) {
 }
 
 void end_reach(Ctx& c) {
-  if (c.w.has<ReachGoal>(c.me)) {
-    stop_reach(c.w, c.me);
-    play_clip(c.w, c.me, c.act.rest_clip);
+  if (reaching(c)) {
+    drop_reach(c);
+    start_clip(c, c.act.rest_clip);
     c.walker.drive_arms = true;
   }
 }
@@ -94,7 +173,7 @@ bool face(Ctx& c, float heading, float tolerance) {
   if (std::abs(err) <= tolerance) return walker_idle(c.walker) || c.walker.state != WalkState::stationary;
   if (std::abs(c.walker.turn_request) < kTurnEpsilon && c.walker.state != WalkState::rotate_left_leg &&
       c.walker.state != WalkState::rotate_right_leg)
-    turn_by(c.w, c.me, err);
+    turn(c, err);
   return false;
 }
 
@@ -110,32 +189,32 @@ bool go_to(Ctx& c, glm::vec3 target, float radius) {
                        c.walker.state == WalkState::rotate_right_leg;
   if (c.walker.state == WalkState::side_left || c.walker.state == WalkState::side_right ||
       c.walker.command == WalkCommand::side_left || c.walker.command == WalkCommand::side_right) {
-    walk(c.w, c.me, WalkCommand::stop);  // a side step someone else asked for: finish it first
+    command(c, WalkCommand::stop);  // a side step someone else asked for: finish it first
     return false;
   }
   if (c.walker.state != WalkState::stationary) {
     const bool backwards = c.walker.direction < 0;
     const bool off_course = backwards ? std::abs(err) < 2.0f : std::abs(err) > 1.2f;
     if (dist <= radius + stopping_distance(c.walker) || off_course) {
-      walk(c.w, c.me, WalkCommand::stop);
+      command(c, WalkCommand::stop);
       return false;
     }
-    if (!backwards && std::abs(err) > 0.3f && !turning) turn_by(c.w, c.me, err);
+    if (!backwards && std::abs(err) > 0.3f && !turning) turn(c, err);
     return false;
   }
   // A step is at least 25 cm: closer than about that is as close as walking gets.
   if (dist <= std::max(radius, 0.2f)) {
-    walk(c.w, c.me, WalkCommand::stop);
+    command(c, WalkCommand::stop);
     return !turning;
   }
   c.walker.step_length = std::clamp(dist - 0.5f * radius, 0.25f, c.a.step_length);
   if (dist < 1.0f && std::abs(err) > 2.6f) {
-    walk(c.w, c.me, WalkCommand::backward);
+    command(c, WalkCommand::backward);
   } else if (std::abs(err) > 0.3f) {
-    walk(c.w, c.me, WalkCommand::stop);
-    if (!turning) turn_by(c.w, c.me, err);
+    command(c, WalkCommand::stop);
+    if (!turning) turn(c, err);
   } else {
-    walk(c.w, c.me, WalkCommand::forward);
+    command(c, WalkCommand::forward);
   }
   return false;
 }
@@ -150,12 +229,10 @@ struct Intercept {
 };
 /// None when the ball's path stays below knee height from now on.
 std::optional<Intercept> plan_intercept(Ctx& c, const BallState& ball, const RigidBall& rb) {
-  const PhysicsSettings* ps = c.w.try_resource<PhysicsSettings>();
-  const PhysicsSettings settings = ps ? *ps : PhysicsSettings{};
-  const auto path = predict_flight(ball, rb, settings, 2.0, 1.0 / 120);
+  const auto path = predict_flight(ball, rb, c.s.settings, 2.0, 1.0 / 120);
   std::optional<Intercept> best;
   for (Side side : {Side::left, Side::right}) {
-    const glm::vec3 s = shoulder_position(c.w, c.me, c.act, side);
+    const glm::vec3 s = shoulder_of(c, side);
     for (std::size_t i = 0; i < path.size(); ++i) {
       const glm::dvec3& p = path[i];
       if (p.y < 0.45) break;
@@ -168,11 +245,11 @@ std::optional<Intercept> plan_intercept(Ctx& c, const BallState& ball, const Rig
 
 void reach_for(Ctx& c, glm::vec3 target, Side side, bool low) {
   const auto& chain = low ? c.act.reach_low[side_index(side)] : c.act.reach[side_index(side)];
-  ReachGoal* g = c.w.try_get<ReachGoal>(c.me);
+  ReachGoal* g = goal_of(c);
   if (!g || g->chain != chain) {
-    start_reach(c.w, c.me, target, chain);
-    c.w.remove<KeyframePlayer>(c.me);
-    g = &c.w.get<ReachGoal>(c.me);
+    begin_reach(c, target, chain);
+    stop_clip(c);
+    g = goal_of(c);
   }
   g->target = target;
   c.a.hand = side;
@@ -207,7 +284,7 @@ float next_normal(std::uint32_t& s) {  // xorshift32 + Box-Muller: one standard 
 void do_receive(Ctx& c, const BallState& ball, const RigidBall& rb) {
   const std::optional<Intercept> planned = plan_intercept(c, ball, rb);
   if (!planned) {
-    walk(c.w, c.me, WalkCommand::stop);
+    command(c, WalkCommand::stop);
     return;
   }
   const Intercept& ic = *planned;
@@ -215,8 +292,7 @@ void do_receive(Ctx& c, const BallState& ball, const RigidBall& rb) {
   // height — sideways when it is off to a side, else forwards or back.
   WalkCommand move = WalkCommand::stop;
   if (ic.distance > 0.9f * c.act.arm_reach) {
-    const PhysicsSettings* ps = c.w.try_resource<PhysicsSettings>();
-    const auto path = predict_flight(ball, rb, ps ? *ps : PhysicsSettings{}, 2.5, 1.0 / 60);
+    const auto path = predict_flight(ball, rb, c.s.settings, 2.5, 1.0 / 60);
     const float chest = c.act.shoulder_height - 0.25f;
     glm::vec3 meet = ic.point;
     for (std::size_t i = 1; i < path.size(); ++i)
@@ -239,14 +315,14 @@ void do_receive(Ctx& c, const BallState& ball, const RigidBall& rb) {
                           : move == WalkCommand::forward    ? fwd
                           : move == WalkCommand::backward   ? -fwd
                                                             : glm::vec3(0.0f);
-    if (const auto wall = wall_clearance(c.w, c.root.translation + 0.5f * dir); move != WalkCommand::stop && wall && *wall < 0.35f)
+    if (const auto wall = clearance(c, c.root.translation + 0.5f * dir); move != WalkCommand::stop && wall && *wall < 0.35f)
       move = WalkCommand::stop;
   }
-  walk(c.w, c.me, move);
+  command(c, move);
   // Hold the hand out towards that point; one well out of reach (while the ball is
   // still far or the plan is off) is approached only to a little past arm's length,
   // since stretching for it would twist the whole trunk (the search turns every joint).
-  const glm::vec3 s = shoulder_position(c.w, c.me, c.act, ic.side);
+  const glm::vec3 s = shoulder_of(c, ic.side);
   glm::vec3 target = ic.point;
   const float reach = 1.25f * c.act.arm_reach;
   if (ic.distance > reach) target = s + (ic.point - s) * (reach / ic.distance);
@@ -263,11 +339,11 @@ void do_receive(Ctx& c, const BallState& ball, const RigidBall& rb) {
 /// The kick-pass decision: true while it is handling the ball that way (walking
 /// behind it, facing the partner, then kicking).
 bool kick_pass(Ctx& c, const BallState& ball, const RigidBall& rb) {
-  if (!c.a.kick_passes || c.a.partner == ecs::null_entity || !c.w.alive(c.a.partner)) return false;
+  if (!c.a.kick_passes || !partner_alive(c)) return false;
   if (c.a.task_time > 12.0f) return false;  // cannot get behind it (a corner): pick it up instead
   const bool on_floor = ball.position.y - rb.radius < 0.02 && glm::length(ball.velocity) < 0.3;
   if (!on_floor) return false;
-  const glm::vec3 b(ball.position), partner = c.w.get<RootTransform>(c.a.partner).translation;
+  const glm::vec3 b(ball.position), partner = partner_root(c).translation;
   glm::vec3 f = partner - b;
   f.y = 0;
   if (glm::length(f) < 1.5f) return false;  // close enough to hand it over
@@ -276,9 +352,9 @@ bool kick_pass(Ctx& c, const BallState& ball, const RigidBall& rb) {
   // Stand so the right foot (about 9 cm right of the root) is 30 cm behind the ball.
   const glm::vec3 spot = b - f * 0.30f + left * 0.09f;
   const glm::vec3 flat_spot(spot.x, 0.0f, spot.z);
-  if (c.w.has<ReachGoal>(c.me)) end_reach(c);
+  if (reaching(c)) end_reach(c);
   if (c.walker.state == WalkState::side_left || c.walker.state == WalkState::side_right) {
-    walk(c.w, c.me, WalkCommand::stop);  // one side step at a time
+    command(c, WalkCommand::stop);  // one side step at a time
     return true;
   }
   if (c.a.reach_time == 0) {  // not yet fine-tuning: walk there and face the partner
@@ -294,7 +370,7 @@ bool kick_pass(Ctx& c, const BallState& ball, const RigidBall& rb) {
   const float lateral = glm::dot(rel, lft) + 0.09f, ahead = glm::dot(rel, fwd);
   if (std::abs(lateral) > 0.08f && c.a.reach_time < 4) {
     c.a.reach_time += 1;  // counts corrections (and marks that walking there is done)
-    walk(c.w, c.me, lateral > 0 ? WalkCommand::side_left : WalkCommand::side_right);
+    command(c, lateral > 0 ? WalkCommand::side_left : WalkCommand::side_right);
     return true;
   }
   if (ahead < 0.15f || ahead > 0.55f) return false;  // not in the swing: pick it up instead
@@ -308,13 +384,13 @@ void do_chase(Ctx& c, const BallState& ball, const RigidBall& rb) {
   if (!c.a.ball_seen) {
     // Out of view: turn towards where it was last seen; when it is not there any
     // more, look round (a quarter turn at a time) until it is in view again.
-    walk(c.w, c.me, WalkCommand::stop);
+    command(c, WalkCommand::stop);
     end_reach(c);
     if (face(c, heading_to(c.root.translation, c.a.seen_ball), 0.3f) && walker_idle(c.walker)) {
       // Not where it was: look a quarter turn further round (and remember that as
       // where to look, so the next look does not turn back).
       c.a.seen_ball = c.root.translation + forward_of(c.root.heading + 0.5f * kPi) * 2.0f;
-      turn_by(c.w, c.me, 0.5f * kPi);
+      turn(c, 0.5f * kPi);
     }
     return;
   }
@@ -326,17 +402,17 @@ void do_chase(Ctx& c, const BallState& ball, const RigidBall& rb) {
   const float near = std::max(0.2f, (low_ball ? 0.42f : 0.8f * c.act.arm_reach) - c.a.approach);
   const bool walking = c.walker.state != WalkState::stationary;
   if (dist > near + (walking ? 0.0f : 0.3f)) {
-    if (c.w.has<ReachGoal>(c.me)) end_reach(c);
+    if (reaching(c)) end_reach(c);
     c.a.reach_time = 0;
     go_to(c, target, near);
     return;
   }
-  walk(c.w, c.me, WalkCommand::stop);
+  command(c, WalkCommand::stop);
   if (walking) return;
   const float err = wrap_angle(heading_to(c.root.translation, target) - c.root.heading);
   // Face the ball before reaching, unless it is close enough to reach to the side
   // (turning on the spot with the ball at the feet would kick it away).
-  const float allowed = dist < 0.6f ? 1.4f : c.w.has<ReachGoal>(c.me) ? 0.8f : 0.35f;
+  const float allowed = dist < 0.6f ? 1.4f : reaching(c) ? 0.8f : 0.35f;
   if (std::abs(err) > allowed) {
     end_reach(c);
     face(c, heading_to(c.root.translation, target), 0.15f);
@@ -367,42 +443,45 @@ void do_chase(Ctx& c, const BallState& ball, const RigidBall& rb) {
 /// standing (then the walker can turn on a foot without it sliding).
 bool stand_up(Ctx& c) {
   const GaitAsset* gait = c.walker.gait.get();
-  const Person& p = c.w.get<Person>(c.me);
-  if (!gait || !c.act.rest_pose || gait->leg_mask.size() != p.joints.size()) return true;
+  const Person& p = c.person;
+  if (!gait || !c.act.rest_pose || !c.skeleton || gait->leg_mask.size() != p.joints.size()) return true;
   const std::vector<glm::vec3>& rest = c.act.rest_pose->angles;
   float off = 0;
   for (std::size_t j = 0; j < p.joints.size(); ++j)
-    if (gait->leg_mask[j]) off = std::max(off, glm::length(c.w.get<Joint>(p.joints[j]).angles - rest[j]));
+    if (gait->leg_mask[j]) off = std::max(off, glm::length(c.s.joints.get<const Joint>(p.joints[j]).angles - rest[j]));
   if (off < 0.01f) return true;
+  const ecs::Storage<Joint>& js = *c.s.joints.storage<const Joint>();
+  ecs::Storage<JointTransform>& ts = *c.s.transforms.storage<JointTransform>();
   auto ankles = [&] {
     glm::vec3 sum(0.0f);
     for (const GaitLeg& leg : gait->legs)
-      sum += glm::vec3(c.w.get<JointTransform>(p.joints[leg.foot]).world * glm::vec4(gait->centres[leg.foot], 1.0f));
+      sum += glm::vec3(c.s.transforms.get<const JointTransform>(p.joints[leg.foot]).world *
+                       glm::vec4(gait->centres[leg.foot], 1.0f));
     return 0.5f * sum;
   };
-  update_skeleton(c.w, c.me);
+  update_person_skeleton(p, c.root, *c.skeleton, js, ts);
   const glm::vec3 before = ankles();
   const float k = off < 0.03f ? 1.0f : 0.25f;
   for (std::size_t j = 0; j < p.joints.size(); ++j) {
     if (!gait->leg_mask[j]) continue;
-    Joint& joint = c.w.get<Joint>(p.joints[j]);
+    Joint& joint = c.s.joints.get<Joint>(p.joints[j]);
     joint.set_angles(joint.angles + k * (rest[j] - joint.angles));
   }
-  update_skeleton(c.w, c.me);
+  update_person_skeleton(p, c.root, *c.skeleton, js, ts);
   c.root.translation += before - ankles();
-  update_skeleton(c.w, c.me);
+  update_person_skeleton(p, c.root, *c.skeleton, js, ts);
   return false;
 }
 
 void do_aim(Ctx& c) {
   if (c.walker.state == WalkState::stationary && !stand_up(c)) return;
-  if (c.a.partner == ecs::null_entity || !c.a.throw_back || !c.w.alive(c.a.partner)) {
-    walk(c.w, c.me, WalkCommand::stop);
+  if (!c.a.throw_back || !partner_alive(c)) {
+    command(c, WalkCommand::stop);
     return;
   }
   // Too near a wall to swing the arm back: first walk a little towards the partner.
-  const RootTransform& proot = c.w.get<RootTransform>(c.a.partner);
-  if (const auto wall = wall_clearance(c.w, c.root.translation); wall && *wall < 0.8f) {
+  const RootTransform& proot = partner_root(c);
+  if (const auto wall = clearance(c, c.root.translation); wall && *wall < 0.8f) {
     const glm::vec3 to = proot.translation - c.root.translation;
     const float len = glm::length(glm::vec2(to.x, to.z));
     if (len > 1.0f) {
@@ -410,29 +489,34 @@ void do_aim(Ctx& c) {
       return;
     }
   }
-  walk(c.w, c.me, WalkCommand::stop);
+  command(c, WalkCommand::stop);
   if (c.walker.state != WalkState::stationary) return;
-  const RootTransform& pr = c.w.get<RootTransform>(c.a.partner);
+  const RootTransform& pr = partner_root(c);
   if (!face(c, heading_to(c.root.translation, pr.translation), 0.06f)) return;
   if (!walker_idle(c.walker)) return;
   // Wait until the partner stands ready (at home, facing me), and a beat after the catch.
-  const Agent* pa = c.w.try_get<Agent>(c.a.partner);
-  const Walker* pw = c.w.try_get<Walker>(c.a.partner);
+  const Agent* pa = c.s.agents.try_get<const Agent>(c.a.partner);
+  const Walker* pw = c.s.agents.try_get<const Walker>(c.a.partner);
   const bool ready = !pa || (pa->task == AgentTask::idle && (!pw || walker_idle(*pw)) &&
                              std::abs(wrap_angle(heading_to(pr.translation, c.root.translation) - pr.heading)) < 0.2f);
   if (!ready || c.a.task_time < 0.4f) return;
-  c.w.remove<KeyframePlayer>(c.me);
-  play_clip(c.w, c.me, c.act.throw_clip[side_index(c.a.hand)]);
+  start_clip(c, c.act.throw_clip[side_index(c.a.hand)]);
   c.walker.drive_arms = false;
   set_task(c.a, AgentTask::throwing);
   c.a.released = false;
 }
 
 void do_throw(Ctx& c, BallState& ball, const RigidBall& rb, BallPlay& play) {
+  if (!c.a.released && !partner_alive(c)) {  // the partner is gone: keep the ball
+    stop_clip(c);
+    c.walker.drive_arms = true;
+    set_task(c.a, AgentTask::aim);
+    return;
+  }
   if (!c.a.released && c.a.task_time >= c.act.release_time) {
     const ecs::Entity partner = c.a.partner;
-    const RootTransform& pr = c.w.get<RootTransform>(partner);
-    const Agent* pa = c.w.try_get<Agent>(partner);
+    const RootTransform& pr = partner_root(c);
+    const Agent* pa = c.s.agents.try_get<const Agent>(partner);
     const float shoulder = pa && pa->actions ? pa->actions->shoulder_height : 1.4f;
     // In front of the partner's chest, where both hands can meet it.
     glm::vec3 aim = pr.translation + forward_of(pr.heading) * 0.38f + glm::vec3(0, shoulder - 0.22f, 0);
@@ -440,11 +524,14 @@ void do_throw(Ctx& c, BallState& ball, const RigidBall& rb, BallPlay& play) {
       aim.x += c.a.throw_spread * next_normal(c.a.rng);
       aim.z += c.a.throw_spread * next_normal(c.a.rng);
     }
-    const PhysicsSettings* ps = c.w.try_resource<PhysicsSettings>();
-    const PhysicsSettings settings = ps ? *ps : PhysicsSettings{};
     const double flight = throw_flight_time(flat_distance(glm::vec3(ball.position), aim));
-    const glm::dvec3 v = throw_velocity(ball.position, glm::dvec3(aim), flight, settings, rb);
-    release_ball(c.w, c.a.ball, v, c.me);
+    const glm::dvec3 v = throw_velocity(ball.position, glm::dvec3(aim), flight, c.s.settings, rb);
+    // Let go (systems::release_ball, through the game's commands): it leaves the
+    // hand with v and passes through my own limbs while it leaves.
+    c.out.cmd.remove<Grasped>(c.a.ball);
+    c.out.cmd.add(c.a.ball, IgnorePerson{c.me});
+    ball.velocity = v;
+    ball.resting = false;
     play.thrower = c.me;
     play.receiver = partner;
     play.holder = ecs::null_entity;
@@ -455,15 +542,15 @@ void do_throw(Ctx& c, BallState& ball, const RigidBall& rb, BallPlay& play) {
     c.a.aim_point = aim;
     c.a.released = true;
     c.a.holding = false;
-    c.out.thrown.send(BallThrown{c.a.ball, c.me, partner, aim, c.now});
+    c.out.thrown.push_back(BallThrown{c.a.ball, c.me, partner, aim, c.now});
   }
-  if (c.a.released && c.w.has<IgnorePerson>(c.a.ball) &&
+  if (c.a.released && c.s.balls.has<IgnorePerson>(c.a.ball) &&
       (c.a.task_time > c.act.release_time + 0.5f ||
        flat_distance(glm::vec3(ball.position), c.root.translation) > 1.0f))
-    c.w.remove<IgnorePerson>(c.a.ball);
-  const KeyframePlayer* kp = c.w.try_get<KeyframePlayer>(c.me);
+    c.out.cmd.remove<IgnorePerson>(c.a.ball);
+  const KeyframePlayer* kp = player_of(c);
   if (!kp || kp->finished) {
-    c.w.remove<KeyframePlayer>(c.me);
+    stop_clip(c);
     c.walker.drive_arms = true;
     if (!c.a.released) {  // interrupted before the release: keep holding
       set_task(c.a, AgentTask::aim);
@@ -474,29 +561,29 @@ void do_throw(Ctx& c, BallState& ball, const RigidBall& rb, BallPlay& play) {
 }
 
 void do_kick(Ctx& c) {
-  walk(c.w, c.me, WalkCommand::stop);
+  command(c, WalkCommand::stop);
   if (!c.a.released) {  // "released" marks that the kick clip has started
     if (c.walker.state != WalkState::stationary) return;
     end_reach(c);
-    play_clip(c.w, c.me, c.act.kick_clip);
+    start_clip(c, c.act.kick_clip);
     c.walker.drive_arms = false;
     c.a.released = true;
     c.a.task_time = 0;
-    c.out.kicked.send(BallKicked{c.a.ball, c.me, c.now});
+    c.out.kicked.push_back(BallKicked{c.a.ball, c.me, c.now});
     return;
   }
-  const KeyframePlayer* kp = c.w.try_get<KeyframePlayer>(c.me);
+  const KeyframePlayer* kp = player_of(c);
   if (!kp || kp->finished) {
-    c.w.remove<KeyframePlayer>(c.me);
+    stop_clip(c);
     c.walker.drive_arms = true;
     set_task(c.a, AgentTask::idle);
   }
 }
 
 void decide_and_act(Ctx& c) {
-  BallState& ball = c.w.get<BallState>(c.a.ball);
-  const RigidBall& rb = c.w.get<RigidBall>(c.a.ball);
-  BallPlay& play = c.w.get<BallPlay>(c.a.ball);
+  BallState& ball = c.s.balls.get<BallState>(c.a.ball);
+  const RigidBall& rb = c.s.balls.get<const RigidBall>(c.a.ball);
+  BallPlay& play = c.s.balls.get<BallPlay>(c.a.ball);
   c.a.task_time += static_cast<float>(c.dt);
   c.a.holding = play.holder == c.me;
   look(c, ball);
@@ -530,43 +617,44 @@ void decide_and_act(Ctx& c) {
     return;
   }
   if (c.a.task == AgentTask::return_home && c.walker.state != WalkState::stationary) {
-    walk(c.w, c.me, WalkCommand::stop);
+    command(c, WalkCommand::stop);
     return;
   }
   set_task(c.a, AgentTask::idle);
-  walk(c.w, c.me, WalkCommand::stop);
-  if (c.a.partner != ecs::null_entity && c.w.alive(c.a.partner) && c.walker.state == WalkState::stationary)
-    face(c, heading_to(c.root.translation, c.w.get<RootTransform>(c.a.partner).translation), 0.12f);
+  command(c, WalkCommand::stop);
+  if (partner_alive(c) && c.walker.state == WalkState::stationary)
+    face(c, heading_to(c.root.translation, partner_root(c).translation), 0.12f);
 }
 
 // Ball bookkeeping before the agents decide: a thrown ball that reached the floor
 // or a wall is a drop (the receiver goes after it), and a free ball nobody is after
 // gets the nearest agent as its chaser.
-void referee(ecs::World& w, ecs::Entity ball_e, const std::vector<ecs::Entity>& players, double now, Sink& out) {
-  BallPlay& play = w.get<BallPlay>(ball_e);
-  const BallState& ball = w.get<BallState>(ball_e);
-  const RigidBall& rb = w.get<RigidBall>(ball_e);
+void referee(const Scene& sc, Game& game, const std::vector<ecs::Entity>& players) {
+  const ecs::Entity ball_e = game.ball;
+  BallPlay& play = sc.balls.get<BallPlay>(ball_e);
+  const BallState& ball = sc.balls.get<const BallState>(ball_e);
+  const RigidBall& rb = sc.balls.get<const RigidBall>(ball_e);
   if (play.in_flight) {
-    bool touched = ball.position.y - rb.radius < 0.01 || now - play.release_time > 4.0;
-    w.each<const PlaneCollider>([&](const PlaneCollider& pl) {
+    bool touched = ball.position.y - rb.radius < 0.01 || sc.now - play.release_time > 4.0;
+    sc.planes.each([&](const PlaneCollider& pl) {
       if (glm::dot(glm::normalize(pl.normal), ball.position) - pl.offset - rb.radius < 0.01) touched = true;
     });
     if (touched) {
       if (play.thrower != ecs::null_entity)  // a serve (no thrower) is not a throw
-        out.dropped.send(BallDropped{ball_e, play.thrower, play.receiver, now});
+        game.dropped.push_back(BallDropped{ball_e, play.thrower, play.receiver, sc.now});
       play.in_flight = false;
       play.chaser = play.receiver;
       play.receiver = ecs::null_entity;
     }
   }
-  if (play.holder != ecs::null_entity && !w.alive(play.holder)) play.holder = ecs::null_entity;
-  if (play.chaser != ecs::null_entity && !w.alive(play.chaser)) play.chaser = ecs::null_entity;
+  if (play.holder != ecs::null_entity && !sc.balls.alive(play.holder)) play.holder = ecs::null_entity;
+  if (play.chaser != ecs::null_entity && !sc.balls.alive(play.chaser)) play.chaser = ecs::null_entity;
   if (!play.in_flight && play.holder == ecs::null_entity && play.chaser == ecs::null_entity) {
     float best = std::numeric_limits<float>::infinity();
     for (ecs::Entity e : players) {
-      const Agent& a = w.get<Agent>(e);
+      const Agent& a = sc.agents.get<const Agent>(e);
       if (a.ball != ball_e || !a.fetch) continue;
-      const float d = flat_distance(w.get<RootTransform>(e).translation, glm::vec3(ball.position));
+      const float d = flat_distance(sc.agents.get<const RootTransform>(e).translation, glm::vec3(ball.position));
       if (d < best) {
         best = d;
         play.chaser = e;
@@ -651,25 +739,86 @@ void detach_agent(ecs::World& w, ecs::Entity person) {
   w.remove<Agent>(person);
 }
 
-void agent_system(ecs::World& w) {
-  const ecs::Time* time = w.try_resource<ecs::Time>();
-  const double dt = time ? time->dt : 1.0 / 60;
-  const double now = time ? time->sim_time : 0;
-  Sink out = sink(w);
-  std::vector<ecs::Entity> players, balls;
-  w.each<const Agent>([&](ecs::Entity e, const Agent& a) {
-    players.push_back(e);
-    if (w.alive(a.ball) && w.has<BallPlay>(a.ball) && std::find(balls.begin(), balls.end(), a.ball) == balls.end())
-      balls.push_back(a.ball);
+void agent_system(AgentQuery agents, BallQuery balls, ecs::Query<Joint> joints, ecs::Query<JointTransform> transforms,
+                  ecs::Query<const PlaneCollider> planes, ecs::OptRes<const PhysicsSettings> settings,
+                  ecs::Res<const ecs::Time> time, ecs::EventWriter<BallThrown> thrown,
+                  ecs::EventWriter<BallDropped> dropped, ecs::EventWriter<BallKicked> kicked, ecs::Commands cmd) {
+  const Scene sc{agents, balls, joints, transforms, planes, settings ? *settings : PhysicsSettings{}, time->dt,
+                 time->sim_time};
+  // The games: the agents of one ball (and, through partners, any ball they are
+  // tied to) decide together, in query order; different games touch different
+  // people and balls, so they are decided in parallel.
+  struct Member {
+    ecs::Entity e;
+    ecs::Entity ball, partner;
+  };
+  std::vector<Member> members;
+  agents.each([&](ecs::Entity e, Agent& a, Walker&, RootTransform&, const Person&, Skeleton*, ReachGoal*,
+                  const KeyframePlayer*, LookAt*) {
+    // A partner that is gone is nobody: the agent keeps the ball.
+    if (a.partner != ecs::null_entity && !agents.has<RootTransform>(a.partner)) a.partner = ecs::null_entity;
+    members.push_back({e, a.ball, a.partner});
   });
-  for (ecs::Entity b : balls) referee(w, b, players, now, out);
-  for (ecs::Entity e : players) {
-    Agent& a = w.get<Agent>(e);
-    if (!w.alive(a.ball) || !w.has<BallPlay>(a.ball) || !a.actions || !w.has<Walker>(e)) continue;
-    Ctx c{w, e, a, *a.actions, w.get<RootTransform>(e), w.get<Walker>(e), dt, now, out};
-    decide_and_act(c);
-    // Look at the ball (where it was last seen), as people do.
-    if (LookAt* look = w.try_get<LookAt>(e)) look->target = a.seen_ball;
+  std::vector<std::size_t> game_of(members.size());
+  std::vector<Game> games;
+  for (std::size_t i = 0; i < members.size(); ++i) {
+    std::size_t g = games.size();
+    for (std::size_t j = 0; j < i && g == games.size(); ++j)
+      if (members[j].ball == members[i].ball || members[j].e == members[i].partner || members[j].partner == members[i].e)
+        g = game_of[j];
+    if (g == games.size()) {
+      games.emplace_back();
+      games.back().ball = members[i].ball;
+    }
+    game_of[i] = g;
+    games[g].agents.push_back(i);
+  }
+  auto decide = [&](Game& game) {
+    std::vector<ecs::Entity> players;
+    for (std::size_t i : game.agents) players.push_back(members[i].e);
+    const bool ball_ok = balls.has<BallState>(game.ball) && balls.has<BallPlay>(game.ball);
+    if (ball_ok) referee(sc, game, players);
+    for (ecs::Entity e : players) {
+      Agent& a = agents.get<Agent>(e);
+      if (!a.actions || !balls.has<BallState>(a.ball) || !balls.has<BallPlay>(a.ball)) continue;
+      Ctx c{sc,
+            game,
+            e,
+            a,
+            *a.actions,
+            agents.get<RootTransform>(e),
+            agents.get<Walker>(e),
+            agents.get<const Person>(e),
+            agents.try_get<Skeleton>(e),
+            agents.try_get<LookAt>(e),
+            sc.dt,
+            sc.now,
+            agents.try_get<ReachGoal>(e),
+            std::nullopt,
+            false,
+            agents.try_get<const KeyframePlayer>(e),
+            std::nullopt,
+            false};
+      decide_and_act(c);
+      commit(c);
+      // Look at the ball (where it was last seen), as people do.
+      if (c.look) c.look->target = a.seen_ball;
+    }
+  };
+  ecs::ThreadPool* pool = agents.pool();
+  if (pool && games.size() > 1)
+    pool->parallel_for(games.size(), 1, [&](std::size_t b, std::size_t e) {
+      for (std::size_t g = b; g < e; ++g) decide(games[g]);
+    });
+  else
+    for (Game& g : games) decide(g);
+  // Merged in game order: the same commands and events for any thread count.
+  for (Game& g : games) {
+    for (const BallDropped& d : g.dropped) dropped.send(d);
+    for (const BallThrown& t : g.thrown) thrown.send(t);
+    for (const BallKicked& k : g.kicked) kicked.send(k);
+    if (!g.cmd.empty())
+      cmd->run([buffer = std::make_shared<ecs::CommandBuffer>(std::move(g.cmd))](ecs::World& w) { buffer->apply(w); });
   }
 }
 

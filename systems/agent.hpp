@@ -22,6 +22,7 @@
 #include <optional>
 
 #include "components/agent.hpp"
+#include "components/keyframe.hpp"
 #include "components/events.hpp"
 #include "components/joint.hpp"
 #include "components/person.hpp"
@@ -48,8 +49,23 @@ void attach_agent(ecs::World& w, ecs::Entity person, ecs::Entity ball, ecs::Enti
 /// ball stays in the hand). No-op for a person without an Agent.
 void detach_agent(ecs::World& w, ecs::Entity person);
 
-/// Look, decide and act for every agent (exclusive: it adds and removes components).
-void agent_system(ecs::World& w);
+/// What the agent system reads and writes of each agent: its own body (the joints
+/// only when it stands up after bending: Joint, JointTransform, Skeleton, and the
+/// root), its walker's inputs, its head's target, and its reach goal and clip
+/// (added and removed through the commands).
+using AgentQuery = ecs::Query<Agent, Walker, RootTransform, const Person, ecs::Opt<Skeleton>, ecs::Opt<ReachGoal>,
+                              ecs::Opt<const KeyframePlayer>, ecs::Opt<LookAt>>;
+/// What it reads and writes of the balls: the game's bookkeeping and the release.
+using BallQuery = ecs::Query<BallState, const RigidBall, BallPlay, ecs::Opt<const IgnorePerson>>;
+
+/// Look, decide and act for every agent. Games (the agents of one ball) are decided
+/// in parallel, each agent of a game in turn; grasps, releases, reach goals and
+/// clips go through the commands, which AgentsPlugin makes a sync point so the
+/// walker, the IK and the physics see them in the same step.
+void agent_system(AgentQuery agents, BallQuery balls, ecs::Query<Joint> joints, ecs::Query<JointTransform> transforms,
+                  ecs::Query<const PlaneCollider> planes, ecs::OptRes<const PhysicsSettings> settings,
+                  ecs::Res<const ecs::Time> time, ecs::EventWriter<BallThrown> thrown,
+                  ecs::EventWriter<BallDropped> dropped, ecs::EventWriter<BallKicked> kicked, ecs::Commands cmd);
 /// Grasps the ball for an agent whose palm the ball is about to pass (see above):
 /// adds Grasped (and takes IgnorePerson off) through its commands, which AgentsPlugin
 /// makes a sync point so the physics, later in the step, already carries the ball.

@@ -231,13 +231,20 @@ void play_clip(ecs::World& w, ecs::Entity person, std::shared_ptr<const Keyframe
   if (!problem.empty()) throw std::invalid_argument("play_clip: " + problem);
   if (!std::isfinite(speed) || speed < 0)
     throw std::invalid_argument("play_clip: speed " + std::to_string(speed) + " (expected a finite rate >= 0)");
+  std::vector<glm::vec3> start;
+  start.reserve(p->joints.size());
+  for (ecs::Entity j : p->joints) start.push_back(w.get<Joint>(j).angles);
+  w.set<KeyframePlayer>(person, make_player(std::move(clip), std::move(start), how, speed));
+}
+
+KeyframePlayer make_player(std::shared_ptr<const KeyframeClip> clip, std::vector<glm::vec3> start, Interpolation how,
+                           float speed) {
   KeyframePlayer player;
   player.clip = std::move(clip);
   player.interpolation = how;
   player.speed = speed;
-  player.start.reserve(p->joints.size());
-  for (ecs::Entity j : p->joints) player.start.push_back(w.get<Joint>(j).angles);
-  w.set<KeyframePlayer>(person, std::move(player));
+  player.start = std::move(start);
+  return player;
 }
 
 void keyframe_system(ecs::Query<const Person, KeyframePlayer> players, ecs::Query<Joint> joints,

@@ -60,6 +60,12 @@ std::shared_ptr<const PoseKey> make_pose(const BodyModel& body, const Posture& p
 void play_clip(ecs::World& w, ecs::Entity person, std::shared_ptr<const KeyframeClip> clip,
                Interpolation how = Interpolation::quaternion, float speed = 1);
 
+/// The KeyframePlayer play_clip gives a person whose joints hold `start` (one angle
+/// triple per joint), for a system that adds it through its commands; the clip is
+/// not checked here (play_clip checks it).
+KeyframePlayer make_player(std::shared_ptr<const KeyframeClip> clip, std::vector<glm::vec3> start,
+                           Interpolation how = Interpolation::quaternion, float speed = 1);
+
 /// Advances every player by the step's dt and writes the interpolated angles of the
 /// joints its current key sets (clamped to their limits). A finished, non-looping
 /// clip holds its last pose (the player stays, with finished = true).

@@ -48,7 +48,9 @@ void AgentsPlugin::build(ecs::App& app) {
   app.add_event<BallDropped>();
   app.add_event<BallPickedUp>();
   app.add_event<BallKicked>();
-  s.add("agents", Stage::FixedUpdate, agent_system).in_set(sets::plan);
+  // A sync point: the goals, clips, grasps and releases it decides take effect in
+  // the same step (the walker, the IK and the physics come after it).
+  s.add("agents", Stage::FixedUpdate, agent_system).in_set(sets::plan).sync_point();
   // A sync point: the ball it grasps is out of the physics in the same step.
   s.add("catch", Stage::FixedUpdate, catch_system).in_set(sets::interact).sync_point();
   s.add("game.stats", Stage::FixedUpdate, game_stats_system).in_set(sets::record);

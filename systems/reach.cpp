@@ -914,6 +914,13 @@ void start_reach(ecs::World& w, ecs::Entity person, glm::vec3 target, std::share
   }
   const Skeleton* sk = w.try_get<Skeleton>(person);
   std::shared_ptr<const SkeletonLayout> layout = sk && sk->layout ? sk->layout : make_skeleton_layout(p->body->model);
+  w.set<ReachGoal>(person, make_reach_goal(std::move(layout), target, std::move(chain), solver));
+}
+
+ReachGoal make_reach_goal(std::shared_ptr<const SkeletonLayout> layout, glm::vec3 target,
+                          std::shared_ptr<const ReachChain> chain, ReachSolverKind solver) {
+  if (!layout) throw std::invalid_argument("make_reach_goal: expected a skeleton layout, got null");
+  if (!chain) throw std::invalid_argument("make_reach_goal: expected a reach chain, got null");
   validate_chain(*layout, *chain);
   ReachGoal g;
   g.target = target;
@@ -921,7 +928,7 @@ void start_reach(ecs::World& w, ecs::Entity person, glm::vec3 target, std::share
   g.solver = solver;
   g.layout = std::move(layout);
   reset_adaptive(g.chain->links.size(), g.max_step, g.step, g.last_dir);
-  w.set<ReachGoal>(person, std::move(g));
+  return g;
 }
 
 void stop_reach(ecs::World& w, ecs::Entity person) {

@@ -135,5 +135,9 @@ void start_reach(ecs::World& w, ecs::Entity person, glm::vec3 target, std::share
 /// Removes the person's ReachGoal (the joints keep their angles). Throws ecs::Error
 /// if the entity is not a person.
 void stop_reach(ecs::World& w, ecs::Entity person);
+/// The ReachGoal start_reach gives a person of that skeleton layout (for a system
+/// that adds it through its commands). Throws std::invalid_argument as start_reach.
+ReachGoal make_reach_goal(std::shared_ptr<const SkeletonLayout> layout, glm::vec3 target,
+                          std::shared_ptr<const ReachChain> chain, ReachSolverKind solver = ReachSolverKind::adaptive);
 
 }  // namespace simhuman::systems

@@ -236,6 +236,11 @@ void attach_skeletons(ecs::World& w) {
   for (ecs::Entity e : todo) attach_skeleton(w, e);
 }
 
+void update_person_skeleton(const Person& p, const RootTransform& r, Skeleton& s, const ecs::Storage<Joint>& joints,
+                            ecs::Storage<JointTransform>& transforms) {
+  update_person(p, r, s, 0, SIZE_MAX, joints, transforms);
+}
+
 void update_skeletons_system(ecs::Query<const Person, const RootTransform, Skeleton> persons,
                              ecs::Query<const Joint, JointTransform> joints) {
   // The storages exist when any person has a Skeleton (attach_skeleton creates

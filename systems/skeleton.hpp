@@ -87,6 +87,11 @@ void update_skeletons_system(ecs::Query<const Person, const RootTransform, Skele
                              ecs::Query<const Joint, JointTransform> joints);
 /// The same over a whole world, single-threaded.
 void update_skeletons(ecs::World& w);
+/// One person's JointTransforms from its joints' angles, over the storages a typed
+/// system reaches through its queries (Query::storage): for a system that moves
+/// joints and needs the matrices again in the same step.
+void update_person_skeleton(const Person& p, const RootTransform& r, Skeleton& s, const ecs::Storage<Joint>& joints,
+                            ecs::Storage<JointTransform>& transforms);
 
 /// A person's joint angles and fixed flags (Joint::fixed as 0/1), in joint order,
 /// into `angles` and `fixed` (resized to the joint count): the working copy a system

@@ -7,10 +7,13 @@
 
 #include <cmath>
 #include <numbers>
+#include <tuple>
+#include <vector>
 
 #include <glm/geometric.hpp>
 
 #include "components/events.hpp"
+#include "components/joint.hpp"
 #include "components/person.hpp"
 #include "systems/plugins.hpp"
 
@@ -181,4 +184,32 @@ TEST(Simulation, RemovingAPlayerMidGameLeavesNothingBehind) {
   sim.world().destroy(other);
   EXPECT_NO_THROW(sim.step(2.0));
   EXPECT_EQ(sim.world().size(), before - 40);
+}
+
+// Two games side by side are decided in parallel: 1 and 2 threads end in the same
+// state, throw for throw.
+TEST(Simulation, TwoGamesOnOneAndTwoThreadsEndInTheSameState) {
+  auto run = [](unsigned threads) {
+    SimulationOptions o;
+    o.threads = threads;
+    o.room_half_x = 8;
+    Simulation sim(o);
+    for (float x : {-4.0f, 4.0f}) {
+      const ecs::Entity a = sim.add_human(kData / "man.dat", {x, 0, -1.6f});
+      const ecs::Entity b = sim.add_human(kData / "woman.dat", {x, 0, 1.6f}, std::numbers::pi_v<float>);
+      sim.play_catch(a, b, sim.add_ball({x, 0.11, -1.0}));
+    }
+    sim.step(20.0);
+    const auto& stats = sim.world().resource<PlayStats>();
+    // Each run loads its own bodies: the Joint hash must not depend on where they are.
+    std::vector<glm::vec3> angles;
+    sim.world().each<const Joint>([&](const Joint& j) { angles.push_back(j.angles); });
+    return std::make_tuple(sim.world().hash<RootTransform, Joint, BallState, BallPlay>(), angles,
+                           stats.throws + 1000 * stats.catches);
+  };
+  const auto one = run(1), two = run(2);
+  EXPECT_EQ(std::get<0>(one), std::get<0>(two));
+  EXPECT_TRUE(std::get<1>(one) == std::get<1>(two)) << "every joint angle the same";
+  EXPECT_EQ(std::get<2>(one), std::get<2>(two));
+  EXPECT_GT(std::get<2>(one) % 1000, 6u) << "both games threw (" << std::get<2>(one) % 1000 << " throws)";
 }
