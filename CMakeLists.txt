@@ -1,6 +1,7 @@
 # simhuman: a C++20 entity-component-system framework for real-time simulated humans.
-# Top-level build: options, shared warning flags, the four libraries, the app,
-# tests, benchmarks and the installable CMake package.
+# Top-level build: options, shared warning flags, the libraries (ecs, components,
+# systems, io, render, simulation), the app, tests, benchmarks and the installable
+# CMake package.
 cmake_minimum_required(VERSION 3.25)
 project(simhuman VERSION 0.1.0 LANGUAGES CXX)
 
@@ -36,6 +37,8 @@ find_package(glm REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)  # scenes, `info --json` (Debian: nlohmann-json3-dev)
 
 include(cmake/SimhumanTarget.cmake)
+include(cmake/SimhumanDependencies.cmake)
+simhuman_find_epoxy(REQUIRED)  # simhuman::render (Debian: libepoxy-dev, pkgconf)
 
 add_subdirectory(ecs)
 add_subdirectory(components)

@@ -2,6 +2,7 @@
 # Installs the Debian packages simhuman needs, but only those that are missing.
 #   scripts/deps.sh          the packages to build, test and benchmark
 #   scripts/deps.sh fuzz     those plus the clang toolchain for the libFuzzer targets
+#   scripts/deps.sh tidy     those plus clang-tidy (make tidy)
 # To add a dependency, add it to PACKAGES (or FUZZ_PACKAGES) below; nothing else.
 set -euo pipefail
 
@@ -15,6 +16,7 @@ PACKAGES=(
   libglm-dev
   nlohmann-json3-dev
   libepoxy-dev
+  pkgconf
   libegl-dev
   libgl-dev
   libegl-mesa0
@@ -30,12 +32,16 @@ FUZZ_PACKAGES=(
   clang
   libclang-rt-dev
 )
+TIDY_PACKAGES=(
+  clang-tidy
+)
 
 wanted=("${PACKAGES[@]}")
 for group in "$@"; do
   case "$group" in
     fuzz) wanted+=("${FUZZ_PACKAGES[@]}") ;;
-    *) echo "deps.sh: unknown group '$group' (known: fuzz)" >&2; exit 2 ;;
+    tidy) wanted+=("${TIDY_PACKAGES[@]}") ;;
+    *) echo "deps.sh: unknown group '$group' (known: fuzz, tidy)" >&2; exit 2 ;;
   esac
 done
 

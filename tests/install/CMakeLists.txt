@@ -1,6 +1,6 @@
 # Install + consumer test: installs this build tree into a fresh prefix, then
 # configures, builds and runs tests/install/consumer, a separate CMake project that
-# uses find_package(simhuman REQUIRED) and links simhuman::ecs.
+# uses find_package(simhuman REQUIRED COMPONENTS ...) and links every library.
 set(_san_flags "")
 if(SIMHUMAN_SANITIZE)
   set(_san_flags "-fsanitize=address,undefined -fno-omit-frame-pointer")

@@ -1,7 +1,7 @@
 # Run with cmake -P (see tests/install/CMakeLists.txt). Every step must succeed:
 #   1. cmake --install <build> --prefix <work>/prefix   (fresh work dir each run)
 #   2. configure tests/install/consumer against that prefix, same compiler and build type
-#   3. build it and run the consumer, which checks a World round trip
+#   3. build it and run the consumer (a World round trip, the facade, render linked)
 foreach(v SIMHUMAN_BUILD_DIR CONSUMER_SOURCE_DIR WORK_DIR GENERATOR CXX_COMPILER)
   if(NOT DEFINED ${v} OR "${${v}}" STREQUAL "")
     message(FATAL_ERROR "run_install_test.cmake: ${v} is not set")
@@ -23,7 +23,7 @@ set(prefix "${WORK_DIR}/prefix")
 set(build "${WORK_DIR}/consumer-build")
 
 step("cmake --install" ${CMAKE_COMMAND} --install "${SIMHUMAN_BUILD_DIR}" --prefix "${prefix}")
-foreach(f include/simhuman/ecs/world.hpp)
+foreach(f include/simhuman/ecs/world.hpp include/simhuman/systems/render/renderer.hpp include/simhuman/app/simulation.hpp)
   if(NOT EXISTS "${prefix}/${f}")
     message(FATAL_ERROR "install test: ${prefix}/${f} was not installed")
   endif()
