@@ -5,13 +5,15 @@
 #   make test        Release build of everything in build/, then the whole ctest suite
 #   make bench       Release build in build/, then the headline benchmarks
 #   make test-asan   AddressSanitizer + UBSan build in build-asan/, whole ctest suite
-#   make test-tsan   ThreadSanitizer build in build-tsan/, scheduler/thread pool tests
+#   make test-tsan   ThreadSanitizer build in build-tsan/, every test that starts threads (ctest -L threads)
 #   make fuzz        clang libFuzzer build in build-fuzz/, each target FUZZ_SECONDS
 #   make build       Release build of everything in build/ (no tests run)
+#   make tidy        clang-tidy (.clang-tidy) over the sources with build/compile_commands.json, per-check counts
 #   make clean       removes the build directories above
 #
 # Variables: JOBS (parallel build jobs), CTEST_JOBS, FUZZ_SECONDS, BENCH_FILTER,
-# DEMO_ARGS, TSAN_TESTS (ctest -R regex), ASAN_BUILD_TYPE.
+# DEMO_ARGS, TSAN_TESTS (ctest -R regex instead of the "threads" label), ASAN_BUILD_TYPE,
+# ASAN_CTEST_ARGS (extra ctest arguments for test-asan), TIDY_DIRS, TIDY_STRICT.
 
 CMAKE ?= cmake
 CTEST ?= ctest
@@ -20,7 +22,11 @@ CTEST_JOBS ?= 2
 FUZZ_SECONDS ?= 60
 DEMO_ARGS ?=
 ASAN_BUILD_TYPE ?= Debug
-TSAN_TESTS ?= Scheduler|ThreadPool
+TSAN_TESTS ?=
+TSAN_SELECT := $(if $(TSAN_TESTS),-R '$(TSAN_TESTS)',-L threads)
+ASAN_CTEST_ARGS ?=
+TIDY_DIRS ?= ecs components systems io app
+TIDY_STRICT ?= 0
 BENCH_FILTER ?= ^BM_((EcsIterate_PosVel|PlainArrays_PosVel|EcsCreate_PosVel|EcsDestroy|EcsIterate_PosVel_Half)/1048576|ReachIK/(adaptive|ccd|fabrik))$$
 
 # Sanitizer runs go without address-space randomisation where the system allows it:
@@ -34,7 +40,7 @@ BUILD_TSAN := build-tsan
 BUILD_FUZZ := build-fuzz
 
 .DEFAULT_GOAL := help
-.PHONY: help deps configure build demo test bench test-asan test-tsan fuzz clean
+.PHONY: help deps configure build demo test bench test-asan test-tsan fuzz tidy clean
 
 help:
 	@sed -n 's/^#   make /  make /p' $(firstword $(MAKEFILE_LIST))
@@ -71,13 +77,15 @@ test-asan: deps
 	UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
 	  $(NO_ASLR) $(CTEST) --test-dir $(BUILD_ASAN) --output-on-failure -j $(CTEST_JOBS)
 
+# Only the executables holding "threads" tests are built (simhuman_threads_tests);
+# Mesa's uninstrumented driver threads are suppressed by library name (scripts/tsan.supp).
 test-tsan: deps
 	$(CMAKE) -S . -B $(BUILD_TSAN) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSIMHUMAN_TSAN=ON \
 	  -DSIMHUMAN_BUILD_BENCH=OFF
-	$(NO_ASLR) $(CMAKE) --build $(BUILD_TSAN) -j $(JOBS)
-	TSAN_OPTIONS=halt_on_error=1:second_deadlock_stack=1 \
+	$(NO_ASLR) $(CMAKE) --build $(BUILD_TSAN) -j $(JOBS) $(if $(TSAN_TESTS),,--target simhuman_threads_tests)
+	TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1 suppressions=$(CURDIR)/scripts/tsan.supp" \
 	  $(NO_ASLR) $(CTEST) --test-dir $(BUILD_TSAN) --output-on-failure -j $(CTEST_JOBS) \
-	  --no-tests=error -R '$(TSAN_TESTS)'
+	  --no-tests=error $(TSAN_SELECT)
 
 fuzz:
 	@scripts/deps.sh fuzz
@@ -86,6 +94,10 @@ fuzz:
 	  -DSIMHUMAN_BUILD_TESTS=OFF -DSIMHUMAN_BUILD_BENCH=OFF
 	$(CMAKE) --build $(BUILD_FUZZ) -j $(JOBS) --target simhuman_fuzz_targets
 	$(NO_ASLR) scripts/fuzz.sh $(BUILD_FUZZ) $(FUZZ_SECONDS)
+
+tidy: configure
+	@scripts/deps.sh tidy
+	TIDY_STRICT=$(TIDY_STRICT) scripts/tidy.sh $(BUILD) $(JOBS) $(TIDY_DIRS)
 
 clean:
 	rm -rf $(BUILD) $(BUILD_ASAN) $(BUILD_TSAN) $(BUILD_FUZZ)
