@@ -6,6 +6,7 @@
 #      file is that JSON, stdout is the console table followed by the summary
 # BENCH (the binary) and FILTER (a --benchmark_filter regex matching one fast
 # benchmark) and WORK_DIR are passed with -D.
+cmake_policy(VERSION 3.25)
 foreach(v BENCH FILTER WORK_DIR)
   if(NOT DEFINED ${v} OR "${${v}}" STREQUAL "")
     message(FATAL_ERROR "check_bench_output.cmake: ${v} is not set")

@@ -5,6 +5,7 @@
 #   3. configure <work>/project against that prefix, then build each block's target
 # A block marked known-broken must still fail (and is reported, not failed); one
 # that compiles while so marked fails the test, so the marker is removed.
+cmake_policy(VERSION 3.25)
 foreach(v TOOL README SIMHUMAN_BUILD_DIR WORK_DIR GENERATOR CXX_COMPILER)
   if(NOT DEFINED ${v} OR "${${v}}" STREQUAL "")
     message(FATAL_ERROR "run_readme_snippets.cmake: ${v} is not set")
@@ -65,9 +66,13 @@ foreach(entry IN LISTS entries)
     math(EXPR failed "${failed} + 1")
     string(APPEND report "  FAIL          ${where}: compiles now; remove known-broken from its marker\n")
   else()
-    # The first compiler or linker error, for the summary.
-    set(first "")
-    string(REGEX MATCH "[^\n]*(error|undefined reference)[^\n]*" first "${out}")
+    # The first three compiler or linker errors, for the summary.
+    string(REGEX MATCHALL "[^\n]*(error:|undefined reference)[^\n]*" errors "${out}")
+    list(LENGTH errors ne)
+    if(ne GREATER 3)
+      list(SUBLIST errors 0 3 errors)
+    endif()
+    list(JOIN errors "\n                  " first)
     if(expect STREQUAL "known-broken")
       if(note)
         set(note " [${note}]")
