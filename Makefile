@@ -13,7 +13,8 @@
 #
 # Variables: JOBS (parallel build jobs), CTEST_JOBS, FUZZ_SECONDS, BENCH_FILTER,
 # DEMO_ARGS, TSAN_TESTS (ctest -R regex instead of the "threads" label), ASAN_BUILD_TYPE,
-# ASAN_CTEST_ARGS (extra ctest arguments for test-asan), TIDY_DIRS, TIDY_STRICT.
+# ASAN_CTEST_ARGS (extra ctest arguments for test-asan), ASAN_TARGETS (test-asan builds and
+# runs only these test executables), TIDY_DIRS, TIDY_STRICT.
 
 CMAKE ?= cmake
 CTEST ?= ctest
@@ -25,6 +26,7 @@ ASAN_BUILD_TYPE ?= Debug
 TSAN_TESTS ?=
 TSAN_SELECT := $(if $(TSAN_TESTS),-R '$(TSAN_TESTS)',-L threads)
 ASAN_CTEST_ARGS ?=
+ASAN_TARGETS ?=
 TIDY_DIRS ?= ecs components systems io app
 TIDY_STRICT ?= 0
 BENCH_FILTER ?= ^BM_((EcsIterate_PosVel|PlainArrays_PosVel|EcsCreate_PosVel|EcsDestroy|EcsIterate_PosVel_Half)/1048576|ReachIK/(adaptive|ccd|fabrik))$$
@@ -69,13 +71,17 @@ bench: configure
 	$(CMAKE) --build $(BUILD) -j $(JOBS) --target simhuman-bench
 	$(BUILD)/bench/simhuman-bench --benchmark_filter='$(BENCH_FILTER)'
 
+# ASAN_TARGETS empty: the whole ctest suite. Else only those test executables are
+# built and each is run directly in CTEST_JOBS shards (scripts/run-gtests.sh).
 test-asan: deps
 	$(CMAKE) -S . -B $(BUILD_ASAN) -DCMAKE_BUILD_TYPE=$(ASAN_BUILD_TYPE) -DSIMHUMAN_SANITIZE=ON \
 	  -DSIMHUMAN_BUILD_BENCH=OFF
-	$(NO_ASLR) $(CMAKE) --build $(BUILD_ASAN) -j $(JOBS)
+	$(NO_ASLR) $(CMAKE) --build $(BUILD_ASAN) -j $(JOBS) $(if $(ASAN_TARGETS),--target $(ASAN_TARGETS))
 	ASAN_OPTIONS=strict_string_checks=1:detect_stack_use_after_return=1 \
+	LSAN_OPTIONS=suppressions=$(CURDIR)/scripts/lsan.supp \
 	UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-	  $(NO_ASLR) $(CTEST) --test-dir $(BUILD_ASAN) --output-on-failure -j $(CTEST_JOBS)
+	  $(NO_ASLR) $(if $(ASAN_TARGETS),scripts/run-gtests.sh $(BUILD_ASAN) $(CTEST_JOBS) $(ASAN_TARGETS),\
+	  $(CTEST) --test-dir $(BUILD_ASAN) --output-on-failure -j $(CTEST_JOBS) $(ASAN_CTEST_ARGS))
 
 # Only the executables holding "threads" tests are built (simhuman_threads_tests);
 # Mesa's uninstrumented driver threads are suppressed by library name (scripts/tsan.supp).
