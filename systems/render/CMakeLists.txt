@@ -7,5 +7,6 @@ simhuman_library(NAME render
   SOURCES camera.cpp context.cpp image.cpp renderer.cpp render_plugin.cpp
   DEPS simhuman::systems simhuman::components simhuman::ecs)
 target_include_directories(simhuman_render PRIVATE ${SIMHUMAN_EPOXY_INCLUDE} ${SIMHUMAN_STB_INCLUDE})
-# A plain library name, so the installed package needs no imported target for it.
-target_link_libraries(simhuman_render PRIVATE epoxy)
+# libepoxy through its pkg-config imported target (cmake/SimhumanDependencies.cmake);
+# the installed package config re-creates the same target for consumers.
+target_link_libraries(simhuman_render PRIVATE PkgConfig::simhuman_epoxy)
