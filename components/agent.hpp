@@ -37,6 +37,94 @@ struct ActionSet {
   float stature = 1.75f;     ///< m
 };
 
+/// The look-decide-act agent's tuning: every figure the agents' behaviour is made
+/// of, with its unit and the reason for it. A resource (optional): put one in the
+/// world to change how every agent plays; without it these defaults are used.
+struct AgentTuning {
+  // Walking to a point.
+  float turn_first = 0.3f;        ///< rad: a heading error above this is turned away (on the spot, or at a footfall) before walking on
+  float walk_off_course = 1.2f;   ///< rad: walking forwards this far off, it stops and turns instead (walking on would circle the point)
+  float back_off_course = 2.0f;   ///< rad: walking backwards, a point less than this off the heading lies ahead: it stops
+  float step_back_within = 1.0f;  ///< m: a point this close ...
+  float step_back_angle = 2.6f;   ///< rad: ... and this far round behind is reached by stepping back
+  float closest_walk = 0.2f;      ///< m: as close as walking gets (a step is at least 25 cm)
+  float shortest_step = 0.25f;    ///< m: the shortest step taken when setting off near the point
+  // Seeing.
+  float feels_ball_within = 0.6f;  ///< m: a ball this close (horizontally) is known wherever it is
+  // Meeting a ball in the air.
+  double predict_seconds = 2.0;      ///< s of flight predicted when choosing where to reach
+  double predict_step = 1.0 / 120;   ///< s between predicted points (finer than a step: the hand's window is a few cm)
+  float lowest_intercept = 0.45f;    ///< m: the path below about knee height is not reached for (it is bent down to later)
+  float step_beyond_reach = 0.9f;    ///< of arm reach: the ball passing farther than this, the receiver steps towards it
+  double meet_predict_seconds = 2.5; ///< s of flight predicted to find where the ball comes down to chest height ...
+  double meet_predict_step = 1.0 / 60;  ///< s ... between predicted points
+  float chest_below_shoulder = 0.25f;  ///< m: the chest height a falling ball is met at
+  float side_step_beyond = 0.3f;     ///< m: that far to a side (and more to a side than ahead) is a side step
+  float step_forward_beyond = 0.55f; ///< m: that far ahead is a step forwards (nearer is reached for)
+  float step_back_beyond = 0.05f;    ///< m: that far behind is a step back
+  float wall_probe = 0.5f;           ///< m ahead in the step's direction where the wall's distance is checked
+  float wall_step_margin = 0.35f;    ///< m: never steps to nearer a wall than this for a ball
+  float overreach = 1.25f;           ///< of arm reach: a farther point is reached towards only this far (stretching twists the trunk)
+  float ready_until = 0.6f;          ///< s: until the ball is this close in time, the hand waits ready in front of the chest
+  float ready_ahead = 0.6f;          ///< of arm reach: the ready hand in front of the shoulder
+  float ready_below = 0.15f;         ///< m: the ready hand below the shoulder
+  float ready_share = 0.5f;          ///< of the way from the ready place to where the ball will pass, the waiting hand goes
+  // Kick passes.
+  float kick_give_up = 12.0f;     ///< s trying to get behind a ball (a corner) before picking it up instead
+  float resting_height = 0.02f;   ///< m above the floor (bottom of the ball) that counts as resting on it ...
+  float resting_speed = 0.3f;     ///< m/s ... when slower than this
+  float hand_over_within = 1.5f;  ///< m: a ball this near the partner is handed over, not kicked
+  float kick_behind = 0.30f;      ///< m behind the ball the right foot stands to kick
+  float right_foot = 0.09f;       ///< m: the right foot's distance to the right of the root
+  float kick_spot_radius = 0.1f;  ///< m: how near the kicking spot walking must get
+  float kick_face = 0.08f;        ///< rad: how square to the partner before kicking
+  float kick_line = 0.08f;        ///< m: the right foot this far out of line with the ball is corrected with a side step
+  int kick_corrections = 4;       ///< side steps tried before kicking anyway
+  float kick_reach_min = 0.15f;   ///< m ahead of the root: nearer, the swing passes over the ball
+  float kick_reach_max = 0.55f;   ///< m ahead: farther, the swing falls short; either way it is picked up instead
+  // Chasing a free ball.
+  float search_face = 0.3f;        ///< rad: facing where it was last seen within this, it looks further round
+  float search_ahead = 2.0f;       ///< m: the next place looked at, a quarter turn round
+  float low_ball = 0.8f;           ///< m: a ball lower than this is bent down to, not met standing
+  float floor_reach = 0.42f;       ///< m: bending down, the hand gets about this far in front of the feet
+  float air_reach = 0.8f;          ///< of arm reach: how near to walk to a ball in the air
+  float nearest_approach = 0.2f;   ///< m: never closer than this (it would be kicked away)
+  float standing_slack = 0.3f;     ///< m: a standing agent walks again only when this much further than it would stop
+  float side_reach_within = 0.6f;  ///< m: a ball this close is reached to the side, without turning to it
+  float side_reach_angle = 1.4f;   ///< rad: ... within this angle
+  float reaching_angle = 0.8f;     ///< rad: while reaching, the ball may be this far round before turning
+  float reach_angle = 0.35f;       ///< rad: before reaching, it turns to face the ball within this
+  float face_ball = 0.15f;         ///< rad: turning to the ball, this close is facing it
+  float flying_height = 0.5f;      ///< m: a ball above this ...
+  float flying_speed = 1.0f;       ///< m/s: ... and faster than this is met on its path
+  float reach_patience = 2.5f;     ///< s reaching for a free ball before stepping closer
+  float approach_step = 0.12f;     ///< m closer each time it gives up a reach ...
+  float approach_max = 0.45f;      ///< m ... up to this much closer than arm's length
+  // Standing up after bending.
+  float upright_within = 0.01f;  ///< rad: the legs this near the rest pose count as standing
+  float upright_snap = 0.03f;    ///< rad: this near, the last of the way is taken at once
+  float upright_rate = 0.25f;    ///< of the remaining way straightened each step
+  // Aiming and throwing.
+  float throw_room = 0.8f;        ///< m: nearer a wall than this, it first walks towards the partner
+  float throw_room_walk = 1.0f;   ///< m walked towards the partner for room
+  float aim_face = 0.06f;         ///< rad: how square to the partner before throwing
+  float partner_facing = 0.2f;    ///< rad: the partner is ready when facing the thrower within this
+  float catch_beat = 0.4f;        ///< s after a catch before throwing back
+  float default_shoulder = 1.4f;  ///< m: aim height for a partner without an agent (shoulder)
+  float aim_ahead = 0.38f;        ///< m in front of the partner's chest the throw is aimed
+  float aim_below_shoulder = 0.22f;  ///< m below the partner's shoulder
+  float ignore_after_release = 0.5f;  ///< s after the release the ball still passes through the thrower ...
+  float ignore_distance = 1.0f;       ///< m ... or until it is this far from the thrower
+  // Home.
+  float home_spot = 0.5f;     ///< m: within this of home is at home
+  float home_arrive = 0.3f;   ///< m: walking home, it walks on until this near
+  float home_radius = 0.25f;  ///< m: the radius walked to
+  float idle_face = 0.12f;    ///< rad: at home, how square to the partner it stands
+  // The referee.
+  float touch_gap = 0.01f;        ///< m: a ball this near the floor or a wall has touched it
+  double flight_timeout = 4.0;    ///< s: a throw still in the air after this is over (a drop)
+};
+
 /// What an agent is doing (the "decide" outcome).
 enum class AgentTask : std::uint8_t {
   idle,       ///< standing at home facing the partner, watching the ball

@@ -46,6 +46,7 @@ struct Scene {
   const ecs::Query<JointTransform>& transforms;
   const ecs::Query<const PlaneCollider>& planes;
   PhysicsSettings settings;
+  AgentTuning t;
   double dt, now;
 };
 
@@ -194,23 +195,22 @@ bool go_to(Ctx& c, glm::vec3 target, float radius) {
   }
   if (c.walker.state != WalkState::stationary) {
     const bool backwards = c.walker.direction < 0;
-    const bool off_course = backwards ? std::abs(err) < 2.0f : std::abs(err) > 1.2f;
+    const bool off_course = backwards ? std::abs(err) < c.s.t.back_off_course : std::abs(err) > c.s.t.walk_off_course;
     if (dist <= radius + stopping_distance(c.walker) || off_course) {
       command(c, WalkCommand::stop);
       return false;
     }
-    if (!backwards && std::abs(err) > 0.3f && !turning) turn(c, err);
+    if (!backwards && std::abs(err) > c.s.t.turn_first && !turning) turn(c, err);
     return false;
   }
-  // A step is at least 25 cm: closer than about that is as close as walking gets.
-  if (dist <= std::max(radius, 0.2f)) {
+  if (dist <= std::max(radius, c.s.t.closest_walk)) {
     command(c, WalkCommand::stop);
     return !turning;
   }
-  c.walker.step_length = std::clamp(dist - 0.5f * radius, 0.25f, c.a.step_length);
-  if (dist < 1.0f && std::abs(err) > 2.6f) {
+  c.walker.step_length = std::clamp(dist - 0.5f * radius, c.s.t.shortest_step, c.a.step_length);
+  if (dist < c.s.t.step_back_within && std::abs(err) > c.s.t.step_back_angle) {
     command(c, WalkCommand::backward);
-  } else if (std::abs(err) > 0.3f) {
+  } else if (std::abs(err) > c.s.t.turn_first) {
     command(c, WalkCommand::stop);
     if (!turning) turn(c, err);
   } else {
@@ -229,15 +229,16 @@ struct Intercept {
 };
 /// None when the ball's path stays below knee height from now on.
 std::optional<Intercept> plan_intercept(Ctx& c, const BallState& ball, const RigidBall& rb) {
-  const auto path = predict_flight(ball, rb, c.s.settings, 2.0, 1.0 / 120);
+  const auto path = predict_flight(ball, rb, c.s.settings, c.s.t.predict_seconds, c.s.t.predict_step);
   std::optional<Intercept> best;
   for (Side side : {Side::left, Side::right}) {
     const glm::vec3 s = shoulder_of(c, side);
     for (std::size_t i = 0; i < path.size(); ++i) {
       const glm::dvec3& p = path[i];
-      if (p.y < 0.45) break;
+      if (p.y < c.s.t.lowest_intercept) break;
       const float d = glm::length(glm::vec3(p) - s);
-      if (!best || d < best->distance) best = Intercept{side, glm::vec3(p), d, static_cast<float>(i) / 120.0f};
+      if (!best || d < best->distance)
+        best = Intercept{side, glm::vec3(p), d, static_cast<float>(static_cast<double>(i) * c.s.t.predict_step)};
     }
   }
   return best;
@@ -261,7 +262,8 @@ void look(Ctx& c, const BallState& ball) {
   const glm::vec3 p(ball.position);
   const glm::vec3 to = p - c.root.translation;
   const float bearing = std::abs(wrap_angle(std::atan2(to.x, to.z) - c.root.heading));
-  c.a.ball_seen = c.a.holding || bearing <= 0.5f * c.a.field_of_view || glm::length(glm::vec2(to.x, to.z)) < 0.6f;
+  c.a.ball_seen = c.a.holding || bearing <= 0.5f * c.a.field_of_view ||
+                  glm::length(glm::vec2(to.x, to.z)) < c.s.t.feels_ball_within;
   if (c.a.ball_seen) c.a.seen_ball = p;
 }
 
@@ -291,9 +293,9 @@ void do_receive(Ctx& c, const BallState& ball, const RigidBall& rb) {
   // Out of arm's reach where it passes: step towards where it comes down to chest
   // height — sideways when it is off to a side, else forwards or back.
   WalkCommand move = WalkCommand::stop;
-  if (ic.distance > 0.9f * c.act.arm_reach) {
-    const auto path = predict_flight(ball, rb, c.s.settings, 2.5, 1.0 / 60);
-    const float chest = c.act.shoulder_height - 0.25f;
+  if (ic.distance > c.s.t.step_beyond_reach * c.act.arm_reach) {
+    const auto path = predict_flight(ball, rb, c.s.settings, c.s.t.meet_predict_seconds, c.s.t.meet_predict_step);
+    const float chest = c.act.shoulder_height - c.s.t.chest_below_shoulder;
     glm::vec3 meet = ic.point;
     for (std::size_t i = 1; i < path.size(); ++i)
       if (path[i].y < chest && path[i].y < path[i - 1].y) {
@@ -303,11 +305,12 @@ void do_receive(Ctx& c, const BallState& ball, const RigidBall& rb) {
     const glm::vec3 rel = meet - c.root.translation;
     const glm::vec3 fwd = forward_of(c.root.heading), left(fwd.z, 0.0f, -fwd.x);
     const float side = glm::dot(rel, left), ahead = glm::dot(rel, fwd);
-    if (std::abs(side) > 0.3f && std::abs(side) > std::abs(ahead) - 0.3f)
+    const AgentTuning& t = c.s.t;
+    if (std::abs(side) > t.side_step_beyond && std::abs(side) > std::abs(ahead) - t.side_step_beyond)
       move = side > 0 ? WalkCommand::side_left : WalkCommand::side_right;
-    else if (ahead > 0.55f)
+    else if (ahead > t.step_forward_beyond)
       move = WalkCommand::forward;
-    else if (ahead < -0.05f)
+    else if (ahead < -t.step_back_beyond)
       move = WalkCommand::backward;
     // Never step into a wall for it.
     const glm::vec3 dir = move == WalkCommand::side_left    ? left
@@ -315,7 +318,8 @@ void do_receive(Ctx& c, const BallState& ball, const RigidBall& rb) {
                           : move == WalkCommand::forward    ? fwd
                           : move == WalkCommand::backward   ? -fwd
                                                             : glm::vec3(0.0f);
-    if (const auto wall = clearance(c, c.root.translation + 0.5f * dir); move != WalkCommand::stop && wall && *wall < 0.35f)
+    if (const auto wall = clearance(c, c.root.translation + t.wall_probe * dir);
+        move != WalkCommand::stop && wall && *wall < t.wall_step_margin)
       move = WalkCommand::stop;
   }
   command(c, move);
@@ -324,14 +328,14 @@ void do_receive(Ctx& c, const BallState& ball, const RigidBall& rb) {
   // since stretching for it would twist the whole trunk (the search turns every joint).
   const glm::vec3 s = shoulder_of(c, ic.side);
   glm::vec3 target = ic.point;
-  const float reach = 1.25f * c.act.arm_reach;
+  const float reach = c.s.t.overreach * c.act.arm_reach;
   if (ic.distance > reach) target = s + (ic.point - s) * (reach / ic.distance);
   // Until the last half second the hand waits ready in front of the chest, part of
   // the way towards where the ball will be, as people do; then it goes to meet it.
-  if (ic.time > 0.6f) {
+  if (ic.time > c.s.t.ready_until) {
     const glm::vec3 fwd = forward_of(c.root.heading);
-    const glm::vec3 ready = s + fwd * (0.6f * c.act.arm_reach) + glm::vec3(0, -0.15f, 0);
-    target = ready + (target - ready) * 0.5f;
+    const glm::vec3 ready = s + fwd * (c.s.t.ready_ahead * c.act.arm_reach) + glm::vec3(0, -c.s.t.ready_below, 0);
+    target = ready + (target - ready) * c.s.t.ready_share;
   }
   reach_for(c, target, ic.side, false);
 }
@@ -340,17 +344,18 @@ void do_receive(Ctx& c, const BallState& ball, const RigidBall& rb) {
 /// behind it, facing the partner, then kicking).
 bool kick_pass(Ctx& c, const BallState& ball, const RigidBall& rb) {
   if (!c.a.kick_passes || !partner_alive(c)) return false;
-  if (c.a.task_time > 12.0f) return false;  // cannot get behind it (a corner): pick it up instead
-  const bool on_floor = ball.position.y - rb.radius < 0.02 && glm::length(ball.velocity) < 0.3;
+  const AgentTuning& t = c.s.t;
+  if (c.a.task_time > t.kick_give_up) return false;  // cannot get behind it (a corner): pick it up instead
+  const bool on_floor = ball.position.y - rb.radius < t.resting_height && glm::length(ball.velocity) < t.resting_speed;
   if (!on_floor) return false;
   const glm::vec3 b(ball.position), partner = partner_root(c).translation;
   glm::vec3 f = partner - b;
   f.y = 0;
-  if (glm::length(f) < 1.5f) return false;  // close enough to hand it over
+  if (glm::length(f) < t.hand_over_within) return false;  // close enough to hand it over
   f = glm::normalize(f);
   const glm::vec3 left(f.z, 0.0f, -f.x);
   // Stand so the right foot (about 9 cm right of the root) is 30 cm behind the ball.
-  const glm::vec3 spot = b - f * 0.30f + left * 0.09f;
+  const glm::vec3 spot = b - f * t.kick_behind + left * t.right_foot;
   const glm::vec3 flat_spot(spot.x, 0.0f, spot.z);
   if (reaching(c)) end_reach(c);
   if (c.walker.state == WalkState::side_left || c.walker.state == WalkState::side_right) {
@@ -358,8 +363,8 @@ bool kick_pass(Ctx& c, const BallState& ball, const RigidBall& rb) {
     return true;
   }
   if (c.a.reach_time == 0) {  // not yet fine-tuning: walk there and face the partner
-    if (!go_to(c, flat_spot, 0.1f)) return true;
-    if (!face(c, std::atan2(f.x, f.z), 0.08f)) return true;
+    if (!go_to(c, flat_spot, t.kick_spot_radius)) return true;
+    if (!face(c, std::atan2(f.x, f.z), t.kick_face)) return true;
   }
   if (!walker_idle(c.walker)) return true;
   // Walking gets within about 20 cm; a side step puts the right foot in line with
@@ -367,13 +372,13 @@ bool kick_pass(Ctx& c, const BallState& ball, const RigidBall& rb) {
   // puts it at the swing's reach.
   const glm::vec3 fwd = forward_of(c.root.heading), lft(fwd.z, 0.0f, -fwd.x);
   const glm::vec3 rel = b - c.root.translation;
-  const float lateral = glm::dot(rel, lft) + 0.09f, ahead = glm::dot(rel, fwd);
-  if (std::abs(lateral) > 0.08f && c.a.reach_time < 4) {
+  const float lateral = glm::dot(rel, lft) + t.right_foot, ahead = glm::dot(rel, fwd);
+  if (std::abs(lateral) > t.kick_line && c.a.reach_time < static_cast<float>(t.kick_corrections)) {
     c.a.reach_time += 1;  // counts corrections (and marks that walking there is done)
     command(c, lateral > 0 ? WalkCommand::side_left : WalkCommand::side_right);
     return true;
   }
-  if (ahead < 0.15f || ahead > 0.55f) return false;  // not in the swing: pick it up instead
+  if (ahead < t.kick_reach_min || ahead > t.kick_reach_max) return false;  // not in the swing: pick it up instead
   set_task(c.a, AgentTask::kicking);
   c.a.released = false;
   return true;
@@ -386,10 +391,10 @@ void do_chase(Ctx& c, const BallState& ball, const RigidBall& rb) {
     // more, look round (a quarter turn at a time) until it is in view again.
     command(c, WalkCommand::stop);
     end_reach(c);
-    if (face(c, heading_to(c.root.translation, c.a.seen_ball), 0.3f) && walker_idle(c.walker)) {
+    if (face(c, heading_to(c.root.translation, c.a.seen_ball), c.s.t.search_face) && walker_idle(c.walker)) {
       // Not where it was: look a quarter turn further round (and remember that as
       // where to look, so the next look does not turn back).
-      c.a.seen_ball = c.root.translation + forward_of(c.root.heading + 0.5f * kPi) * 2.0f;
+      c.a.seen_ball = c.root.translation + forward_of(c.root.heading + 0.5f * kPi) * c.s.t.search_ahead;
       turn(c, 0.5f * kPi);
     }
     return;
@@ -398,10 +403,12 @@ void do_chase(Ctx& c, const BallState& ball, const RigidBall& rb) {
   const float dist = flat_distance(c.root.translation, target);
   // How close to walk: arm's length for a ball in the air, less for one on the
   // floor (the hand gets about half a metre in front of the feet bending down).
-  const bool low_ball = ball.position.y < 0.8;
-  const float near = std::max(0.2f, (low_ball ? 0.42f : 0.8f * c.act.arm_reach) - c.a.approach);
+  const AgentTuning& t = c.s.t;
+  const bool low_ball = ball.position.y < t.low_ball;
+  const float near =
+      std::max(t.nearest_approach, (low_ball ? t.floor_reach : t.air_reach * c.act.arm_reach) - c.a.approach);
   const bool walking = c.walker.state != WalkState::stationary;
-  if (dist > near + (walking ? 0.0f : 0.3f)) {
+  if (dist > near + (walking ? 0.0f : t.standing_slack)) {
     if (reaching(c)) end_reach(c);
     c.a.reach_time = 0;
     go_to(c, target, near);
@@ -412,26 +419,26 @@ void do_chase(Ctx& c, const BallState& ball, const RigidBall& rb) {
   const float err = wrap_angle(heading_to(c.root.translation, target) - c.root.heading);
   // Face the ball before reaching, unless it is close enough to reach to the side
   // (turning on the spot with the ball at the feet would kick it away).
-  const float allowed = dist < 0.6f ? 1.4f : reaching(c) ? 0.8f : 0.35f;
+  const float allowed = dist < t.side_reach_within ? t.side_reach_angle : reaching(c) ? t.reaching_angle : t.reach_angle;
   if (std::abs(err) > allowed) {
     end_reach(c);
-    face(c, heading_to(c.root.translation, target), 0.15f);
+    face(c, heading_to(c.root.translation, target), t.face_ball);
     return;
   }
   // A ball in the air is met on its path; one on or near the floor is bent down to.
   glm::vec3 point = target;
   Side side = side_towards(c, target);
-  if (ball.position.y > 0.5 && glm::length(ball.velocity) > 1.0) {
+  if (ball.position.y > t.flying_height && glm::length(ball.velocity) > t.flying_speed) {
     if (const std::optional<Intercept> ic = plan_intercept(c, ball, rb)) {
       point = ic->point;
       side = ic->side;
     }
   }
-  reach_for(c, point, side, point.y < 0.8f);
+  reach_for(c, point, side, point.y < t.low_ball);
   c.a.reach_time += static_cast<float>(c.dt);
-  if (c.a.reach_time > 2.5f) {
+  if (c.a.reach_time > t.reach_patience) {
     // Not getting there from here: walk a little closer and try again.
-    c.a.approach = std::min(c.a.approach + 0.12f, 0.45f);
+    c.a.approach = std::min(c.a.approach + t.approach_step, t.approach_max);
     c.a.reach_time = 0;
     end_reach(c);
   }
@@ -449,7 +456,7 @@ bool stand_up(Ctx& c) {
   float off = 0;
   for (std::size_t j = 0; j < p.joints.size(); ++j)
     if (gait->leg_mask[j]) off = std::max(off, glm::length(c.s.joints.get<const Joint>(p.joints[j]).angles - rest[j]));
-  if (off < 0.01f) return true;
+  if (off < c.s.t.upright_within) return true;
   const ecs::Storage<Joint>& js = *c.s.joints.storage<const Joint>();
   ecs::Storage<JointTransform>& ts = *c.s.transforms.storage<JointTransform>();
   auto ankles = [&] {
@@ -461,7 +468,7 @@ bool stand_up(Ctx& c) {
   };
   update_person_skeleton(p, c.root, *c.skeleton, js, ts);
   const glm::vec3 before = ankles();
-  const float k = off < 0.03f ? 1.0f : 0.25f;
+  const float k = off < c.s.t.upright_snap ? 1.0f : c.s.t.upright_rate;
   for (std::size_t j = 0; j < p.joints.size(); ++j) {
     if (!gait->leg_mask[j]) continue;
     Joint& joint = c.s.joints.get<Joint>(p.joints[j]);
@@ -481,25 +488,26 @@ void do_aim(Ctx& c) {
   }
   // Too near a wall to swing the arm back: first walk a little towards the partner.
   const RootTransform& proot = partner_root(c);
-  if (const auto wall = clearance(c, c.root.translation); wall && *wall < 0.8f) {
+  if (const auto wall = clearance(c, c.root.translation); wall && *wall < c.s.t.throw_room) {
     const glm::vec3 to = proot.translation - c.root.translation;
     const float len = glm::length(glm::vec2(to.x, to.z));
-    if (len > 1.0f) {
-      go_to(c, c.root.translation + to * (1.0f / len), 0.2f);
+    if (len > c.s.t.throw_room_walk) {
+      go_to(c, c.root.translation + to * (c.s.t.throw_room_walk / len), c.s.t.closest_walk);
       return;
     }
   }
   command(c, WalkCommand::stop);
   if (c.walker.state != WalkState::stationary) return;
   const RootTransform& pr = partner_root(c);
-  if (!face(c, heading_to(c.root.translation, pr.translation), 0.06f)) return;
+  if (!face(c, heading_to(c.root.translation, pr.translation), c.s.t.aim_face)) return;
   if (!walker_idle(c.walker)) return;
   // Wait until the partner stands ready (at home, facing me), and a beat after the catch.
   const Agent* pa = c.s.agents.try_get<const Agent>(c.a.partner);
   const Walker* pw = c.s.agents.try_get<const Walker>(c.a.partner);
   const bool ready = !pa || (pa->task == AgentTask::idle && (!pw || walker_idle(*pw)) &&
-                             std::abs(wrap_angle(heading_to(pr.translation, c.root.translation) - pr.heading)) < 0.2f);
-  if (!ready || c.a.task_time < 0.4f) return;
+                             std::abs(wrap_angle(heading_to(pr.translation, c.root.translation) - pr.heading)) <
+                                 c.s.t.partner_facing);
+  if (!ready || c.a.task_time < c.s.t.catch_beat) return;
   start_clip(c, c.act.throw_clip[side_index(c.a.hand)]);
   c.walker.drive_arms = false;
   set_task(c.a, AgentTask::throwing);
@@ -517,9 +525,10 @@ void do_throw(Ctx& c, BallState& ball, const RigidBall& rb, BallPlay& play) {
     const ecs::Entity partner = c.a.partner;
     const RootTransform& pr = partner_root(c);
     const Agent* pa = c.s.agents.try_get<const Agent>(partner);
-    const float shoulder = pa && pa->actions ? pa->actions->shoulder_height : 1.4f;
+    const float shoulder = pa && pa->actions ? pa->actions->shoulder_height : c.s.t.default_shoulder;
     // In front of the partner's chest, where both hands can meet it.
-    glm::vec3 aim = pr.translation + forward_of(pr.heading) * 0.38f + glm::vec3(0, shoulder - 0.22f, 0);
+    glm::vec3 aim =
+        pr.translation + forward_of(pr.heading) * c.s.t.aim_ahead + glm::vec3(0, shoulder - c.s.t.aim_below_shoulder, 0);
     if (c.a.throw_spread > 0) {  // an imperfect throw: the aim point off by a normal error
       aim.x += c.a.throw_spread * next_normal(c.a.rng);
       aim.z += c.a.throw_spread * next_normal(c.a.rng);
@@ -545,8 +554,8 @@ void do_throw(Ctx& c, BallState& ball, const RigidBall& rb, BallPlay& play) {
     c.out.thrown.push_back(BallThrown{c.a.ball, c.me, partner, aim, c.now});
   }
   if (c.a.released && c.s.balls.has<IgnorePerson>(c.a.ball) &&
-      (c.a.task_time > c.act.release_time + 0.5f ||
-       flat_distance(glm::vec3(ball.position), c.root.translation) > 1.0f))
+      (c.a.task_time > c.act.release_time + c.s.t.ignore_after_release ||
+       flat_distance(glm::vec3(ball.position), c.root.translation) > c.s.t.ignore_distance))
     c.out.cmd.remove<IgnorePerson>(c.a.ball);
   const KeyframePlayer* kp = player_of(c);
   if (!kp || kp->finished) {
@@ -611,9 +620,9 @@ void decide_and_act(Ctx& c) {
   // Home is a spot, not a point: within half a metre will do (walking on to the
   // exact point would take more steps and turns than it is worth).
   const float home_dist = flat_distance(c.root.translation, c.a.home);
-  if (home_dist > 0.5f || (c.a.task == AgentTask::return_home && home_dist > 0.3f)) {
+  if (home_dist > c.s.t.home_spot || (c.a.task == AgentTask::return_home && home_dist > c.s.t.home_arrive)) {
     set_task(c.a, AgentTask::return_home);
-    go_to(c, c.a.home, 0.25f);
+    go_to(c, c.a.home, c.s.t.home_radius);
     return;
   }
   if (c.a.task == AgentTask::return_home && c.walker.state != WalkState::stationary) {
@@ -623,7 +632,7 @@ void decide_and_act(Ctx& c) {
   set_task(c.a, AgentTask::idle);
   command(c, WalkCommand::stop);
   if (partner_alive(c) && c.walker.state == WalkState::stationary)
-    face(c, heading_to(c.root.translation, partner_root(c).translation), 0.12f);
+    face(c, heading_to(c.root.translation, partner_root(c).translation), c.s.t.idle_face);
 }
 
 // Ball bookkeeping before the agents decide: a thrown ball that reached the floor
@@ -635,9 +644,9 @@ void referee(const Scene& sc, Game& game, const std::vector<ecs::Entity>& player
   const BallState& ball = sc.balls.get<const BallState>(ball_e);
   const RigidBall& rb = sc.balls.get<const RigidBall>(ball_e);
   if (play.in_flight) {
-    bool touched = ball.position.y - rb.radius < 0.01 || sc.now - play.release_time > 4.0;
+    bool touched = ball.position.y - rb.radius < sc.t.touch_gap || sc.now - play.release_time > sc.t.flight_timeout;
     sc.planes.each([&](const PlaneCollider& pl) {
-      if (glm::dot(glm::normalize(pl.normal), ball.position) - pl.offset - rb.radius < 0.01) touched = true;
+      if (glm::dot(glm::normalize(pl.normal), ball.position) - pl.offset - rb.radius < sc.t.touch_gap) touched = true;
     });
     if (touched) {
       if (play.thrower != ecs::null_entity)  // a serve (no thrower) is not a throw
@@ -741,10 +750,11 @@ void detach_agent(ecs::World& w, ecs::Entity person) {
 
 void agent_system(AgentQuery agents, BallQuery balls, ecs::Query<Joint> joints, ecs::Query<JointTransform> transforms,
                   ecs::Query<const PlaneCollider> planes, ecs::OptRes<const PhysicsSettings> settings,
-                  ecs::Res<const ecs::Time> time, ecs::EventWriter<BallThrown> thrown,
-                  ecs::EventWriter<BallDropped> dropped, ecs::EventWriter<BallKicked> kicked, ecs::Commands cmd) {
-  const Scene sc{agents, balls, joints, transforms, planes, settings ? *settings : PhysicsSettings{}, time->dt,
-                 time->sim_time};
+                  ecs::OptRes<const AgentTuning> tuning, ecs::Res<const ecs::Time> time,
+                  ecs::EventWriter<BallThrown> thrown, ecs::EventWriter<BallDropped> dropped,
+                  ecs::EventWriter<BallKicked> kicked, ecs::Commands cmd) {
+  const Scene sc{agents,   balls, joints, transforms, planes, settings ? *settings : PhysicsSettings{},
+                 tuning ? *tuning : AgentTuning{}, time->dt, time->sim_time};
   // The games: the agents of one ball (and, through partners, any ball they are
   // tied to) decide together, in query order; different games touch different
   // people and balls, so they are decided in parallel.

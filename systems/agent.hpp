@@ -64,8 +64,9 @@ using BallQuery = ecs::Query<BallState, const RigidBall, BallPlay, ecs::Opt<cons
 /// walker, the IK and the physics see them in the same step.
 void agent_system(AgentQuery agents, BallQuery balls, ecs::Query<Joint> joints, ecs::Query<JointTransform> transforms,
                   ecs::Query<const PlaneCollider> planes, ecs::OptRes<const PhysicsSettings> settings,
-                  ecs::Res<const ecs::Time> time, ecs::EventWriter<BallThrown> thrown,
-                  ecs::EventWriter<BallDropped> dropped, ecs::EventWriter<BallKicked> kicked, ecs::Commands cmd);
+                  ecs::OptRes<const AgentTuning> tuning, ecs::Res<const ecs::Time> time,
+                  ecs::EventWriter<BallThrown> thrown, ecs::EventWriter<BallDropped> dropped,
+                  ecs::EventWriter<BallKicked> kicked, ecs::Commands cmd);
 /// Grasps the ball for an agent whose palm the ball is about to pass (see above):
 /// adds Grasped (and takes IgnorePerson off) through its commands, which AgentsPlugin
 /// makes a sync point so the physics, later in the step, already carries the ball.
