@@ -47,9 +47,15 @@ struct Ball {
 struct Room {
   float half_x = 10, half_z = 10, height = 3;
 };
+/// Counted from the RoomHit events.
 struct DemoStats {
   std::uint64_t wall_hits = 0;
   std::uint64_t floor_bounces = 0;
+};
+/// Sent when a walker or a ball meets a wall, or a ball bounces off the floor.
+struct RoomHit {
+  Entity who;
+  bool floor = false;  ///< a ball's floor bounce (else a wall)
 };
 
 float next_unit(std::uint32_t& s) {  // xorshift32 -> [-1, 1)
@@ -59,7 +65,8 @@ float next_unit(std::uint32_t& s) {  // xorshift32 -> [-1, 1)
   return static_cast<float>(s >> 8) * (2.0f / 16777216.0f) - 1.0f;
 }
 
-void build_schedule(Scheduler& s) {
+void build_schedule(Scheduler& s, World& w) {
+  s.add_event<RoomHit>(w);
   // People turn a little each step and walk along their heading.
   s.add("wander", Stage::FixedUpdate, [](Query<Velocity, Wander> q, Res<const Time> t) {
     const float dt = static_cast<float>(t->dt);
@@ -77,18 +84,18 @@ void build_schedule(Scheduler& s) {
   s.add("integrate", Stage::FixedUpdate, systems::integrate_positions_system).after("gravity");
   // Walls turn people around and reflect balls; the floor bounces balls.
   s.add("collide_room", Stage::FixedUpdate,
-        [](Query<Position, Velocity, Opt<const Ball>> q, Res<const Room> room, Res<DemoStats> stats) {
-          q.each([&](Position& p, Velocity& v, const Ball* ball) {
+        [](Query<Position, Velocity, Opt<const Ball>> q, Res<const Room> room, EventWriter<RoomHit> hits) {
+          q.each([&](Entity e, Position& p, Velocity& v, const Ball* ball) {
             const float r = ball ? ball->radius : 0.25f;
             auto wall = [&](float& x, float& vx, float half) {
               if (x > half - r && vx > 0) {
                 x = half - r;
                 vx = -vx;
-                ++stats->wall_hits;
+                hits.send({e, false});
               } else if (x < -half + r && vx < 0) {
                 x = -half + r;
                 vx = -vx;
-                ++stats->wall_hits;
+                hits.send({e, false});
               }
             };
             wall(p.x, v.x, room->half_x);
@@ -96,13 +103,15 @@ void build_schedule(Scheduler& s) {
             if (ball && p.y < ball->radius && v.y < 0) {
               p.y = ball->radius;
               // Count real bounces, not the resting contact of a ball that has settled.
-              if (v.y < -0.5f) ++stats->floor_bounces;
+              if (v.y < -0.5f) hits.send({e, true});
               v.y = -v.y * ball->restitution;
             }
           });
         })
-      .after("integrate")
-      .reads<Ball>();
+      .after("integrate");
+  s.add("count_hits", Stage::FixedUpdate, [](EventReader<RoomHit> hits, Res<DemoStats> stats) {
+    hits.each([&](const RoomHit& h) { ++(h.floor ? stats->floor_bounces : stats->wall_hits); });
+  }).after("collide_room");
   // Keep walkers facing where the walls sent them.
   s.add("face_velocity", Stage::FixedUpdate, [](Query<Wander, const Velocity> q) {
     q.par_each([](Wander& w, const Velocity& v) {
@@ -139,8 +148,8 @@ struct RunResult {
 
 RunResult run(const DemoOptions& o, unsigned threads, bool print) {
   Scheduler sched({.threads = threads, .fixed_dt = 1.0 / 60});
-  build_schedule(sched);
   World w;
+  build_schedule(sched, w);
   populate(w, o);
   sched.build();
   const auto t0 = std::chrono::steady_clock::now();

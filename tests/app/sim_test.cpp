@@ -76,3 +76,20 @@ TEST(SimCommand, MissingModelNamesTheSceneFileAndField) {
   EXPECT_NE(text.find("nope.dat"), std::string::npos) << text;
   fs::remove(scene);
 }
+
+// `simhuman crowd`: the point-walker crowd counts its wall contacts and floor
+// bounces from the RoomHit events, and the two-thread run replays identically on one.
+TEST(CrowdCommand, CountsFromEventsAndReplaysIdentically) {
+  const auto [rc, out] = run_simhuman("crowd --people 300 --balls 60 --seconds 5 --threads 2");
+  ASSERT_EQ(rc, 0) << out;
+  EXPECT_NE(out.find("identical, the run is deterministic"), std::string::npos) << out;
+  unsigned long long walls = 0, bounces = 0;
+  const auto at = out.find("wall contacts: ");
+  ASSERT_NE(at, std::string::npos) << out;
+  ASSERT_EQ(std::sscanf(out.c_str() + at, "wall contacts: %llu, ball bounces on the floor (impact > 0.5 m/s): %llu",
+                        &walls, &bounces),
+            2)
+      << out;
+  EXPECT_GT(walls, 0u);
+  EXPECT_GT(bounces, 60u) << "every ball falls and bounces at least once";
+}
