@@ -4,12 +4,11 @@
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)  # `simhuman info --json` (Debian: nlohmann-json3-dev)
 include(GNUInstallDirs)
-# simhuman::simulation — the embedding facade (simulation.hpp) and the scene-to-world
+# simhuman::simulation — the embedding facade (sim/simulation.hpp) and the scene-to-world
 # builder: a library, so app/examples and other programs link it like the others.
-simhuman_library(NAME simulation SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/simulation.cpp ${CMAKE_CURRENT_SOURCE_DIR}/scene_world.cpp
+simhuman_library(NAME simulation SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/sim/simulation.cpp ${CMAKE_CURRENT_SOURCE_DIR}/sim/scene_world.cpp
                  DEPS simhuman::systems simhuman::io)
 file(GLOB SIMHUMAN_APP_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
-list(REMOVE_ITEM SIMHUMAN_APP_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/simulation.cpp ${CMAKE_CURRENT_SOURCE_DIR}/scene_world.cpp)
 add_executable(simhuman ${SIMHUMAN_APP_SOURCES})
 target_link_libraries(simhuman PRIVATE simhuman::simulation simhuman::systems simhuman::io simhuman::render CLI11::CLI11 nlohmann_json::nlohmann_json)
 # `simhuman view`: a GLFW window with Dear ImGui (Debian libglfw3-dev, libimgui-dev
@@ -35,7 +34,7 @@ set_property(SOURCE ${CMAKE_CURRENT_SOURCE_DIR}/render_scene.cpp APPEND PROPERTY
 
 install(TARGETS simhuman RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
-install(FILES simulation.hpp scene_world.hpp DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/simhuman/app)
+install(FILES sim/simulation.hpp sim/scene_world.hpp DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/simhuman/app/sim)
 
 # Programs embedding simhuman through the facade; the tests run them.
 add_subdirectory(examples)

@@ -23,8 +23,8 @@
 
 #include "app/command.hpp"
 #include "app/render_scene.hpp"
-#include "app/scene_world.hpp"
-#include "app/simulation.hpp"
+#include "app/sim/scene_world.hpp"
+#include "app/sim/simulation.hpp"
 #include "app/viewer.hpp"
 #include "components/person.hpp"
 #include "components/walk.hpp"

@@ -10,7 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "app/command.hpp"
-#include "app/scene_world.hpp"
+#include "app/sim/scene_world.hpp"
 #include "ecs/scheduler.hpp"
 #include "systems/physics.hpp"
 #include "systems/plugins.hpp"

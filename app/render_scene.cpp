@@ -5,7 +5,7 @@
 #include <map>
 #include <stdexcept>
 
-#include "app/scene_world.hpp"
+#include "app/sim/scene_world.hpp"
 #include "components/physics.hpp"
 #include "io/model_file.hpp"
 #include "io/posture_file.hpp"

@@ -5,7 +5,7 @@
 #include <cstdio>
 #include <stdexcept>
 
-#include "app/scene_world.hpp"
+#include "app/sim/scene_world.hpp"
 #include "components/agent.hpp"
 #include "components/joint.hpp"
 #include "components/keyframe.hpp"

@@ -16,7 +16,7 @@
 // up/down) and the wheel zoom. Edit | Demo starts the two-human ball game.
 //
 // Behaviour: the viewer drives the scene's world with a simhuman::Simulation
-// (app/simulation.hpp), so walking, reaching, the agents, the skeleton and the
+// (app/sim/simulation.hpp), so walking, reaching, the agents, the skeleton and the
 // physics all run in the Simulation's fixed-step schedule; tick() only advances it.
 //
 // Keys and agents: an agent (systems/agent.hpp) sets its human's walk command every
@@ -37,7 +37,7 @@
 #include <vector>
 
 #include "app/render_scene.hpp"
-#include "app/simulation.hpp"
+#include "app/sim/simulation.hpp"
 
 namespace simhuman::app {
 

@@ -10,7 +10,7 @@
 #include <filesystem>
 #include <vector>
 
-#include "app/simulation.hpp"
+#include "app/sim/simulation.hpp"
 #include "components/steering.hpp"
 #include "ecs/resources.hpp"
 

@@ -1,7 +1,7 @@
 # Install rules: headers under include/simhuman/<dir>/, the static libraries, and a
 # CMake package so another project can find_package(simhuman) and link any of them:
 #   simhuman::ecs simhuman::components simhuman::systems simhuman::io
-#   simhuman::render (headers in systems/render/) simhuman::simulation (app/simulation.hpp)
+#   simhuman::render (headers in systems/render/) simhuman::simulation (app/sim/simulation.hpp)
 # Every library made with simhuman_library() is installed and exported; the list is
 # also written into the package config (SIMHUMAN_LIBRARIES there).
 include(GNUInstallDirs)

@@ -1,4 +1,4 @@
-# Example programs that embed simhuman through the facade (app/simulation.hpp). The
+# Example programs that embed simhuman through the facade (app/sim/simulation.hpp). The
 # test suite builds and runs each one (tests/app/CMakeLists.txt).
 add_executable(hello_human hello_human.cpp)
 target_link_libraries(hello_human PRIVATE simhuman::simulation)

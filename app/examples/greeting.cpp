@@ -21,7 +21,7 @@
 
 #include <glm/geometric.hpp>
 
-#include "app/simulation.hpp"
+#include "app/sim/simulation.hpp"
 #include "components/events.hpp"
 #include "components/keyframe.hpp"
 #include "systems/keyframe.hpp"

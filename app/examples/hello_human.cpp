@@ -1,4 +1,4 @@
-// A program embedding one simulated human through the facade (app/simulation.hpp),
+// A program embedding one simulated human through the facade (app/sim/simulation.hpp),
 // the dissertation's Table 6.1 grown up: load a human, walk, turn on the planted
 // foot, step sideways, stop, look at and reach for a point, and step the world.
 //
@@ -14,7 +14,7 @@
 #include <glm/geometric.hpp>
 #include <glm/trigonometric.hpp>
 
-#include "app/simulation.hpp"
+#include "app/sim/simulation.hpp"
 #include "systems/walk.hpp"
 
 int main(int argc, char** argv) try {

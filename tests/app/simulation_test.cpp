@@ -1,7 +1,7 @@
-// Tests for app/simulation.hpp, the facade: assembled from plugins at construction,
+// Tests for app/sim/simulation.hpp, the facade: assembled from plugins at construction,
 // plugins replaced by the user's own, the steering verbs (go_to, face, set_speed),
 // joint_position, removing humans between steps, and the one error type.
-#include "app/simulation.hpp"
+#include "app/sim/simulation.hpp"
 
 #include <gtest/gtest.h>
 

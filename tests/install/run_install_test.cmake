@@ -23,7 +23,7 @@ set(prefix "${WORK_DIR}/prefix")
 set(build "${WORK_DIR}/consumer-build")
 
 step("cmake --install" ${CMAKE_COMMAND} --install "${SIMHUMAN_BUILD_DIR}" --prefix "${prefix}")
-foreach(f include/simhuman/ecs/world.hpp include/simhuman/systems/render/renderer.hpp include/simhuman/app/simulation.hpp)
+foreach(f include/simhuman/ecs/world.hpp include/simhuman/systems/render/renderer.hpp include/simhuman/app/sim/simulation.hpp)
   if(NOT EXISTS "${prefix}/${f}")
     message(FATAL_ERROR "install test: ${prefix}/${f} was not installed")
   endif()

@@ -5,7 +5,7 @@
 #include <cstdio>
 #include <string_view>
 
-#include "app/simulation.hpp"
+#include "app/sim/simulation.hpp"
 #include "components/physics.hpp"
 #include "ecs/world.hpp"
 #include "systems/render/camera.hpp"

@@ -1,5 +1,5 @@
 // Scene -> world (see scene_world.hpp).
-#include "app/scene_world.hpp"
+#include "app/sim/scene_world.hpp"
 
 #include "components/joint.hpp"
 #include "components/person.hpp"

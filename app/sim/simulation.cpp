@@ -1,5 +1,5 @@
 // The embedding facade (see simulation.hpp).
-#include "app/simulation.hpp"
+#include "app/sim/simulation.hpp"
 
 #include <cmath>
 #include <stdexcept>
