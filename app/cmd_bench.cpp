@@ -73,9 +73,8 @@ bool executable(const fs::path& p) {
 }
 
 void setup(CLI::App& root) {
-  CLI::App* cmd = root.add_subcommand(
-      "bench",
-      "Run the benchmark suite (simhuman-bench) with these arguments; try --help");
+  CLI::App* cmd = root.add_subcommand("bench",
+                                      "Run the benchmark suite (simhuman-bench) with these arguments; try --help");
   // Every argument after "bench" goes to simhuman-bench unparsed, in order: unknown
   // options are kept (allow_extras), the first plain word ends parsing
   // (prefix_command), and there is no CLI11 --help here, so --help reaches it too.

@@ -45,33 +45,45 @@ std::size_t triangles(const simhuman::BodyModel& m) {
 
 void setup(CLI::App& root) {
   auto opt = std::make_shared<Options>();
-  CLI::App* cmd = root.add_subcommand("bodygen", "Generate a human body model (.wrl + .dat) and keyframe postures (.pos)");
-  auto* sex = cmd->add_option("--sex", opt->sex, "male or female (default male)")->check(CLI::IsMember({"male", "female"}));
-  auto* height = cmd->add_option("--height", opt->height, "Stature in metres, 1.40 .. 2.20 (default 1.75 male, 1.65 female)")
+  CLI::App* cmd = root.add_subcommand("bodygen",
+                                      "Generate a human body model (.wrl + .dat) and keyframe postures (.pos)");
+  auto* sex =
+      cmd->add_option("--sex", opt->sex, "male or female (default male)")->check(CLI::IsMember({"male", "female"}));
+  auto* height = cmd->add_option("--height", opt->height,
+                                 "Stature in metres, 1.40 .. 2.20 (default 1.75 male, 1.65 female)")
                      ->check(simhuman::app::FiniteRange(1.40, 2.20));
   auto* bmi = cmd->add_option("--bmi", opt->bmi, "Body-mass index, 16 .. 40 (default 24 male, 22.5 female)")
                   ->check(simhuman::app::FiniteRange(16.0, 40.0));
-  auto* seed = cmd->add_option("--seed", opt->seed, "Individual: proportions within the population spread, colours (default 1)");
-  auto* variation = cmd->add_option("--variation", opt->variation, "Scale of the individual variation, 0 .. 2 (default 1; 0 = mean shape)")
+  auto* seed = cmd->add_option("--seed", opt->seed,
+                               "Individual: proportions within the population spread, colours (default 1)");
+  auto* variation = cmd->add_option("--variation", opt->variation,
+                                    "Scale of the individual variation, 0 .. 2 (default 1; 0 = mean shape)")
                         ->check(simhuman::app::FiniteRange(0.0, 2.0));
-  auto* lod = cmd->add_option("--lod", opt->lod, "Level of detail: full (14.7k triangles) or reduced (3.1k, for crowds)")
+  auto* lod = cmd->add_option("--lod", opt->lod,
+                              "Level of detail: full (14.7k triangles) or reduced (3.1k, for crowds)")
                   ->check(CLI::IsMember({"full", "reduced"}));
-  auto* hair = cmd->add_option("--hair", opt->hair, "auto (by seed), short or long")->check(CLI::IsMember({"auto", "short", "long"}));
+  auto* hair = cmd->add_option("--hair", opt->hair, "auto (by seed), short or long")
+                   ->check(CLI::IsMember({"auto", "short", "long"}));
   auto* name = cmd->add_option("--name", opt->name, "Model name (default man / woman)");
   auto* out = cmd->add_option("--out", opt->out, "Write <OUT>.wrl and <OUT>.dat (the .dat's MESH line names the .wrl)");
-  auto* postures = cmd->add_option("--postures", opt->postures, "Write the keyframe postures (rest walk1 walk2 side1 side2 bend kick throw) as DIR/<name>.pos");
-  auto* regen = cmd->add_option("--regenerate-data", opt->regenerate, "Rewrite every shipped model and posture into DIR (e.g. data/)");
+  auto* postures =
+      cmd->add_option("--postures", opt->postures,
+                      "Write the keyframe postures (rest walk1 walk2 side1 side2 bend kick throw) as DIR/<name>.pos");
+  auto* regen = cmd->add_option("--regenerate-data", opt->regenerate,
+                                "Rewrite every shipped model and posture into DIR (e.g. data/)");
   for (CLI::Option* o : {sex, height, bmi, seed, variation, lod, hair, name, out, postures}) regen->excludes(o);
   cmd->callback([opt] {
     if (opt->out.empty() && opt->postures.empty() && opt->regenerate.empty())
-      throw CLI::ValidationError("bodygen", "nothing to write: give --out STEM, --postures DIR or --regenerate-data DIR");
+      throw CLI::ValidationError("bodygen",
+                                 "nothing to write: give --out STEM, --postures DIR or --regenerate-data DIR");
     if (!opt->regenerate.empty()) {
       io::regenerate_data(opt->regenerate);
       const std::filesystem::path dir = opt->regenerate;
       for (const io::ShippedBody& s : io::shipped_bodies()) {
         std::cout << (dir / (s.stem + ".wrl")).string() << '\n' << (dir / (s.stem + ".dat")).string() << '\n';
       }
-      for (const simhuman::Posture& p : io::keyframe_postures()) std::cout << (dir / (p.name + ".pos")).string() << '\n';
+      for (const simhuman::Posture& p : io::keyframe_postures())
+        std::cout << (dir / (p.name + ".pos")).string() << '\n';
       return;
     }
     if (!opt->out.empty()) {
@@ -82,7 +94,7 @@ void setup(CLI::App& root) {
       p.seed = opt->seed;
       p.variation = opt->variation;
       p.lod = opt->lod == "reduced" ? io::BodyLod::reduced : io::BodyLod::full;
-      p.hair = opt->hair == "short" ? io::HairStyle::short_hair
+      p.hair = opt->hair == "short"  ? io::HairStyle::short_hair
                : opt->hair == "long" ? io::HairStyle::long_hair
                                      : io::HairStyle::from_seed;
       p.name = opt->name;

@@ -78,9 +78,9 @@ void build_schedule(Scheduler& s, World& w) {
     });
   });
   s.add("gravity", Stage::FixedUpdate, [](Query<Velocity, const Ball> q, Res<const Time> t) {
-    const float dt = static_cast<float>(t->dt);
-    q.par_each([dt](Velocity& v, const Ball&) { v.y -= 9.81f * dt; });
-  }).after("wander");
+     const float dt = static_cast<float>(t->dt);
+     q.par_each([dt](Velocity& v, const Ball&) { v.y -= 9.81f * dt; });
+   }).after("wander");
   s.add("integrate", Stage::FixedUpdate, systems::integrate_positions_system).after("gravity");
   // Walls turn people around and reflect balls; the floor bounces balls.
   s.add("collide_room", Stage::FixedUpdate,
@@ -110,14 +110,14 @@ void build_schedule(Scheduler& s, World& w) {
         })
       .after("integrate");
   s.add("count_hits", Stage::FixedUpdate, [](EventReader<RoomHit> hits, Res<DemoStats> stats) {
-    hits.each([&](const RoomHit& h) { ++(h.floor ? stats->floor_bounces : stats->wall_hits); });
-  }).after("collide_room");
+     hits.each([&](const RoomHit& h) { ++(h.floor ? stats->floor_bounces : stats->wall_hits); });
+   }).after("collide_room");
   // Keep walkers facing where the walls sent them.
   s.add("face_velocity", Stage::FixedUpdate, [](Query<Wander, const Velocity> q) {
-    q.par_each([](Wander& w, const Velocity& v) {
-      if (v.x * v.x + v.z * v.z > 1e-6f) w.heading = std::atan2(v.x, v.z);
-    });
-  }).after("collide_room");
+     q.par_each([](Wander& w, const Velocity& v) {
+       if (v.x * v.x + v.z * v.z > 1e-6f) w.heading = std::atan2(v.x, v.z);
+     });
+   }).after("collide_room");
 }
 
 void populate(World& w, const DemoOptions& o) {
@@ -165,8 +165,8 @@ RunResult run(const DemoOptions& o, unsigned threads, bool print) {
   const Room& room = w.resource<Room>();
   const DemoStats& st = w.resource<DemoStats>();
   std::printf("simulated %.1f s (%llu steps of 1/60 s) of %d people and %d balls in a %.0f x %.0f m room\n",
-              w.resource<Time>().sim_time, static_cast<unsigned long long>(r.steps), o.people, o.balls,
-              2 * room.half_x, 2 * room.half_z);
+              w.resource<Time>().sim_time, static_cast<unsigned long long>(r.steps), o.people, o.balls, 2 * room.half_x,
+              2 * room.half_z);
   std::printf("wall contacts: %llu, ball bounces on the floor (impact > 0.5 m/s): %llu\n",
               static_cast<unsigned long long>(st.wall_hits), static_cast<unsigned long long>(st.floor_bounces));
   std::printf("wall-clock %.3f s on %u thread(s): %.1f x real time\n", r.wall_seconds, sched.pool().size(),
@@ -190,8 +190,8 @@ RunResult run(const DemoOptions& o, unsigned threads, bool print) {
   }
   std::printf("+%s+\n", std::string(W, '-').c_str());
   for (const Ambiguity& a : sched.ambiguities())
-    std::printf("schedule note: '%s' and '%s' conflict without an order; run in registration order\n",
-                a.first.c_str(), a.second.c_str());
+    std::printf("schedule note: '%s' and '%s' conflict without an order; run in registration order\n", a.first.c_str(),
+                a.second.c_str());
   if (o.timings) {
     std::printf("per-system timings (%zu ordering ambiguities):\n", sched.ambiguities().size());
     sched.print_timings(std::cout);
@@ -202,7 +202,9 @@ RunResult run(const DemoOptions& o, unsigned threads, bool print) {
 
 void setup(CLI::App& root) {
   auto o = std::make_shared<DemoOptions>();
-  CLI::App* cmd = root.add_subcommand("crowd", "A headless ECS crowd of point walkers and balls in a room, replayed on one thread to prove determinism");
+  CLI::App* cmd = root.add_subcommand(
+      "crowd",
+      "A headless ECS crowd of point walkers and balls in a room, replayed on one thread to prove determinism");
   cmd->add_option("--people", o->people, "Number of walking people")->check(CLI::Range(0, 10'000'000));
   cmd->add_option("--balls", o->balls, "Number of bouncing balls")->check(CLI::Range(0, 10'000'000));
   cmd->add_option("--seconds", o->seconds, "Simulated seconds")->check(simhuman::app::FiniteRange(0.0, 3600.0));

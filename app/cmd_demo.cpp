@@ -7,16 +7,16 @@
 // --no-render only simulates. Either way it reports the game: throws, catches,
 // drops, seconds per exchange, the largest foot skate, joint-limit violations and
 // whether the ball ever left the room (--json prints them as one JSON object).
+#include <unistd.h>
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
-#include <cerrno>
 #include <cstdlib>
 #include <cstring>
-#include <vector>
 #include <iostream>
 #include <memory>
 #include <string>
-#include <unistd.h>
+#include <vector>
 
 #include <glm/gtc/matrix_transform.hpp>
 #include <nlohmann/json.hpp>
@@ -100,8 +100,8 @@ void serve(Game& g) {
 }
 
 Game make_game(const DemoOptions& o) {
-  const std::filesystem::path path =
-      o.scene.empty() ? app::data_dir() / "scenes" / "room.json" : std::filesystem::path(o.scene);
+  const std::filesystem::path path = o.scene.empty() ? app::data_dir() / "scenes" / "room.json"
+                                                     : std::filesystem::path(o.scene);
   const io::Scene scene = io::read_scene(path);
   Game g;
   g.scene = app::build_render_scene(scene);
@@ -189,10 +189,11 @@ void print(const Report& r, bool json) {
               static_cast<unsigned long long>(r.play.throws), static_cast<unsigned long long>(r.play.catches),
               100 * rate, static_cast<unsigned long long>(r.play.drops),
               static_cast<unsigned long long>(r.play.pickups));
-  std::printf("  %.2f s per exchange; largest foot skate %.2f cm over %llu steps; %llu joint-limit violations; "
-              "the ball %s the room\n",
-              exchange, 100 * r.max_skate, static_cast<unsigned long long>(r.skate_steps),
-              static_cast<unsigned long long>(r.limit_violations), r.ball_left_room ? "LEFT" : "never left");
+  std::printf(
+      "  %.2f s per exchange; largest foot skate %.2f cm over %llu steps; %llu joint-limit violations; "
+      "the ball %s the room\n",
+      exchange, 100 * r.max_skate, static_cast<unsigned long long>(r.skate_steps),
+      static_cast<unsigned long long>(r.limit_violations), r.ball_left_room ? "LEFT" : "never left");
 }
 
 void progress(int done, int total) {
@@ -244,7 +245,8 @@ Report render_video(const DemoOptions& o) {
   // after the ball instead of cutting, and stays inside the room's walls.
   glm::vec3 look = g.scene.world->get<RootTransform>(focus(g)).translation + glm::vec3(0, 1.0f, 0);
   const render::OrbitCamera& cam = g.scene.camera;
-  const glm::vec3 dir(std::cos(cam.pitch) * std::sin(cam.yaw), std::sin(cam.pitch), std::cos(cam.pitch) * std::cos(cam.yaw));
+  const glm::vec3 dir(std::cos(cam.pitch) * std::sin(cam.yaw), std::sin(cam.pitch),
+                      std::cos(cam.pitch) * std::cos(cam.yaw));
   try {
     for (int f = 0; f < frames; ++f) {
       const glm::vec3 want = g.scene.world->get<RootTransform>(focus(g)).translation + glm::vec3(0, 1.0f, 0);
@@ -288,19 +290,23 @@ void setup(CLI::App& root) {
       ->check(simhuman::app::FiniteRange(0.0, 86400.0));
   cmd->add_flag("--headless", o->headless, "Never open a window, even with a display");
   cmd->add_flag("--no-render", o->no_render, "Only simulate and report (no window, no video)");
-  cmd->add_flag("--json", o->json, "Print the report as JSON (throws, catches, drops, seconds_per_exchange, "
-                                   "max_foot_skate_m, joint_limit_violations, ball_left_room)");
+  cmd->add_flag("--json", o->json,
+                "Print the report as JSON (throws, catches, drops, seconds_per_exchange, "
+                "max_foot_skate_m, joint_limit_violations, ball_left_room)");
   cmd->add_option("--video", o->video, "Video file written when there is no display")->capture_default_str();
   cmd->add_option("--width", o->width, "Video width")->capture_default_str();
   cmd->add_option("--height", o->height, "Video height")->capture_default_str();
-  cmd->add_option("--fps", o->fps, "Video frame rate")->check(simhuman::app::FiniteRange(1.0, 120.0))->capture_default_str();
+  cmd->add_option("--fps", o->fps, "Video frame rate")
+      ->check(simhuman::app::FiniteRange(1.0, 120.0))
+      ->capture_default_str();
   cmd->add_option("--threads", o->threads, "Threads (0: all cores)")->check(CLI::Range(0u, 256u));
   cmd->add_option("--spread", o->spread, "How far off the throws come down, standard deviation in metres")
       ->check(simhuman::app::FiniteRange(0.0, 2.0))
       ->capture_default_str();
   cmd->add_option("--seed", o->seed, "Seed of the throws' spread")->capture_default_str();
   cmd->add_flag("!--no-kicks", o->kick_passes, "Pick a dropped ball up instead of kicking it to the other");
-  cmd->add_flag("!--no-serve", o->serve, "Let the ball fall where the scene has it instead of tossing it to the nearer human");
+  cmd->add_flag("!--no-serve", o->serve,
+                "Let the ball fall where the scene has it instead of tossing it to the nearer human");
   cmd->callback([o] {
     const bool display = std::getenv("DISPLAY") && *std::getenv("DISPLAY");
     if (!o->headless && !o->no_render && display) {

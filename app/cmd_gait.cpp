@@ -52,7 +52,7 @@ struct GaitOptions {
 struct Mode {
   std::string name;
   WalkCommand command = WalkCommand::stop;
-  float turn = 0;              // radians, requested at the start (on the spot) or after 1 s of walking
+  float turn = 0;  // radians, requested at the start (on the spot) or after 1 s of walking
   bool walk_then_turn = false;
 };
 
@@ -60,8 +60,8 @@ struct Result {
   double seconds = 0;  // simulated, until stationary again
   double walking = 0;  // seconds the command was held
   std::uint32_t steps = 0, turns = 0, skate_steps = 0, clamped = 0;
-  float distance = 0;          // from the start to where it stands at the end, m
-  float walked = 0;            // while the command was held, m
+  float distance = 0;  // from the start to where it stands at the end, m
+  float walked = 0;    // while the command was held, m
   float heading_change = 0, max_skate = 0;
 };
 
@@ -116,10 +116,10 @@ Result run_mode(const Mode& mode, const std::shared_ptr<const BodyAsset>& asset,
 void run(const GaitOptions& o) {
   const std::string model_path = o.model.empty() ? (app::data_dir() / "man.dat").string() : o.model;
   const BodyModel model = io::load_body(model_path);
-  const std::filesystem::path data =
-      o.data.empty() ? std::filesystem::path(model_path).parent_path() : std::filesystem::path(o.data);
-  const auto gait =
-      systems::make_gait(model, io::read_gait_postures(model, data.empty() ? std::filesystem::path(".") : data));
+  const std::filesystem::path data = o.data.empty() ? std::filesystem::path(model_path).parent_path()
+                                                    : std::filesystem::path(o.data);
+  const auto gait = systems::make_gait(model,
+                                       io::read_gait_postures(model, data.empty() ? std::filesystem::path(".") : data));
   const auto asset = make_body_asset(model);
   const float stature = stature_of(model);
   const systems::GaitSize size = systems::gait_size(stature);
@@ -167,8 +167,8 @@ void run(const GaitOptions& o) {
   for (std::size_t i = 0; i < modes.size(); ++i) {
     const Result& r = results[i];
     std::printf("%-16s %8.2f %6u %6u %10.3f %10.3f %12.2f %14.2f %8u\n", modes[i].name.c_str(), r.seconds, r.steps,
-                r.turns, r.distance, r.walking > 0 ? r.walked / r.walking : 0.0, r.heading_change,
-                r.max_skate * 1000, r.clamped);
+                r.turns, r.distance, r.walking > 0 ? r.walked / r.walking : 0.0, r.heading_change, r.max_skate * 1000,
+                r.clamped);
   }
 }
 

@@ -93,8 +93,8 @@ void print_text(const BodyModel& m, const std::string& file) {
   }
   std::cout << "model " << m.name << " (" << file << ")\n";
   if (!m.mesh_file.empty()) std::cout << "mesh file: " << m.mesh_file << '\n';
-  std::cout << m.meshes.size() << " segments, " << vertices << " vertices, " << faces << " faces, "
-            << m.joints.size() << " joints\n";
+  std::cout << m.meshes.size() << " segments, " << vertices << " vertices, " << faces << " faces, " << m.joints.size()
+            << " joints\n";
   for (const Mesh& mesh : m.meshes) {
     std::cout << "\n____ " << mesh.name << " ____\n";
     std::cout << "Vertices : " << mesh.positions.size() << '\n';
@@ -102,8 +102,10 @@ void print_text(const BodyModel& m, const std::string& file) {
     if (!mesh.vertex_colors.empty()) std::cout << "Vertex colours : " << mesh.vertex_colors.size() << '\n';
     std::cout << "Faces : " << mesh.triangles.size() << '\n';
     Box b = bounds(mesh);
-    if (b.empty) std::cout << "Bounding box : (none)\n";
-    else std::cout << "Bounding box : " << vec_text(b.lo) << " -> " << vec_text(b.hi) << '\n';
+    if (b.empty)
+      std::cout << "Bounding box : (none)\n";
+    else
+      std::cout << "Bounding box : " << vec_text(b.lo) << " -> " << vec_text(b.hi) << '\n';
   }
   std::cout << "\nJoint tree (" << m.joints.size() << " joints; centre, then min and max in radians about x y z):\n";
   if (m.joints.empty()) std::cout << "  (none)\n";
@@ -112,8 +114,10 @@ void print_text(const BodyModel& m, const std::string& file) {
     const simhuman::JointDef& j = m.joints[i];
     std::cout << std::string(2 * static_cast<std::size_t>(depth[i]) + 2, ' ') << j.name;
     const std::string* mn = mesh_name(m, j.mesh);
-    if (!mn) std::cout << " [no mesh]";
-    else if (*mn != j.name) std::cout << " [mesh " << *mn << "]";
+    if (!mn)
+      std::cout << " [no mesh]";
+    else if (*mn != j.name)
+      std::cout << " [mesh " << *mn << "]";
     std::cout << "  centre " << vec_text(j.centre) << "  min " << vec_text(j.min) << "  max " << vec_text(j.max)
               << '\n';
   }
@@ -167,8 +171,10 @@ void setup(CLI::App& root) {
     std::vector<std::string> warnings;
     BodyModel model = simhuman::io::load_model(opt->model, &warnings);
     for (const std::string& w : warnings) std::cerr << "simhuman: " << w << '\n';
-    if (opt->json) print_json(model, opt->model, warnings);
-    else print_text(model, opt->model);
+    if (opt->json)
+      print_json(model, opt->model, warnings);
+    else
+      print_text(model, opt->model);
   });
 }
 

@@ -2,11 +2,11 @@
 // no display needed); `--video out.mp4 --seconds N --fps F` renders an animation
 // (the balls' physics running, the standard camera slowly orbiting) and pipes the
 // frames to ffmpeg, with a progress bar on the terminal.
+#include <unistd.h>
 #include <cmath>
 #include <cstdio>
 #include <memory>
 #include <string>
-#include <unistd.h>
 
 #include "app/command.hpp"
 #include "app/render_scene.hpp"
@@ -35,17 +35,17 @@ void progress(int done, int total) {
   const bool tty = isatty(2) != 0;
   if (!tty && done != total && done % std::max(1, total / 10) != 0) return;
   const int width = 30, filled = total ? done * width / total : width;
-  std::fprintf(stderr, "%s[%.*s%*s] %3d%% frame %d/%d%s", tty ? "\r" : "", filled,
-               "##############################", width - filled, "", total ? 100 * done / total : 100, done, total,
-               tty ? "" : "\n");
+  std::fprintf(stderr, "%s[%.*s%*s] %3d%% frame %d/%d%s", tty ? "\r" : "", filled, "##############################",
+               width - filled, "", total ? 100 * done / total : 100, done, total, tty ? "" : "\n");
   if (tty && done == total) std::fputc('\n', stderr);
   std::fflush(stderr);
 }
 
 void run(const Options& o) {
-  const std::filesystem::path input =
-      o.input.empty() ? app::data_dir() / "scenes" / "room.json" : std::filesystem::path(o.input);
-  if (o.out.empty() && o.video.empty()) throw CLI::ValidationError("--out", "give --out image.png and/or --video out.mp4");
+  const std::filesystem::path input = o.input.empty() ? app::data_dir() / "scenes" / "room.json"
+                                                      : std::filesystem::path(o.input);
+  if (o.out.empty() && o.video.empty())
+    throw CLI::ValidationError("--out", "give --out image.png and/or --video out.mp4");
   if (o.width < 16 || o.height < 16 || o.width > 8192 || o.height > 8192)
     throw CLI::ValidationError("--width/--height", "must be 16..8192 pixels");
   app::RenderScene rs = app::load_render_scene(input, o.posture);

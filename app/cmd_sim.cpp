@@ -69,10 +69,12 @@ void run(const SimOptions& o) {
   for (std::size_t i = 0; i < sw.balls.size(); ++i) {
     const auto& b = out["balls"][i];
     const std::vector<double> apex = b["apex_heights"];
-    std::printf("ball %zu (e = %.3f, x floor %.3f = %.3f): position (%.3f, %.3f, %.3f) m, velocity (%.3f, %.3f, %.3f) m/s%s\n", i,
-                b["restitution"].get<double>(), scene.room.restitution, b["effective_restitution"].get<double>(), b["position"][0].get<double>(), b["position"][1].get<double>(),
-                b["position"][2].get<double>(), b["velocity"][0].get<double>(), b["velocity"][1].get<double>(),
-                b["velocity"][2].get<double>(), b["resting"].get<bool>() ? ", resting" : "");
+    std::printf(
+        "ball %zu (e = %.3f, x floor %.3f = %.3f): position (%.3f, %.3f, %.3f) m, velocity (%.3f, %.3f, %.3f) m/s%s\n",
+        i, b["restitution"].get<double>(), scene.room.restitution, b["effective_restitution"].get<double>(),
+        b["position"][0].get<double>(), b["position"][1].get<double>(), b["position"][2].get<double>(),
+        b["velocity"][0].get<double>(), b["velocity"][1].get<double>(), b["velocity"][2].get<double>(),
+        b["resting"].get<bool>() ? ", resting" : "");
     std::printf("  %zu apexes (height of the ball's bottom, m; ratio to the previous, expect e^2 = %.4f):\n",
                 apex.size(), std::pow(b["effective_restitution"].get<double>(), 2));
     for (std::size_t k = 0; k < apex.size() && k < 12; ++k)

@@ -48,14 +48,29 @@ struct Ui {
 /// The acting keys (OnKeyDown / OnKeyUp); false for the others.
 bool acting_key(int key, app::ViewerKey& out) {
   switch (key) {
-    case GLFW_KEY_UP: out = app::ViewerKey::up; return true;
-    case GLFW_KEY_DOWN: out = app::ViewerKey::down; return true;
-    case GLFW_KEY_LEFT: out = app::ViewerKey::left; return true;
-    case GLFW_KEY_RIGHT: out = app::ViewerKey::right; return true;
-    case GLFW_KEY_SPACE: out = app::ViewerKey::space; return true;
-    case GLFW_KEY_C: out = app::ViewerKey::c; return true;
-    case GLFW_KEY_B: out = app::ViewerKey::b; return true;
-    default: return false;
+    case GLFW_KEY_UP:
+      out = app::ViewerKey::up;
+      return true;
+    case GLFW_KEY_DOWN:
+      out = app::ViewerKey::down;
+      return true;
+    case GLFW_KEY_LEFT:
+      out = app::ViewerKey::left;
+      return true;
+    case GLFW_KEY_RIGHT:
+      out = app::ViewerKey::right;
+      return true;
+    case GLFW_KEY_SPACE:
+      out = app::ViewerKey::space;
+      return true;
+    case GLFW_KEY_C:
+      out = app::ViewerKey::c;
+      return true;
+    case GLFW_KEY_B:
+      out = app::ViewerKey::b;
+      return true;
+    default:
+      return false;
   }
 }
 
@@ -68,8 +83,10 @@ void key_callback(GLFWwindow* win, int key, int, int action, int mods) {
   if (acting_key(key, k)) {
     // A release always gets through (even to a focused ImGui window), so a walk
     // never outlives its key; repeats are ignored: one press, one turn of 45°.
-    if (action == GLFW_RELEASE) app::key_up(v, k, shift);
-    else if (action == GLFW_PRESS && !ImGui::GetIO().WantCaptureKeyboard) app::key_down(v, k, shift);
+    if (action == GLFW_RELEASE)
+      app::key_up(v, k, shift);
+    else if (action == GLFW_PRESS && !ImGui::GetIO().WantCaptureKeyboard)
+      app::key_down(v, k, shift);
     return;
   }
   if (ImGui::GetIO().WantCaptureKeyboard) return;
@@ -93,8 +110,8 @@ void scroll_callback(GLFWwindow* win, double, double dy) {
   app::scroll(*ui->viewer, static_cast<float>(dy));
 }
 
-void path_dialog(const char* title, bool& open, char* path, std::size_t size, const std::function<void(const char*)>& ok,
-                 app::Viewer& v) {
+void path_dialog(const char* title, bool& open, char* path, std::size_t size,
+                 const std::function<void(const char*)>& ok, app::Viewer& v) {
   if (!open) return;
   ImGui::SetNextWindowSize(ImVec2(520, 0), ImGuiCond_FirstUseEver);
   if (ImGui::Begin(title, &open)) {
@@ -161,16 +178,18 @@ void menus(Ui& ui, GLFWwindow* win) {
     }
     ImGui::End();
   }
-  path_dialog("Open model or scene", ui.show_open, ui.path, sizeof ui.path,
-              [&](const char* p) { app::open_file(v, p); }, v);
-  path_dialog("Export posture (.pos)", ui.show_export, ui.path, sizeof ui.path,
-              [&](const char* p) {
-                app::export_posture(v, p);
-                v.message = std::string("exported ") + p;
-              },
-              v);
-  path_dialog("Import posture (.pos)", ui.show_import, ui.path, sizeof ui.path,
-              [&](const char* p) { app::import_posture(v, p); }, v);
+  path_dialog(
+      "Open model or scene", ui.show_open, ui.path, sizeof ui.path, [&](const char* p) { app::open_file(v, p); }, v);
+  path_dialog(
+      "Export posture (.pos)", ui.show_export, ui.path, sizeof ui.path,
+      [&](const char* p) {
+        app::export_posture(v, p);
+        v.message = std::string("exported ") + p;
+      },
+      v);
+  path_dialog(
+      "Import posture (.pos)", ui.show_import, ui.path, sizeof ui.path,
+      [&](const char* p) { app::import_posture(v, p); }, v);
   if (ui.show_about) {
     if (ImGui::Begin("About", &ui.show_about, ImGuiWindowFlags_AlwaysAutoResize))
       ImGui::TextUnformatted(app::about_text().c_str());
@@ -179,8 +198,8 @@ void menus(Ui& ui, GLFWwindow* win) {
 }
 
 void run(const Options& o) {
-  app::Viewer viewer =
-      app::make_viewer(o.input.empty() ? app::data_dir() / "scenes" / "room.json" : std::filesystem::path(o.input));
+  app::Viewer viewer = app::make_viewer(o.input.empty() ? app::data_dir() / "scenes" / "room.json"
+                                                        : std::filesystem::path(o.input));
   if (o.demo) app::start_demo(viewer);  // a scene that cannot play is an error here, not a status line
   if (!glfwInit()) throw std::runtime_error("cannot initialise GLFW (is there a display? try xvfb-run)");
   struct GlfwGuard {
@@ -233,7 +252,8 @@ void run(const Options& o) {
       if (fw > 0 && fh > 0) {
         glBindFramebuffer(GL_FRAMEBUFFER, 0);
         renderer.draw(*viewer.scene.world, viewer.scene.stage,
-                      app::current_view(viewer, static_cast<float>(fw) / static_cast<float>(fh)), viewer.options, fw, fh);
+                      app::current_view(viewer, static_cast<float>(fw) / static_cast<float>(fh)), viewer.options, fw,
+                      fh);
       }
       ImGui_ImplOpenGL3_NewFrame();
       ImGui_ImplGlfw_NewFrame();
@@ -259,8 +279,7 @@ void run(const Options& o) {
         glReadPixels(0, 0, fw, fh, GL_RGBA, GL_UNSIGNED_BYTE, raw.data());
         img.rgba.resize(raw.size());
         const std::size_t row = static_cast<std::size_t>(fw) * 4;
-        for (int r = 0; r < fh; ++r)
-          std::memcpy(&img.rgba[r * row], &raw[(fh - 1 - r) * row], row);
+        for (int r = 0; r < fh; ++r) std::memcpy(&img.rgba[r * row], &raw[(fh - 1 - r) * row], row);
         render::write_png(img, o.screenshot);
       }
       glfwSwapBuffers(win);

@@ -55,15 +55,12 @@ std::size_t defined_count(CLI::App& app) {
 }
 
 int run(int argc, char** argv) {
-  CLI::App root{
-      "simhuman: a C++20 entity-component-system framework for real-time simulated humans.",
-      "simhuman"};
+  CLI::App root{"simhuman: a C++20 entity-component-system framework for real-time simulated humans.", "simhuman"};
   root.require_subcommand(1);
 
   // Build the tree, subcommands sorted by name so --help lists them stably.
   std::vector<Registration> commands = registry();
-  std::sort(commands.begin(), commands.end(),
-            [](const auto& a, const auto& b) { return a.name < b.name; });
+  std::sort(commands.begin(), commands.end(), [](const auto& a, const auto& b) { return a.name < b.name; });
   for (std::size_t i = 0; i < commands.size(); ++i) {
     const auto& c = commands[i];
     if (i > 0 && commands[i - 1].name == c.name) {
@@ -75,13 +72,11 @@ int run(int argc, char** argv) {
       c.setup(root);
       root.get_subcommand(c.name);  // throws if setup did not add it under that name
     } catch (const std::exception& e) {
-      std::cerr << "simhuman: internal error: setting up subcommand '" << c.name << "': " << e.what()
-                << '\n';
+      std::cerr << "simhuman: internal error: setting up subcommand '" << c.name << "': " << e.what() << '\n';
       return kExitFailure;
     }
     if (defined_count(root) != before + 1) {
-      std::cerr << "simhuman: internal error: setup of '" << c.name
-                << "' must add exactly one subcommand\n";
+      std::cerr << "simhuman: internal error: setup of '" << c.name << "' must add exactly one subcommand\n";
       return kExitFailure;
     }
   }
@@ -127,9 +122,7 @@ int run(int argc, char** argv) {
 
 }  // namespace
 
-RegisterCommand::RegisterCommand(const char* name, CommandSetup setup) {
-  registry().push_back({name, setup});
-}
+RegisterCommand::RegisterCommand(const char* name, CommandSetup setup) { registry().push_back({name, setup}); }
 
 }  // namespace simhuman::app
 

@@ -67,7 +67,8 @@ RenderScene build_render_scene(const io::Scene& scene, const fs::path& posture) 
   RenderScene rs;
   SceneWorldOptions options;
   options.posture_override = posture;
-  const SceneWorld sw = build_scene_world(*rs.world, scene, SceneLoaders{load_render_body, load_render_posture}, options);
+  const SceneWorld sw = build_scene_world(*rs.world, scene, SceneLoaders{load_render_body, load_render_posture},
+                                          options);
   rs.humans = sw.humans;
   rs.balls = sw.balls;
   rs.stage.half_x = static_cast<float>(scene.room.half_x);

@@ -239,15 +239,38 @@ bool rotate_active(Viewer& v, int axis, float sign) {
 
 bool handle_key(Viewer& v, char key) {
   switch (key) {
-    case 'q': case 'Q': rotate_active(v, 0, -1); return true;
-    case 'w': case 'W': rotate_active(v, 0, +1); return true;
-    case 'a': case 'A': rotate_active(v, 1, -1); return true;
-    case 's': case 'S': rotate_active(v, 1, +1); return true;
-    case 'z': case 'Z': rotate_active(v, 2, -1); return true;
-    case 'x': case 'X': rotate_active(v, 2, +1); return true;
-    case '\'': throw_ball_up(v); return true;
-    case '/': drop_ball(v); return true;
-    default: return false;
+    case 'q':
+    case 'Q':
+      rotate_active(v, 0, -1);
+      return true;
+    case 'w':
+    case 'W':
+      rotate_active(v, 0, +1);
+      return true;
+    case 'a':
+    case 'A':
+      rotate_active(v, 1, -1);
+      return true;
+    case 's':
+    case 'S':
+      rotate_active(v, 1, +1);
+      return true;
+    case 'z':
+    case 'Z':
+      rotate_active(v, 2, -1);
+      return true;
+    case 'x':
+    case 'X':
+      rotate_active(v, 2, +1);
+      return true;
+    case '\'':
+      throw_ball_up(v);
+      return true;
+    case '/':
+      drop_ball(v);
+      return true;
+    default:
+      return false;
   }
 }
 
@@ -339,11 +362,20 @@ void key_up(Viewer& v, ViewerKey key, bool) {
   // Shift before the arrow) does what the keys still held ask for.
   WalkCommand started = WalkCommand::stop;
   switch (key) {
-    case ViewerKey::up: started = WalkCommand::forward; break;
-    case ViewerKey::down: started = WalkCommand::backward; break;
-    case ViewerKey::left: started = WalkCommand::side_left; break;
-    case ViewerKey::right: started = WalkCommand::side_right; break;
-    default: return;
+    case ViewerKey::up:
+      started = WalkCommand::forward;
+      break;
+    case ViewerKey::down:
+      started = WalkCommand::backward;
+      break;
+    case ViewerKey::left:
+      started = WalkCommand::side_left;
+      break;
+    case ViewerKey::right:
+      started = WalkCommand::side_right;
+      break;
+    default:
+      return;
   }
   if (walker->command != started) return;
   v.sim->stop(h);
@@ -378,13 +410,15 @@ std::vector<std::string> part_names(const Viewer& v) {
 
 void set_active_part(Viewer& v, int joint) {
   const auto names = part_names(v);
-  if (joint < 0 || joint >= static_cast<int>(names.size())) throw std::out_of_range("no body part " + std::to_string(joint));
+  if (joint < 0 || joint >= static_cast<int>(names.size()))
+    throw std::out_of_range("no body part " + std::to_string(joint));
   v.active_joint = joint;
   v.message = "active part: " + names[joint];
 }
 
 void set_active_human(Viewer& v, int human) {
-  if (human < 0 || human >= static_cast<int>(v.scene.humans.size())) throw std::out_of_range("no human " + std::to_string(human));
+  if (human < 0 || human >= static_cast<int>(v.scene.humans.size()))
+    throw std::out_of_range("no human " + std::to_string(human));
   v.active_human = human;
   v.active_joint = std::min(v.active_joint, static_cast<int>(part_names(v).size()) - 1);
 }
@@ -429,11 +463,12 @@ void stop_at_walls(Viewer& v) {
     if (!wk || w.has<Agent>(h) || wk->command == WalkCommand::stop) continue;
     const RootTransform& r = w.get<RootTransform>(h);
     const glm::vec3 fwd(std::sin(r.heading), 0.0f, std::cos(r.heading)), left(fwd.z, 0.0f, -fwd.x);
-    const glm::vec3 dir = wk->command == WalkCommand::forward    ? fwd
-                          : wk->command == WalkCommand::backward ? -fwd
+    const glm::vec3 dir = wk->command == WalkCommand::forward     ? fwd
+                          : wk->command == WalkCommand::backward  ? -fwd
                           : wk->command == WalkCommand::side_left ? left
                                                                   : -left;
-    if (const auto wall = systems::wall_clearance(w, r.translation + dir * (1.5f * wk->step_length)); wall && *wall < 0.3f) {
+    if (const auto wall = systems::wall_clearance(w, r.translation + dir * (1.5f * wk->step_length));
+        wall && *wall < 0.3f) {
       systems::walk(w, h, WalkCommand::stop);
       v.message = "stopped at the wall";
     }

@@ -51,16 +51,16 @@ struct Viewer {
   std::vector<std::optional<Agent>> parked;
   /// Per scene human: its agent was made by C for one kick, and goes when the kick ends.
   std::vector<bool> kick_only;
-  int active_human = 0;   ///< index into scene.humans
-  int active_joint = 0;   ///< index into that human's joints
+  int active_human = 0;  ///< index into scene.humans
+  int active_joint = 0;  ///< index into that human's joints
   bool animating = false;
-  double time = 0;        ///< seconds of animation so far (wall time fed to tick)
-  float key_step = 0.05f; ///< radians per key press
+  double time = 0;             ///< seconds of animation so far (wall time fed to tick)
+  float key_step = 0.05f;      ///< radians per key press
   bool playing_catch = false;  ///< play_catch was called on the first two humans with the first ball
-  bool demo = false;      ///< Edit | Demo: the Trace camera follows whoever is after the ball
-  int followed_human = -1;  ///< in the demo, the human the camera follows (index into scene.humans)
+  bool demo = false;           ///< Edit | Demo: the Trace camera follows whoever is after the ball
+  int followed_human = -1;     ///< in the demo, the human the camera follows (index into scene.humans)
   render::FrameOptions options;
-  std::string message;    ///< last action's result, shown in the status line
+  std::string message;  ///< last action's result, shown in the status line
 };
 
 /// A viewer over a scene file or a model (see load_render_scene).

@@ -47,7 +47,8 @@ class SummaryReporter : public benchmark::ConsoleReporter {
     double floor = 0;
     for (const auto& [name, v] : figures_)
       if (name.rfind("BM_PlainArrays_PosVel/", 0) == 0) floor = v;
-    std::printf("\nns per entity (CPU time / argument)%s\n", floor > 0 ? ", and for iteration the ratio to BM_PlainArrays_PosVel" : "");
+    std::printf("\nns per entity (CPU time / argument)%s\n",
+                floor > 0 ? ", and for iteration the ratio to BM_PlainArrays_PosVel" : "");
     for (const std::string& name : order_) {
       const double v = figures_[name];
       const bool iteration = name.find("Iterate") != std::string::npos || name.find("PlainArrays") != std::string::npos;

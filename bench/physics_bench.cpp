@@ -20,7 +20,8 @@ void BM_Physics_Balls(benchmark::State& st) {
   systems::add_room(w, 10, 10);
   static const auto body = make_body_asset(io::generate_body(io::BodyParams{}));
   for (int i = 0; i < 100; ++i)
-    systems::spawn_person(w, body, RootTransform{{-9 + 1.8f * float(i % 10), 0, -9 + 1.8f * float(i / 10)}, 0.3f * float(i)});
+    systems::spawn_person(w, body,
+                          RootTransform{{-9 + 1.8f * float(i % 10), 0, -9 + 1.8f * float(i / 10)}, 0.3f * float(i)});
   systems::attach_skeletons(w);
   systems::update_skeletons(w);
   Rng rng(3);

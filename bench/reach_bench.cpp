@@ -95,7 +95,8 @@ void BM_ReachIK(benchmark::State& state, ReachSolverKind kind, bool with_legs) {
     for (const glm::vec3& target : c.targets) {
       pose.angles = c.rest.angles;  // same sizes: no allocation
       pose.world = c.rest.world;
-      const ReachResult r = solver->solve(*c.layout, pose, glm::mat4(1.0f), c.chain, target, kMaxIterations, kTolerance);
+      const ReachResult r = solver->solve(*c.layout, pose, glm::mat4(1.0f), c.chain, target, kMaxIterations,
+                                          kTolerance);
       benchmark::DoNotOptimize(r);
       reached += r.reached;
       iterations += r.iterations;

@@ -30,7 +30,8 @@ void BM_SimulationStep(benchmark::State& state) {
   std::vector<ecs::Entity> people;
   for (int i = 0; i < humans; ++i) {
     const glm::vec3 at(static_cast<float>(rng.uniform(-half, half)), 0, static_cast<float>(rng.uniform(-half, half)));
-    people.push_back(sim.add_human(data / (i % 2 ? "woman.dat" : "man.dat"), at, static_cast<float>(rng.uniform(0, 6.28))));
+    people.push_back(
+        sim.add_human(data / (i % 2 ? "woman.dat" : "man.dat"), at, static_cast<float>(rng.uniform(0, 6.28))));
   }
   auto send_on = [&] {
     for (ecs::Entity p : people)
@@ -44,7 +45,8 @@ void BM_SimulationStep(benchmark::State& state) {
     sim.step(1.0 / 60);
     if (++steps % 60 == 0) send_on();
   }
-  state.counters["steps_per_s"] = benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+  state.counters["steps_per_s"] = benchmark::Counter(static_cast<double>(state.iterations()),
+                                                     benchmark::Counter::kIsRate);
 }
 
 }  // namespace

@@ -39,8 +39,8 @@ void BM_SkeletonTransform(benchmark::State& state) {
     benchmark::ClobberMemory();
   }
   state.counters["joints"] = joints;
-  state.counters["ns_per_joint"] =
-      benchmark::Counter(joints, benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+  state.counters["ns_per_joint"] = benchmark::Counter(joints, benchmark::Counter::kIsIterationInvariantRate |
+                                                                  benchmark::Counter::kInvert);
 }
 BENCHMARK(BM_SkeletonTransform)->Arg(1000)->Arg(10000)->Unit(benchmark::kMicrosecond);
 

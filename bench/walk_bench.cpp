@@ -22,8 +22,7 @@ std::shared_ptr<const GaitAsset> shipped_gait() {
   static const std::shared_ptr<const GaitAsset> gait = [] {
     std::map<std::string, Posture> p;
     for (Posture& q : io::keyframe_postures()) p[q.name] = q;
-    return systems::make_gait(bench::shipped_man()->model, p["rest"], p["walk1"], p["walk2"], p["side1"],
-                              p["side2"]);
+    return systems::make_gait(bench::shipped_man()->model, p["rest"], p["walk1"], p["walk2"], p["side1"], p["side2"]);
   }();
   return gait;
 }
@@ -34,8 +33,8 @@ void BM_WalkSystem(benchmark::State& state) {
   auto& time = w.emplace_resource<ecs::Time>();
   time.dt = 1.0 / 60;
   for (int i = 0; i < walkers; ++i) {
-    const ecs::Entity p =
-        systems::spawn_person(w, bench::shipped_man(), RootTransform{{2.0f * (i % 100), 0, 2.0f * (i / 100)}, 0});
+    const ecs::Entity p = systems::spawn_person(w, bench::shipped_man(),
+                                                RootTransform{{2.0f * (i % 100), 0, 2.0f * (i / 100)}, 0});
     systems::attach_walker(w, p, shipped_gait(), 1.75f);
     systems::walk(w, p, WalkCommand::forward);
     if (i % 4 == 0) systems::turn_by(w, p, 100.0f);  // keeps turning: rotate states throughout
@@ -52,8 +51,8 @@ void BM_WalkSystem(benchmark::State& state) {
     tick();
     benchmark::ClobberMemory();
   }
-  state.counters["ns_per_walker"] =
-      benchmark::Counter(walkers, benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+  state.counters["ns_per_walker"] = benchmark::Counter(walkers, benchmark::Counter::kIsIterationInvariantRate |
+                                                                    benchmark::Counter::kInvert);
 }
 BENCHMARK(BM_WalkSystem)->Arg(100)->Arg(1000)->Unit(benchmark::kMicrosecond);
 

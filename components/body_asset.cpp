@@ -97,20 +97,25 @@ bool has(const std::string& s, std::initializer_list<const char*> words) {
 void validate(const BodyModel& m) {
   std::set<std::string> names;
   for (const Mesh& mesh : m.meshes)
-    if (!names.insert(mesh.name).second) throw std::invalid_argument("body '" + m.name + "': two meshes are named '" + mesh.name + "'");
+    if (!names.insert(mesh.name).second)
+      throw std::invalid_argument("body '" + m.name + "': two meshes are named '" + mesh.name + "'");
   names.clear();
   for (std::size_t i = 0; i < m.joints.size(); ++i) {
     const JointDef& j = m.joints[i];
-    if (!names.insert(j.name).second) throw std::invalid_argument("body '" + m.name + "': two joints are named '" + j.name + "'");
+    if (!names.insert(j.name).second)
+      throw std::invalid_argument("body '" + m.name + "': two joints are named '" + j.name + "'");
     if (j.parent >= static_cast<int>(i) || j.parent < -1)
       throw std::invalid_argument("body '" + m.name + "': joint '" + j.name + "' has parent index " +
                                   std::to_string(j.parent) + "; parents must precede children");
-    if (j.parent == -1 && i != 0) throw std::invalid_argument("body '" + m.name + "': joint '" + j.name + "' is a second root");
+    if (j.parent == -1 && i != 0)
+      throw std::invalid_argument("body '" + m.name + "': joint '" + j.name + "' is a second root");
     if (j.mesh < -1 || j.mesh >= static_cast<int>(m.meshes.size()))
-      throw std::invalid_argument("body '" + m.name + "': joint '" + j.name + "' names mesh index " + std::to_string(j.mesh));
+      throw std::invalid_argument("body '" + m.name + "': joint '" + j.name + "' names mesh index " +
+                                  std::to_string(j.mesh));
     for (int a = 0; a < 3; ++a)
       if (!(j.min[a] <= j.max[a]))
-        throw std::invalid_argument("body '" + m.name + "': joint '" + j.name + "' has min > max (or NaN) on axis " + std::to_string(a));
+        throw std::invalid_argument("body '" + m.name + "': joint '" + j.name + "' has min > max (or NaN) on axis " +
+                                    std::to_string(a));
   }
 }
 
@@ -149,7 +154,8 @@ std::vector<std::vector<bool>> default_joint_lods(const BodyModel& model) {
   std::vector<std::vector<bool>> lods(3, std::vector<bool>(model.joints.size(), false));
   for (std::size_t i = 0; i < model.joints.size(); ++i) {
     const std::string n = lower(model.joints[i].name);
-    const bool reduced = has(n, {"collar", "clavic", "sternoclavicular", "hand", "wrist", "foot", "ankle", "neck", "vc4"});
+    const bool reduced = has(n,
+                             {"collar", "clavic", "sternoclavicular", "hand", "wrist", "foot", "ankle", "neck", "vc4"});
     const bool minimal = reduced || has(n, {"abdomen", "chest", "head", "skullbase", "forearm", "elbow", "vl5", "vt"});
     lods[1][i] = reduced && i != 0;
     lods[2][i] = minimal && i != 0;

@@ -20,9 +20,9 @@ namespace simhuman {
 
 /// One seam vertex of a mesh: it is drawn at the position of another mesh's vertex.
 struct SeamLink {
-  std::uint32_t vertex = 0;       ///< vertex index in this mesh
-  std::uint16_t owner_mesh = 0;   ///< the mesh that owns the shared vertex (an ancestor's)
-  std::uint32_t owner_vertex = 0; ///< vertex index in the owner mesh
+  std::uint32_t vertex = 0;        ///< vertex index in this mesh
+  std::uint16_t owner_mesh = 0;    ///< the mesh that owns the shared vertex (an ancestor's)
+  std::uint32_t owner_vertex = 0;  ///< vertex index in the owner mesh
   friend bool operator==(const SeamLink&, const SeamLink&) = default;
 };
 
@@ -36,12 +36,12 @@ struct JointRoles {
 struct BodyAsset {
   BodyModel model;
   JointRoles roles;
-  std::vector<BoundingCylinder> cylinders;        ///< per mesh, fitted in the rest pose
-  std::vector<std::vector<SeamLink>> seams;       ///< per mesh, sorted by vertex
+  std::vector<BoundingCylinder> cylinders;   ///< per mesh, fitted in the rest pose
+  std::vector<std::vector<SeamLink>> seams;  ///< per mesh, sorted by vertex
   /// lod_fixed[level][joint]: true if that joint is held still at that level.
   /// Level 0 moves every joint; higher levels fix more.
   std::vector<std::vector<bool>> lod_fixed;
-  std::vector<std::string> lod_names;             ///< e.g. "full", "reduced", "minimal"
+  std::vector<std::string> lod_names;  ///< e.g. "full", "reduced", "minimal"
 };
 
 /// The index of the joint of that name in the model, or -1. A linear search: for

@@ -17,24 +17,24 @@ namespace simhuman {
 
 /// VRML-style surface material.
 struct Material {
-  glm::vec3 diffuse{0.8f, 0.8f, 0.8f};  ///< linear RGB, 0..1
-  glm::vec3 specular{0.0f, 0.0f, 0.0f}; ///< linear RGB, 0..1
-  glm::vec3 emissive{0.0f, 0.0f, 0.0f}; ///< linear RGB, 0..1
-  float ambient_intensity = 0.2f;       ///< 0..1
-  float shininess = 0.2f;               ///< 0..1 (VRML; times 128 gives a Phong exponent)
-  float transparency = 0.0f;            ///< 0 opaque .. 1 clear
+  glm::vec3 diffuse{0.8f, 0.8f, 0.8f};   ///< linear RGB, 0..1
+  glm::vec3 specular{0.0f, 0.0f, 0.0f};  ///< linear RGB, 0..1
+  glm::vec3 emissive{0.0f, 0.0f, 0.0f};  ///< linear RGB, 0..1
+  float ambient_intensity = 0.2f;        ///< 0..1
+  float shininess = 0.2f;                ///< 0..1 (VRML; times 128 gives a Phong exponent)
+  float transparency = 0.0f;             ///< 0 opaque .. 1 clear
   friend bool operator==(const Material&, const Material&) = default;
 };
 
 /// One segment's triangle mesh.
 struct Mesh {
-  std::string name;                                  ///< segment name, e.g. "Left_Thigh"
-  std::vector<glm::vec3> positions;                  ///< metres, model space, rest pose
-  std::vector<glm::vec3> normals;                    ///< unit length, one per position
+  std::string name;                                     ///< segment name, e.g. "Left_Thigh"
+  std::vector<glm::vec3> positions;                     ///< metres, model space, rest pose
+  std::vector<glm::vec3> normals;                       ///< unit length, one per position
   std::vector<std::array<std::uint32_t, 3>> triangles;  ///< counter-clockwise seen from outside
-  std::vector<glm::vec3> colors;                     ///< colour palette, linear RGB 0..1
-  std::vector<std::uint32_t> face_colors;            ///< per triangle: index into colors; empty = material
-  std::vector<glm::vec3> vertex_colors;              ///< optional, one per position (colorPerVertex)
+  std::vector<glm::vec3> colors;                        ///< colour palette, linear RGB 0..1
+  std::vector<std::uint32_t> face_colors;               ///< per triangle: index into colors; empty = material
+  std::vector<glm::vec3> vertex_colors;                 ///< optional, one per position (colorPerVertex)
   Material material;
   friend bool operator==(const Mesh&, const Mesh&) = default;
 };
@@ -42,20 +42,20 @@ struct Mesh {
 /// One node of the joint tree. A joint rotates its segment (the mesh of the same
 /// name) and every descendant about `centre`.
 struct JointDef {
-  std::string name;                  ///< unique; equals the name of the mesh it moves
-  int parent = -1;                   ///< index into BodyModel::joints; -1 for the root
-  int mesh = -1;                     ///< index into BodyModel::meshes; -1 when it moves none
-  glm::vec3 centre{0.0f};            ///< centre of rotation, metres, model space
-  glm::vec3 min{0.0f};               ///< lower rotation limit about x, y, z, radians
-  glm::vec3 max{0.0f};               ///< upper rotation limit about x, y, z, radians
+  std::string name;        ///< unique; equals the name of the mesh it moves
+  int parent = -1;         ///< index into BodyModel::joints; -1 for the root
+  int mesh = -1;           ///< index into BodyModel::meshes; -1 when it moves none
+  glm::vec3 centre{0.0f};  ///< centre of rotation, metres, model space
+  glm::vec3 min{0.0f};     ///< lower rotation limit about x, y, z, radians
+  glm::vec3 max{0.0f};     ///< upper rotation limit about x, y, z, radians
   friend bool operator==(const JointDef&, const JointDef&) = default;
 };
 
 struct BodyModel {
-  std::string name;               ///< e.g. "man"
-  std::string mesh_file;          ///< the geometry file the joint file names (MESH line), if any
+  std::string name;       ///< e.g. "man"
+  std::string mesh_file;  ///< the geometry file the joint file names (MESH line), if any
   std::vector<Mesh> meshes;
-  std::vector<JointDef> joints;   ///< parents always precede their children
+  std::vector<JointDef> joints;  ///< parents always precede their children
 
   /// Index of the mesh / joint with that name, or -1.
   int find_mesh(std::string_view n) const {

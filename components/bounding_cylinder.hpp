@@ -9,10 +9,10 @@
 namespace simhuman {
 
 struct BoundingCylinder {
-  std::uint8_t axis = 1;     ///< 0 = x, 1 = y, 2 = z: the bounding box's largest extent
-  glm::vec3 centre{0.0f};    ///< centre of the bounding box, model space (rest pose), metres
-  float length = 0;          ///< the bounding box's extent along `axis`, metres
-  float radius = 0;          ///< a quarter of the sum of the other two extents, metres
+  std::uint8_t axis = 1;   ///< 0 = x, 1 = y, 2 = z: the bounding box's largest extent
+  glm::vec3 centre{0.0f};  ///< centre of the bounding box, model space (rest pose), metres
+  float length = 0;        ///< the bounding box's extent along `axis`, metres
+  float radius = 0;        ///< a quarter of the sum of the other two extents, metres
   friend bool operator==(const BoundingCylinder&, const BoundingCylinder&) = default;
 };
 

@@ -45,7 +45,7 @@ struct BallKicked {
 /// A foot came down at the end of a step (locomotion plugin).
 struct Footfall {
   ecs::Entity person;
-  Foot foot = Foot::left;  ///< the new stance foot; none when the step ended standing (both feet down)
+  Foot foot = Foot::left;    ///< the new stance foot; none when the step ended standing (both feet down)
   glm::vec3 position{0.0f};  ///< the person's root on the floor then, m
   double time = 0;
 };
@@ -53,10 +53,10 @@ struct Footfall {
 struct Contact {
   enum class With : std::uint8_t { plane, limb, ball };
   ecs::Entity ball;
-  ecs::Entity other;         ///< the plane's, joint's or other ball's entity
+  ecs::Entity other;  ///< the plane's, joint's or other ball's entity
   With with = With::plane;
-  glm::vec3 point{0.0f};     ///< the ball's centre at contact, m
-  float normal_speed = 0;    ///< closing speed along the normal before the response, m/s
+  glm::vec3 point{0.0f};   ///< the ball's centre at contact, m
+  float normal_speed = 0;  ///< closing speed along the normal before the response, m/s
   double time = 0;
 };
 /// A person reached the point it was sent to (Destination; steering plugin).

@@ -55,15 +55,15 @@
 namespace simhuman {
 
 struct Joint {
-  std::string_view name;        ///< points into the person's BodyAsset (alive while the Person is)
-  ecs::Entity person;           ///< the person entity this joint belongs to
-  std::uint16_t index = 0;      ///< index into BodyModel::joints (parents precede children)
-  std::int16_t mesh = -1;       ///< index into BodyModel::meshes of the segment it moves; -1 none
-  glm::vec3 centre{0.0f};       ///< centre of rotation, model space (rest pose), metres
-  glm::vec3 angles{0.0f};       ///< rotation about x, y, z, radians; applied as Rx·Ry·Rz about centre
-  glm::vec3 min{0.0f};          ///< lower limits about x, y, z, radians
-  glm::vec3 max{0.0f};          ///< upper limits about x, y, z, radians
-  bool fixed = false;           ///< held still by the person's joint level of detail
+  std::string_view name;    ///< points into the person's BodyAsset (alive while the Person is)
+  ecs::Entity person;       ///< the person entity this joint belongs to
+  std::uint16_t index = 0;  ///< index into BodyModel::joints (parents precede children)
+  std::int16_t mesh = -1;   ///< index into BodyModel::meshes of the segment it moves; -1 none
+  glm::vec3 centre{0.0f};   ///< centre of rotation, model space (rest pose), metres
+  glm::vec3 angles{0.0f};   ///< rotation about x, y, z, radians; applied as Rx·Ry·Rz about centre
+  glm::vec3 min{0.0f};      ///< lower limits about x, y, z, radians
+  glm::vec3 max{0.0f};      ///< upper limits about x, y, z, radians
+  bool fixed = false;       ///< held still by the person's joint level of detail
 
   /// Sets the angles clamped to the limits; a fixed joint keeps its angles.
   /// Returns false if anything was clamped or the joint is fixed.

@@ -29,21 +29,21 @@ enum class Easing : std::uint8_t {
 /// One key pose of a body: angles for every joint (BodyModel joint order), and which
 /// joints the pose sets; joints it does not set are left to other systems.
 struct PoseKey {
-  std::string name;                 ///< e.g. "walk1"
-  std::vector<glm::vec3> angles;    ///< radians, one per joint of the body
-  std::vector<std::uint8_t> mask;   ///< 1 where the pose sets the joint, one per joint
+  std::string name;                ///< e.g. "walk1"
+  std::vector<glm::vec3> angles;   ///< radians, one per joint of the body
+  std::vector<std::uint8_t> mask;  ///< 1 where the pose sets the joint, one per joint
 };
 
 /// A keyframed motion: reach keys[0] from wherever the joints are, then each next key.
 struct KeyframeClip {
   struct Key {
     std::shared_ptr<const PoseKey> pose;
-    float duration = 0.5f;          ///< seconds to move from the previous key (or the start pose) to this one
+    float duration = 0.5f;  ///< seconds to move from the previous key (or the start pose) to this one
     Easing easing = Easing::ease_in_out;
   };
-  std::string name;                 ///< e.g. "throw"
+  std::string name;  ///< e.g. "throw"
   std::vector<Key> keys;
-  bool loop = false;                ///< after the last key, go on to keys[0] again
+  bool loop = false;  ///< after the last key, go on to keys[0] again
 };
 
 /// On a person: plays a clip onto the joints its keys set.
@@ -53,10 +53,10 @@ struct KeyframePlayer {
   /// Seconds since the clip started. After its first pass a looping clip of length L
   /// keeps this in [L, 2L), so the float does not lose precision over hours.
   float time = 0;
-  float speed = 1;                  ///< playback rate (1 = the durations as written)
-  std::vector<glm::vec3> start;     ///< the joint angles when the clip started (filled by the system)
-  std::uint32_t key = 0;            ///< index of the key being approached
-  bool finished = false;            ///< set when a clip that does not loop has reached its last key
+  float speed = 1;               ///< playback rate (1 = the durations as written)
+  std::vector<glm::vec3> start;  ///< the joint angles when the clip started (filled by the system)
+  std::uint32_t key = 0;         ///< index of the key being approached
+  bool finished = false;         ///< set when a clip that does not loop has reached its last key
 };
 
 }  // namespace simhuman

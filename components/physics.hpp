@@ -31,8 +31,8 @@ struct BallState {
 
 /// A ball held by a hand: the physics skips it and it follows the joint.
 struct Grasped {
-  ecs::Entity joint;          ///< the joint entity whose JointTransform carries the ball
-  glm::dvec3 local{0.0};      ///< the ball centre in that joint's rest-pose model space, metres
+  ecs::Entity joint;      ///< the joint entity whose JointTransform carries the ball
+  glm::dvec3 local{0.0};  ///< the ball centre in that joint's rest-pose model space, metres
 };
 
 /// Optional on a ball: the heights of the ball's lowest point (centre y − radius,

@@ -9,8 +9,8 @@
 namespace simhuman {
 
 struct JointAngles {
-  std::string joint;          ///< joint name, as in BodyModel::joints
-  glm::vec3 angles{0.0f};     ///< rotation about x, y, z, radians
+  std::string joint;       ///< joint name, as in BodyModel::joints
+  glm::vec3 angles{0.0f};  ///< rotation about x, y, z, radians
   friend bool operator==(const JointAngles&, const JointAngles&) = default;
 };
 

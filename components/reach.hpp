@@ -41,9 +41,9 @@ struct ChainLink {
 
 /// A reach chain of one body (immutable once built; share it with std::shared_ptr).
 struct ReachChain {
-  std::vector<ChainLink> links;       ///< joints the solver may turn, parents before children
-  std::uint16_t effector = 0;         ///< joint index whose point must reach the target (e.g. a hand)
-  glm::vec3 effector_point{0.0f};     ///< model space, rest pose, metres: e.g. the palm centre
+  std::vector<ChainLink> links;    ///< joints the solver may turn, parents before children
+  std::uint16_t effector = 0;      ///< joint index whose point must reach the target (e.g. a hand)
+  glm::vec3 effector_point{0.0f};  ///< model space, rest pose, metres: e.g. the palm centre
   /// When legs are in the chain: the root translation is corrected so both feet
   /// (the centres of the `feet` joints, the ankles) keep their world position, i.e.
   /// bending the knees lowers the body. See ReachGoal::root_offset.
@@ -53,7 +53,7 @@ struct ReachChain {
   /// centre of mass stays above the support area of the feet. Solvers then write
   /// the foot joints' angles too.
   bool pin_feet = false;
-  std::uint16_t feet[2] = {0, 0};     ///< foot joint indices (left, right), used when pin_feet
+  std::uint16_t feet[2] = {0, 0};  ///< foot joint indices (left, right), used when pin_feet
   /// pin_feet balance, one per joint (empty: no balance check): the centre of mass
   /// of the segment the joint moves (rest pose, model space, metres) in xyz and
   /// its share of the body's mass in w (Dempster via Winter, docs/anthropometry.md §2).
@@ -65,9 +65,9 @@ struct ReachChain {
 
 /// The outcome of a solve (or of one tick of reach_system).
 struct ReachResult {
-  bool reached = false;               ///< the effector point is within the tolerance of the target
-  float distance = 0;                 ///< effector point to target after the solve, metres
-  int iterations = 0;                 ///< sweeps over the chain that were run
+  bool reached = false;  ///< the effector point is within the tolerance of the target
+  float distance = 0;    ///< effector point to target after the solve, metres
+  int iterations = 0;    ///< sweeps over the chain that were run
   /// pin_feet: the world translation that was added to the root so the feet stay
   /// put (the solved pose's world matrices include it), metres; zero otherwise.
   glm::vec3 root_offset{0.0f};
@@ -76,20 +76,20 @@ struct ReachResult {
 /// On a person entity: reach for `target` with `chain`. Added by systems::start_reach,
 /// removed by systems::stop_reach; a goal with active = false is left alone.
 struct ReachGoal {
-  glm::vec3 target{0.0f};                    ///< world space, metres; may be changed every tick
-  std::shared_ptr<const ReachChain> chain;   ///< shared by every human of the body
+  glm::vec3 target{0.0f};                   ///< world space, metres; may be changed every tick
+  std::shared_ptr<const ReachChain> chain;  ///< shared by every human of the body
   ReachSolverKind solver = ReachSolverKind::adaptive;
-  int iterations_per_tick = 2;               ///< sweeps over the chain per fixed step
-  float tolerance = 0.02f;                   ///< metres: closer than this counts as reached
+  int iterations_per_tick = 2;  ///< sweeps over the chain per fixed step
+  float tolerance = 0.02f;      ///< metres: closer than this counts as reached
   bool active = true;
-  ReachResult result;                        ///< of the last tick
+  ReachResult result;  ///< of the last tick
 
   // Adaptive solver state, kept between ticks so the search continues across
   // steps and follows a moving target (one entry per chain link, x/y/z).
-  std::vector<glm::vec3> step;               ///< current step v per degree of freedom, radians
-  std::vector<glm::vec3> last_dir;           ///< direction of the last accepted change: -1, 0 or +1
-  float max_step = 0.1f;                     ///< radians per iteration (the joints' maximum speed)
-  float min_step = 1e-4f;                    ///< radians: steps never shrink below this
+  std::vector<glm::vec3> step;      ///< current step v per degree of freedom, radians
+  std::vector<glm::vec3> last_dir;  ///< direction of the last accepted change: -1, 0 or +1
+  float max_step = 0.1f;            ///< radians per iteration (the joints' maximum speed)
+  float min_step = 1e-4f;           ///< radians: steps never shrink below this
 
   /// pin_feet: the translation (world, metres) still to be added to the person's
   /// RootTransform::translation so both feet are back at their anchors. reach_system

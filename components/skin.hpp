@@ -53,11 +53,11 @@ struct SkinAsset {
   /// (for GPU skinning and inspection).
   std::vector<std::array<std::uint16_t, 4>> vertex_joints;
   std::vector<std::array<float, 4>> vertex_weights;
-  std::vector<std::vector<std::uint32_t>> skin_index;  ///< [mesh][vertex] -> skin vertex
-  std::vector<std::uint32_t> mesh_of;                  ///< skin vertex -> mesh
-  std::vector<std::array<std::uint32_t, 3>> triangles; ///< all meshes' triangles, skin indices
-  std::vector<glm::vec3> face_colors;                  ///< per triangle, linear RGB
-  std::vector<std::uint32_t> mesh_first_triangle;      ///< per mesh, plus one past the end
+  std::vector<std::vector<std::uint32_t>> skin_index;   ///< [mesh][vertex] -> skin vertex
+  std::vector<std::uint32_t> mesh_of;                   ///< skin vertex -> mesh
+  std::vector<std::array<std::uint32_t, 3>> triangles;  ///< all meshes' triangles, skin indices
+  std::vector<glm::vec3> face_colors;                   ///< per triangle, linear RGB
+  std::vector<std::uint32_t> mesh_first_triangle;       ///< per mesh, plus one past the end
 };
 
 /// Skinned vertices: six planes of `count` floats (px, py, pz, nx, ny, nz), world space.

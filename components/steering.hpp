@@ -10,9 +10,9 @@ namespace simhuman {
 /// On a person with a Walker: walk to `point` and stop there, then (optionally)
 /// turn to `heading`. Removed, and GoalReached sent, on arrival.
 struct Destination {
-  glm::vec3 point{0.0f};          ///< on the floor, world, m (y is ignored)
-  float radius = 0.25f;           ///< arrived when the root is this close, m (a step is 0.25 m at least)
-  std::optional<float> heading;   ///< radians about +Y (0 = +Z) to face on arrival; none: as it comes
+  glm::vec3 point{0.0f};            ///< on the floor, world, m (y is ignored)
+  float radius = 0.25f;             ///< arrived when the root is this close, m (a step is 0.25 m at least)
+  std::optional<float> heading;     ///< radians about +Y (0 = +Z) to face on arrival; none: as it comes
   float heading_tolerance = 0.05f;  ///< radians
   /// The walker's own step length, m, kept while the last steps are shortened and
   /// given back on arrival (0: read from the Walker when steering starts).

@@ -25,15 +25,15 @@ struct JointTransform {
 /// The joint tree of one body as flat arrays, in BodyModel joint order (parents
 /// first). Shared by every human of the body; built by systems::make_skeleton_layout.
 struct SkeletonLayout {
-  std::vector<std::int16_t> parents;       ///< parent joint index, -1 for a root; parents[i] < i
+  std::vector<std::int16_t> parents;  ///< parent joint index, -1 for a root; parents[i] < i
   /// One past joint i's last descendant. [i, subtree_end[i]) holds joint i's whole
   /// subtree (exactly the subtree in depth-first order, as bodies are loaded).
   std::vector<std::uint16_t> subtree_end;
   /// Every joint sorted by depth in the tree (stable): parents first, and
   /// consecutive joints mostly independent, for a full update that overlaps work.
   std::vector<std::uint16_t> level_order;
-  std::vector<glm::vec3> centres;          ///< rest-pose rotation centres, model space, metres
-  std::vector<glm::vec3> min, max;         ///< the body's joint limits, radians
+  std::vector<glm::vec3> centres;   ///< rest-pose rotation centres, model space, metres
+  std::vector<glm::vec3> min, max;  ///< the body's joint limits, radians
   std::size_t size() const { return parents.size(); }
 };
 

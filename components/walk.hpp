@@ -43,12 +43,12 @@ enum class WalkCommand : std::uint8_t {
 /// The states of Fig. 4.8. A state lasts one step (starting and stopping one step
 /// time too, a side step is two half steps) unless it is stationary.
 enum class WalkState : std::uint8_t {
-  stationary,        ///< both feet on the floor, nothing to do; the joints are left alone
+  stationary,  ///< both feet on the floor, nothing to do; the joints are left alone
   /// rest -> first walk key: the first half step (left foot out going forwards, right
   /// going backwards) over one step time, eased in from standing to walking speed
   starting,
-  left_forward,      ///< the left foot is planted: walk1 -> walk2 forwards (walk2 -> walk1 backwards)
-  right_forward,     ///< the right foot is planted: walk2 -> walk1 forwards (walk1 -> walk2 backwards)
+  left_forward,   ///< the left foot is planted: walk1 -> walk2 forwards (walk2 -> walk1 backwards)
+  right_forward,  ///< the right foot is planted: walk2 -> walk1 forwards (walk1 -> walk2 backwards)
   /// to the rest pose over one step time, eased out; the planted foot stays, the
   /// other is brought alongside
   stopping,
@@ -85,20 +85,20 @@ struct GaitLeg {
 
 /// The walking assets of one body, shared and immutable (systems::make_gait).
 struct GaitAsset {
-  std::size_t joint_count = 0;                  ///< joints of the body
+  std::size_t joint_count = 0;                                      ///< joints of the body
   std::shared_ptr<const PoseKey> rest, walk1, walk2, side1, side2;  ///< the keys as given (radians)
   /// Derived keys (systems::make_gait): side1 levelled so both soles touch the
   /// floor, and side1/side2 mirrored (Left <-> Right) for side steps to the right.
   std::vector<glm::vec3> side1_level, side1_right, side2_right;
-  std::uint16_t hip = 0;                        ///< the root joint of the legs (Hip)
-  std::array<GaitLeg, 2> legs;                  ///< [0] left, [1] right
+  std::uint16_t hip = 0;        ///< the root joint of the legs (Hip)
+  std::array<GaitLeg, 2> legs;  ///< [0] left, [1] right
   /// 1 for the joints the walker always writes: the root joint, thighs, shins, feet.
   std::vector<std::uint8_t> leg_mask;
-  std::vector<glm::vec3> centres;               ///< joint rest centres, model space, m
-  std::vector<glm::vec3> min, max;              ///< joint limits, radians
-  float leg_length = 0;                         ///< hip joint centre above the floor (rest), m
-  float foot_length = 0;                        ///< heel to toe tip, m
-  float max_pivot = 0;                          ///< most the body turns in one rotate state, radians
+  std::vector<glm::vec3> centres;   ///< joint rest centres, model space, m
+  std::vector<glm::vec3> min, max;  ///< joint limits, radians
+  float leg_length = 0;             ///< hip joint centre above the floor (rest), m
+  float foot_length = 0;            ///< heel to toe tip, m
+  float max_pivot = 0;              ///< most the body turns in one rotate state, radians
 };
 
 /// The walk keys of one walker, derived from its GaitAsset for its step length
@@ -118,16 +118,16 @@ struct WalkStep {
   /// Which pose a step goes to (or through).
   enum class Key : std::uint8_t { none, rest, walk1, walk2, side1, side2, side1_right, side2_right };
   Kind kind = Kind::none;
-  float duration = 0;                 ///< s
-  std::vector<glm::vec3> from;        ///< the untwisted pose at the step's start, radians, per joint
+  float duration = 0;           ///< s
+  std::vector<glm::vec3> from;  ///< the untwisted pose at the step's start, radians, per joint
   Key mid = Key::none, to = Key::none;
-  Easing stance = Easing::linear;     ///< time warp of the planted leg (and the arms)
+  Easing stance = Easing::linear;            ///< time warp of the planted leg (and the arms)
   float swing_slope0 = 0, swing_slope1 = 0;  ///< Hermite end slopes of the swinging leg's path
   float twist_slope0 = 0, twist_slope1 = 0;  ///< Hermite end slopes of its twist, radians per step
-  float lift = 0;                     ///< knee lift of the swinging leg at mid-swing, radians of knee flexion
-  float heading0 = 0;                 ///< heading at the step's start, radians
-  float pivot = 0;                    ///< heading change over the step, radians (rotate states)
-  glm::vec2 twist0{0.0f};             ///< each leg's twist at the step's start: [0] left, [1] right
+  float lift = 0;                            ///< knee lift of the swinging leg at mid-swing, radians of knee flexion
+  float heading0 = 0;                        ///< heading at the step's start, radians
+  float pivot = 0;                           ///< heading change over the step, radians (rotate states)
+  glm::vec2 twist0{0.0f};                    ///< each leg's twist at the step's start: [0] left, [1] right
 };
 
 /// A turn request smaller than this is done, radians (0.01°): the walker and every
@@ -151,17 +151,17 @@ struct Walker {
   /// takes effect at the next footfall (new GaitKeys); one the legs cannot make
   /// (see systems::gait_keys) is set back to the keys' length.
   float step_length = 0.7f;
-  float cadence = 1.9f;      ///< steps per second (read as each step begins)
+  float cadence = 1.9f;  ///< steps per second (read as each step begins)
   /// Walking speed, m/s.
   float speed() const { return step_length * cadence; }
 
   // State.
   WalkState state = WalkState::stationary;
-  float phase = 0;             ///< 0..1, how far through the current state (step)
-  Foot planted = Foot::none;   ///< the stance foot; none when stationary (both feet down)
-  std::uint32_t steps = 0;     ///< steps finished (footfalls), any kind
+  float phase = 0;                    ///< 0..1, how far through the current state (step)
+  Foot planted = Foot::none;          ///< the stance foot; none when stationary (both feet down)
+  std::uint32_t steps = 0;            ///< steps finished (footfalls), any kind
   std::uint32_t steps_announced = 0;  ///< footfalls already sent as Footfall events
-  std::uint32_t turns = 0;     ///< rotate states finished
+  std::uint32_t turns = 0;            ///< rotate states finished
   /// Joint angles the walker had to clamp to the joint limits (beyond rounding).
   /// The walk keys and the paths between them stay within the limits, so this
   /// stays 0; the root motion always uses the clamped pose either way.
@@ -171,10 +171,10 @@ struct Walker {
   std::shared_ptr<const GaitAsset> gait;
   std::shared_ptr<const GaitKeys> keys;
   WalkStep step;
-  int direction = 1;                  ///< +1 walking forwards, −1 backwards
-  glm::vec2 twist{0.0f};              ///< each leg's current twist about the vertical (radians, [0] left)
-  std::vector<glm::vec3> base;        ///< the untwisted pose last written, radians, per joint
-  std::vector<glm::vec3> scratch;     ///< per-tick work space (angles), per joint
+  int direction = 1;               ///< +1 walking forwards, −1 backwards
+  glm::vec2 twist{0.0f};           ///< each leg's current twist about the vertical (radians, [0] left)
+  std::vector<glm::vec3> base;     ///< the untwisted pose last written, radians, per joint
+  std::vector<glm::vec3> scratch;  ///< per-tick work space (angles), per joint
 };
 
 /// On a walking person: how far the planted foot slid. Measured by
@@ -184,16 +184,16 @@ struct Walker {
 /// point was within `threshold` of the floor, from the first pose after its
 /// footfall (the tick in which it lands still holds the end of its swing).
 struct FootSkate {
-  float threshold = 0.02f;   ///< m above the floor
-  float current = 0;         ///< m, the step under way
-  float max = 0;             ///< m, the largest over every finished step
-  std::uint32_t steps = 0;   ///< finished steps measured
+  float threshold = 0.02f;  ///< m above the floor
+  float current = 0;        ///< m, the step under way
+  float max = 0;            ///< m, the largest over every finished step
+  std::uint32_t steps = 0;  ///< finished steps measured
   // Kept by foot_skate_system.
-  std::uint32_t seen_steps = 0;               ///< Walker::steps when the current step began
-  Foot foot = Foot::none;                     ///< the foot being measured
-  std::array<float, 3> travel{};              ///< heel, ball, toe: m, this step
+  std::uint32_t seen_steps = 0;                    ///< Walker::steps when the current step began
+  Foot foot = Foot::none;                          ///< the foot being measured
+  std::array<float, 3> travel{};                   ///< heel, ball, toe: m, this step
   std::array<std::array<glm::vec3, 3>, 2> last{};  ///< last world heel, ball, toe of each foot
-  std::array<bool, 2> have_last{};            ///< whether `last` holds a position yet
+  std::array<bool, 2> have_last{};                 ///< whether `last` holds a position yet
 };
 
 }  // namespace simhuman

@@ -6,8 +6,7 @@
 
 namespace simhuman::ecs {
 
-App::App(Scheduler::Options options)
-    : owned_(std::make_unique<World>()), world_(owned_.get()), scheduler_(options) {}
+App::App(Scheduler::Options options) : owned_(std::make_unique<World>()), world_(owned_.get()), scheduler_(options) {}
 
 App::App(World& world, Scheduler::Options options) : world_(&world), scheduler_(options) {}
 

@@ -76,9 +76,7 @@ Entity CommandBuffer::spawn() {
 
 void CommandBuffer::destroy(Entity e) { emplace_command<DestroyCommand>(e, false); }
 void CommandBuffer::destroy_recursive(Entity e) { emplace_command<DestroyCommand>(e, true); }
-void CommandBuffer::set_parent(Entity child, Entity parent) {
-  emplace_command<SetParentCommand>(child, parent);
-}
+void CommandBuffer::set_parent(Entity child, Entity parent) { emplace_command<SetParentCommand>(child, parent); }
 
 void CommandBuffer::apply(World& world) {
   std::vector<Entity> spawned;

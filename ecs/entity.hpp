@@ -17,9 +17,7 @@ struct Entity {
   constexpr bool is_null() const { return index == kNullIndex; }
   constexpr explicit operator bool() const { return !is_null(); }
   /// Packs the handle into one integer (generation in the high half), e.g. for hashing.
-  constexpr std::uint64_t bits() const {
-    return (std::uint64_t{generation} << 32) | index;
-  }
+  constexpr std::uint64_t bits() const { return (std::uint64_t{generation} << 32) | index; }
   friend constexpr bool operator==(Entity, Entity) = default;
   friend constexpr auto operator<=>(Entity a, Entity b) { return a.bits() <=> b.bits(); }
 };
@@ -35,7 +33,5 @@ inline std::ostream& operator<<(std::ostream& os, Entity e) {
 
 template <>
 struct std::hash<simhuman::ecs::Entity> {
-  std::size_t operator()(simhuman::ecs::Entity e) const noexcept {
-    return std::hash<std::uint64_t>{}(e.bits());
-  }
+  std::size_t operator()(simhuman::ecs::Entity e) const noexcept { return std::hash<std::uint64_t>{}(e.bits()); }
 };

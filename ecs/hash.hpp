@@ -70,7 +70,9 @@ inline constexpr bool kHashClearsPadding = false;
 
 namespace detail {
 template <typename T>
-concept HasHashAppend = requires(Hasher& h, const T& v) { hash_append(h, v); };
+concept HasHashAppend = requires(Hasher& h, const T& v) {
+  hash_append(h, v);
+};
 
 template <typename T>
 void hash_value_into(Hasher& h, const T& v) {

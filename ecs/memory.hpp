@@ -39,12 +39,12 @@ struct StorageAllocator {
   T* allocate(std::size_t n) {
     const std::size_t bytes = n * sizeof(T);
     if (bytes >= memory::kMinCachedBlock) return static_cast<T*>(memory::allocate_block(bytes));
-    return static_cast<T*>(::operator new(bytes, std::align_val_t{alignof(T) > 16 ? alignof(T) : 16}));
+    return static_cast<T*>(::operator new (bytes, std::align_val_t{alignof(T) > 16 ? alignof(T) : 16}));
   }
   void deallocate(T* p, std::size_t n) noexcept {
     const std::size_t bytes = n * sizeof(T);
     if (bytes >= memory::kMinCachedBlock) return memory::deallocate_block(p, bytes);
-    ::operator delete(p, std::align_val_t{alignof(T) > 16 ? alignof(T) : 16});
+    ::operator delete (p, std::align_val_t{alignof(T) > 16 ? alignof(T) : 16});
   }
   template <typename U>
   friend bool operator==(const StorageAllocator&, const StorageAllocator<U>&) noexcept {

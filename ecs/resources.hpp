@@ -14,14 +14,14 @@ namespace simhuman::ecs {
 
 /// The clock. The scheduler writes it before each stage; systems read it.
 struct Time {
-  double dt = 0;              ///< seconds this stage step covers: fixed_dt in FixedUpdate, frame_dt elsewhere
-  double fixed_dt = 1.0 / 60; ///< seconds per fixed simulation step
-  double frame_dt = 0;        ///< seconds of real time the current frame covers
-  double elapsed = 0;         ///< seconds of real (frame) time since the first frame
-  double sim_time = 0;        ///< seconds of simulated time: fixed_tick * fixed_dt
-  double alpha = 0;           ///< 0..1, how far real time is past the last fixed step (for interpolation)
-  std::uint64_t frame = 0;      ///< frames started so far (0 during the first)
-  std::uint64_t fixed_tick = 0; ///< fixed steps completed so far
+  double dt = 0;                 ///< seconds this stage step covers: fixed_dt in FixedUpdate, frame_dt elsewhere
+  double fixed_dt = 1.0 / 60;    ///< seconds per fixed simulation step
+  double frame_dt = 0;           ///< seconds of real time the current frame covers
+  double elapsed = 0;            ///< seconds of real (frame) time since the first frame
+  double sim_time = 0;           ///< seconds of simulated time: fixed_tick * fixed_dt
+  double alpha = 0;              ///< 0..1, how far real time is past the last fixed step (for interpolation)
+  std::uint64_t frame = 0;       ///< frames started so far (0 during the first)
+  std::uint64_t fixed_tick = 0;  ///< fixed steps completed so far
 };
 
 /// Deterministic random numbers (PCG32, O'Neill 2014): the same seed gives the same
@@ -65,7 +65,8 @@ class Rng {
       return spare_;
     }
     double u1;
-    do u1 = next_unit(); while (u1 <= 0.0);
+    do u1 = next_unit();
+    while (u1 <= 0.0);
     const double u2 = next_unit();
     const double r = std::sqrt(-2.0 * std::log(u1));
     spare_ = r * std::sin(6.283185307179586 * u2);

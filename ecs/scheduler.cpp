@@ -148,10 +148,14 @@ SetBuilder& SetBuilder::ambiguous_with(std::string name) {
 
 const char* stage_name(Stage s) {
   switch (s) {
-    case Stage::Input: return "input";
-    case Stage::FixedUpdate: return "fixed";
-    case Stage::Update: return "update";
-    case Stage::Render: return "render";
+    case Stage::Input:
+      return "input";
+    case Stage::FixedUpdate:
+      return "fixed";
+    case Stage::Update:
+      return "update";
+    case Stage::Render:
+      return "render";
   }
   return "?";
 }
@@ -360,8 +364,7 @@ void Scheduler::build() {
     for (std::size_t y = 0; y < total; ++y)
       if (reach[x][y] && static_cast<int>(systems_[x]->stage) > static_cast<int>(systems_[y]->stage))
         throw Error("'" + systems_[x]->name + "' (" + stage_name(systems_[x]->stage) + ") is ordered before '" +
-                    systems_[y]->name + "' (" + stage_name(systems_[y]->stage) +
-                    "), but its stage runs later");
+                    systems_[y]->name + "' (" + stage_name(systems_[y]->stage) + "), but its stage runs later");
   // Accepted ambiguities, as unordered pairs of system indices.
   auto targets = [&](const std::string& name, const std::string& who) {
     std::vector<std::size_t> t;
@@ -383,8 +386,7 @@ void Scheduler::build() {
   for (std::size_t i = 0; i < total; ++i)
     for (const auto& n : systems_[i]->ambiguous) accept({i}, n, "system '" + systems_[i]->name + "'");
   for (std::size_t j = 0; j < sets_.size(); ++j)
-    for (const auto& n : sets_[j]->ambiguous)
-      accept(targets(sets_[j]->name, "set"), n, "set '" + sets_[j]->name + "'");
+    for (const auto& n : sets_[j]->ambiguous) accept(targets(sets_[j]->name, "set"), n, "set '" + sets_[j]->name + "'");
 
   for (int st = 0; st < kStageCount; ++st) {
     std::vector<std::size_t> members;  // system indices, registration order
@@ -686,17 +688,16 @@ void Scheduler::print_timings(std::ostream& os) const {
     width = std::max(width, s->name.size());
   }
   const auto flags = os.flags();
-  os << std::left << std::setw(static_cast<int>(width)) << "system" << "  " << std::setw(6) << "stage"
-     << std::right << std::setw(9) << "calls" << std::setw(12) << "mean us" << std::setw(12) << "max us"
-     << std::setw(12) << "total ms" << std::setw(8) << "share" << '\n';
+  os << std::left << std::setw(static_cast<int>(width)) << "system"
+     << "  " << std::setw(6) << "stage" << std::right << std::setw(9) << "calls" << std::setw(12) << "mean us"
+     << std::setw(12) << "max us" << std::setw(12) << "total ms" << std::setw(8) << "share" << '\n';
   for (int st = 0; st < kStageCount; ++st)
     for (std::size_t i : graphs_[st].order) {
       const System& s = *systems_[i];
-      os << std::left << std::setw(static_cast<int>(width)) << s.name << "  " << std::setw(6)
-         << stage_name(s.stage) << std::right << std::setw(9) << s.stats.calls << std::fixed
-         << std::setprecision(2) << std::setw(12) << s.stats.mean_us() << std::setw(12)
-         << s.stats.max_ns / 1000.0 << std::setw(12) << s.stats.total_ns / 1e6 << std::setw(7)
-         << std::setprecision(1) << (all ? 100.0 * s.stats.total_ns / all : 0.0) << "%\n";
+      os << std::left << std::setw(static_cast<int>(width)) << s.name << "  " << std::setw(6) << stage_name(s.stage)
+         << std::right << std::setw(9) << s.stats.calls << std::fixed << std::setprecision(2) << std::setw(12)
+         << s.stats.mean_us() << std::setw(12) << s.stats.max_ns / 1000.0 << std::setw(12) << s.stats.total_ns / 1e6
+         << std::setw(7) << std::setprecision(1) << (all ? 100.0 * s.stats.total_ns / all : 0.0) << "%\n";
     }
   os.flags(flags);
 }

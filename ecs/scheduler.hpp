@@ -29,8 +29,8 @@
 #pragma once
 #include <algorithm>
 #include <chrono>
-#include <exception>
 #include <cstdint>
+#include <exception>
 #include <functional>
 #include <iosfwd>
 #include <memory>
@@ -46,8 +46,10 @@ namespace simhuman::ecs {
 class SystemError : public Error {
  public:
   SystemError(std::string system, std::string stage, const std::string& message, std::exception_ptr cause)
-      : Error("system '" + system + "' (" + stage + "): " + message), system_(std::move(system)),
-        stage_(std::move(stage)), cause_(std::move(cause)) {}
+      : Error("system '" + system + "' (" + stage + "): " + message),
+        system_(std::move(system)),
+        stage_(std::move(stage)),
+        cause_(std::move(cause)) {}
   const std::string& system() const { return system_; }
   const std::string& stage() const { return stage_; }
   const std::exception_ptr& cause() const { return cause_; }
@@ -111,16 +113,16 @@ struct SystemStats {
 
 /// Two systems that conflict with no order between them.
 struct Ambiguity {
-  std::string first, second;        ///< in registration order (the order they were given)
-  std::vector<std::string> on;      ///< the conflicting types
+  std::string first, second;                         ///< in registration order (the order they were given)
+  std::vector<std::string> on;                       ///< the conflicting types
   std::vector<std::string> first_sets, second_sets;  ///< the sets each is in (innermost first)
 };
 
 /// What one call of Scheduler::frame did.
 struct FrameReport {
-  int fixed_steps = 0;       ///< FixedUpdate runs this frame
-  int dropped_steps = 0;     ///< whole fixed steps discarded by the catch-up cap
-  double alpha = 0;          ///< leftover fraction of a fixed step
+  int fixed_steps = 0;    ///< FixedUpdate runs this frame
+  int dropped_steps = 0;  ///< whole fixed steps discarded by the catch-up cap
+  double alpha = 0;       ///< leftover fraction of a fixed step
 };
 
 class Scheduler;
@@ -143,13 +145,25 @@ class SystemBuilder {
   /// between them (not reported, not an error in strict mode).
   SystemBuilder& ambiguous_with(std::string name);
   template <typename... Ts>
-  SystemBuilder& reads() { (access().component<Ts>(false), ...); return *this; }
+  SystemBuilder& reads() {
+    (access().component<Ts>(false), ...);
+    return *this;
+  }
   template <typename... Ts>
-  SystemBuilder& writes() { (access().component<Ts>(true), ...); return *this; }
+  SystemBuilder& writes() {
+    (access().component<Ts>(true), ...);
+    return *this;
+  }
   template <typename... Ts>
-  SystemBuilder& reads_resource() { (access().resource<Ts>(false), ...); return *this; }
+  SystemBuilder& reads_resource() {
+    (access().resource<Ts>(false), ...);
+    return *this;
+  }
   template <typename... Ts>
-  SystemBuilder& writes_resource() { (access().resource<Ts>(true), ...); return *this; }
+  SystemBuilder& writes_resource() {
+    (access().resource<Ts>(true), ...);
+    return *this;
+  }
   SystemBuilder& exclusive();
   /// Runs the system on the thread that calls frame() / run_stage (one that owns a
   /// GL context or a window), never on a pool worker. Other systems may still run
@@ -302,13 +316,13 @@ class Scheduler {
     bool enabled = true;
   };
   struct StageGraph {
-    std::vector<std::size_t> order;                   // system indices, topological
-    std::vector<std::vector<std::size_t>> successors; // by position in order
-    std::vector<std::size_t> indegree;                // by position in order
+    std::vector<std::size_t> order;                    // system indices, topological
+    std::vector<std::vector<std::size_t>> successors;  // by position in order
+    std::vector<std::size_t> indegree;                 // by position in order
   };
 
   SystemBuilder add_system(std::unique_ptr<System> s);
-  std::size_t set_index(const std::string& name);  // creates the set if new
+  std::size_t set_index(const std::string& name);          // creates the set if new
   std::size_t find_system(const std::string& name) const;  // SIZE_MAX if none
   std::size_t find_set(const std::string& name) const;
   bool should_run(World& w, System& s);

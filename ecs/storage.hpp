@@ -71,8 +71,7 @@ class PoolBase : public SparseSet {
 
 template <typename T>
 class Storage final : public PoolBase {
-  static_assert(std::is_move_constructible_v<T> && std::is_move_assignable_v<T>,
-                "components must be movable");
+  static_assert(std::is_move_constructible_v<T> && std::is_move_assignable_v<T>, "components must be movable");
   static_assert(!std::is_const_v<T> && !std::is_reference_v<T>);
 
  public:

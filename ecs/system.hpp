@@ -45,13 +45,17 @@ struct AccessItem {
 /// The declared access of a system.
 struct Access {
   std::vector<AccessItem> items;
-  bool exclusive = false;   ///< takes World&: conflicts with every other system
-  bool reads_world = false; ///< takes const World&: reads everything, conflicts with every writer
+  bool exclusive = false;    ///< takes World&: conflicts with every other system
+  bool reads_world = false;  ///< takes const World&: reads everything, conflicts with every writer
 
   template <typename T>
-  void component(bool write) { add(AccessItem::Kind::Component, type_id<T>(), write, type_name<T>()); }
+  void component(bool write) {
+    add(AccessItem::Kind::Component, type_id<T>(), write, type_name<T>());
+  }
   template <typename T>
-  void resource(bool write) { add(AccessItem::Kind::Resource, type_id<T>(), write, type_name<T>()); }
+  void resource(bool write) {
+    add(AccessItem::Kind::Resource, type_id<T>(), write, type_name<T>());
+  }
   void add(AccessItem::Kind k, TypeId id, bool write, std::string_view name);
   /// True if this access allows reading (write=false) or writing the item.
   bool allows(AccessItem::Kind k, TypeId id, bool write) const;
@@ -132,15 +136,21 @@ class Query {
 
   /// f(data...) or f(Entity, data...), in the order World::each documents.
   template <typename F>
-  void each(F&& f) const { world_->each<Ts...>(std::forward<F>(f)); }
+  void each(F&& f) const {
+    world_->each<Ts...>(std::forward<F>(f));
+  }
   template <typename... Us, typename F>
-  void each(Exclude<Us...> ex, F&& f) const { world_->each<Ts...>(ex, std::forward<F>(f)); }
+  void each(Exclude<Us...> ex, F&& f) const {
+    world_->each<Ts...>(ex, std::forward<F>(f));
+  }
 
   /// Like each, but split into chunks of `grain` driver positions over the thread
   /// pool. f runs concurrently on different entities: it may write the components
   /// it is given, nothing shared.
   template <typename F>
-  void par_each(F&& f, std::size_t grain = 4096) const { par_each(Exclude<>{}, std::forward<F>(f), grain); }
+  void par_each(F&& f, std::size_t grain = 4096) const {
+    par_each(Exclude<>{}, std::forward<F>(f), grain);
+  }
   template <typename... Us, typename F>
   void par_each(Exclude<Us...> ex, F&& f, std::size_t grain = 4096) const {
     const std::size_t n = world_->query_extent<Ts...>();
@@ -198,10 +208,10 @@ class Query {
  private:
   // T (written) or const T (read) is allowed when a data term gives that access.
   template <typename T>
-  static constexpr bool allows_v =
-      ((detail::Term<Ts>::data && std::is_same_v<std::remove_const_t<T>, typename detail::Term<Ts>::Component> &&
-        (std::is_const_v<T> || detail::Term<Ts>::write)) ||
-       ...);
+  static constexpr bool allows_v = ((detail::Term<Ts>::data &&
+                                     std::is_same_v<std::remove_const_t<T>, typename detail::Term<Ts>::Component> &&
+                                     (std::is_const_v<T> || detail::Term<Ts>::write)) ||
+                                    ...);
   World* world_;
   ThreadPool* pool_;
 };
@@ -264,7 +274,9 @@ class EventReader {
  public:
   EventReader(const Events<E>& q, EventCursor<E>& c) : q_(&q), c_(&c) {}
   template <typename F>
-  void each(F&& f) const { c_->each(*q_, std::forward<F>(f)); }
+  void each(F&& f) const {
+    c_->each(*q_, std::forward<F>(f));
+  }
   std::vector<E> read() const { return c_->read(*q_); }
   std::size_t unread() const { return c_->unread(*q_); }
   bool empty() const { return unread() == 0; }
@@ -327,7 +339,9 @@ struct Param<Res<T>> {
 template <typename T>
 struct Param<OptRes<T>> {
   static void declare(Access& a) { OptRes<T>::declare(a); }
-  static OptRes<T> fetch(SystemContext& c) { return OptRes<T>(c.world().template try_resource<std::remove_const_t<T>>()); }
+  static OptRes<T> fetch(SystemContext& c) {
+    return OptRes<T>(c.world().template try_resource<std::remove_const_t<T>>());
+  }
 };
 template <typename T>
 struct Param<Local<T>> {

@@ -38,8 +38,7 @@ class ThreadPool {
   /// Calls fn(begin, end) over [0, n) in chunks of about `grain` items, spread over
   /// the pool; returns when every chunk has run. Chunks are disjoint, so fn may
   /// write per-item data without locks. The first exception thrown is rethrown.
-  void parallel_for(std::size_t n, std::size_t grain,
-                    const std::function<void(std::size_t, std::size_t)>& fn);
+  void parallel_for(std::size_t n, std::size_t grain, const std::function<void(std::size_t, std::size_t)>& fn);
 
  private:
   bool run_one(std::unique_lock<std::mutex>& lock);

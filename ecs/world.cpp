@@ -49,7 +49,8 @@ void World::destroy_one(Entity e) {
   if (!remove_hooks_.empty()) {
     std::vector<TypeId> hooked;
     for (PoolBase* p : active_pools_)
-      if (p->id() < remove_hooks_.size() && !remove_hooks_[p->id()].empty() && p->contains(e)) hooked.push_back(p->id());
+      if (p->id() < remove_hooks_.size() && !remove_hooks_[p->id()].empty() && p->contains(e))
+        hooked.push_back(p->id());
     for (TypeId id : hooked) run_hooks(remove_hooks_, id, e);
     if (!alive(e)) return;
   }
@@ -116,8 +117,7 @@ Group& World::make_group(std::vector<PoolBase*> pools) {
     if (theirs == pools) return *g;
   }
   for (PoolBase* p : pools)
-    if (p->group())
-      throw Error("component " + std::string(p->name()) + " is already owned by another group");
+    if (p->group()) throw Error("component " + std::string(p->name()) + " is already owned by another group");
   auto g = std::make_unique<Group>();
   g->pools = pools;
   for (PoolBase* p : pools) p->group_ = g.get();

@@ -116,7 +116,7 @@ class World {
   template <typename... Ts>
   Entity create(Ts&&... components) {
     static_assert(((!std::is_same_v<std::remove_cvref_t<Ts>, Parent> &&
-                    !std::is_same_v<std::remove_cvref_t<Ts>, Children>) && ...),
+                    !std::is_same_v<std::remove_cvref_t<Ts>, Children>)&&...),
                   "use World::set_parent to build hierarchies");
     const Entity e = create();
     // A new entity has no components yet: emplace without the checks add() makes.
@@ -132,8 +132,7 @@ class World {
   /// The same as destroy (kept for callers that say so explicitly).
   void destroy_recursive(Entity e) { destroy(e); }
   bool alive(Entity e) const {
-    return e.index < generations_.size() && generations_[e.index] == e.generation &&
-           live_[e.index];
+    return e.index < generations_.size() && generations_[e.index] == e.generation && live_[e.index];
   }
   /// Number of live entities.
   std::size_t size() const { return generations_.size() - free_.size(); }
@@ -426,8 +425,7 @@ class World {
       throw Error("structural change while a query is iterating; record it in a CommandBuffer");
   }
   void check_alive(Entity e, std::string_view what) const {
-    if (!alive(e))
-      throw Error("cannot change " + std::string(what) + " of " + describe(e));
+    if (!alive(e)) throw Error("cannot change " + std::string(what) + " of " + describe(e));
   }
   [[noreturn]] void throw_missing(Entity e, std::string_view what) const;
   static void add_hook(std::vector<std::vector<Hook>>& table, TypeId id, Hook hook);
@@ -490,7 +488,8 @@ class World {
     std::vector<std::uint32_t> idx(s->size());
     for (std::uint32_t i = 0; i < idx.size(); ++i) idx[i] = i;
     const Entity* ents = s->data();
-    std::sort(idx.begin(), idx.end(), [ents](std::uint32_t a, std::uint32_t b) { return ents[a].index < ents[b].index; });
+    std::sort(idx.begin(), idx.end(),
+              [ents](std::uint32_t a, std::uint32_t b) { return ents[a].index < ents[b].index; });
     h.u64(idx.size());
     for (std::uint32_t i : idx) {
       h.u64(ents[i].bits());
@@ -504,7 +503,7 @@ class World {
   std::vector<std::unique_ptr<PoolBase>> pools_;  // indexed by TypeId; null when unused
   std::vector<PoolBase*> active_pools_;           // the non-null pools, creation order
   std::vector<std::unique_ptr<Group>> groups_;
-  std::vector<std::shared_ptr<void>> resources_;  // indexed by TypeId
+  std::vector<std::shared_ptr<void>> resources_;             // indexed by TypeId
   std::vector<std::vector<Hook>> add_hooks_, remove_hooks_;  // indexed by TypeId; empty until a hook is added
   mutable std::atomic<int> iterating_{0};
 
@@ -541,8 +540,7 @@ class View {
    private:
     friend class View;
     using Pools = std::tuple<Storage<std::remove_const_t<Ts>>*...>;
-    iterator(const Entity* ents, std::size_t i, std::size_t n, Pools pools)
-        : ents_(ents), i_(i), n_(n), pools_(pools) {
+    iterator(const Entity* ents, std::size_t i, std::size_t n, Pools pools) : ents_(ents), i_(i), n_(n), pools_(pools) {
       skip();
     }
     void skip() {
@@ -580,8 +578,7 @@ void World::each_terms(F& f, std::size_t begin, std::size_t end) {
   end = std::min(end, d.size);
   if (begin >= end) return;
   constexpr std::size_t n = sizeof...(Ts);
-  const std::tuple<Storage<typename Term<Ts>::Component>*...> pools{
-      find_storage<typename Term<Ts>::Component>()...};
+  const std::tuple<Storage<typename Term<Ts>::Component>*...> pools{find_storage<typename Term<Ts>::Component>()...};
   const Entity* ents = d.set->data();
   // The argument a term gives the callback: a reference, a pointer, or nothing.
   auto arg = [&]<std::size_t I>(std::integral_constant<std::size_t, I>, Entity e, std::uint32_t at) {
@@ -602,21 +599,23 @@ void World::each_terms(F& f, std::size_t begin, std::size_t end) {
     std::array<std::uint32_t, n> at{};
     bool match = true;
     [&]<std::size_t... I>(std::index_sequence<I...>) {
-      ((match = match && [&] {
-          using T = std::tuple_element_t<I, std::tuple<Ts...>>;
-          auto* pool = std::get<I>(pools);
-          if constexpr (Term<T>::excluded) {
-            return !pool || !pool->contains(e);
-          } else if constexpr (Term<T>::required) {
-            // In an exact group every required storage holds e at position i.
-            at[I] = d.group ? static_cast<std::uint32_t>(i) : pool->index_of(e);
-            return at[I] != SparseSet::npos;
-          } else {
-            return true;
-          }
-        }()),
+      ((match = match &&
+                [&] {
+                  using T = std::tuple_element_t<I, std::tuple<Ts...>>;
+                  auto* pool = std::get<I>(pools);
+                  if constexpr (Term<T>::excluded) {
+                    return !pool || !pool->contains(e);
+                  } else if constexpr (Term<T>::required) {
+                    // In an exact group every required storage holds e at position i.
+                    at[I] = d.group ? static_cast<std::uint32_t>(i) : pool->index_of(e);
+                    return at[I] != SparseSet::npos;
+                  } else {
+                    return true;
+                  }
+                }()),
        ...);
-    }(std::index_sequence_for<Ts...>{});
+    }
+    (std::index_sequence_for<Ts...>{});
     if (!match) continue;
     [&]<std::size_t... I>(std::index_sequence<I...>) {
       std::apply(
@@ -627,7 +626,8 @@ void World::each_terms(F& f, std::size_t begin, std::size_t end) {
               f(std::forward<decltype(a)>(a)...);
           },
           std::tuple_cat(arg(std::integral_constant<std::size_t, I>{}, e, at[I])...));
-    }(std::index_sequence_for<Ts...>{});
+    }
+    (std::index_sequence_for<Ts...>{});
   }
 }
 
@@ -638,53 +638,54 @@ void World::each_range(Exclude<Us...>, F& f, std::size_t begin, std::size_t end)
     each_terms<Ts..., Without<Us>...>(f, begin, end);
     return;
   } else {
-  IterationGuard guard(*this);
-  const Driver d = driver<Ts...>();
-  if (!d.set) return;
-  end = std::min(end, d.size);
-  if (begin >= end) return;
-  auto pools = std::make_tuple(find_storage<std::remove_const_t<Ts>>()...);
-  const auto excluded = std::array<const SparseSet*, sizeof...(Us) + 1>{
-      static_cast<const SparseSet*>(find_storage<std::remove_const_t<Us>>())..., nullptr};
-  auto is_excluded = [&excluded](Entity e) {
-    for (const SparseSet* s : excluded)
-      if (s && s->contains(e)) return true;
-    return false;
-  };
-  const Entity* ents = d.set->data();
-  constexpr bool wants_entity = std::is_invocable_v<F&, Entity, Ts&...>;
-  static_assert(wants_entity || std::is_invocable_v<F&, Ts&...>,
-                "query callback must take (Ts&...) or (Entity, Ts&...)");
+    IterationGuard guard(*this);
+    const Driver d = driver<Ts...>();
+    if (!d.set) return;
+    end = std::min(end, d.size);
+    if (begin >= end) return;
+    auto pools = std::make_tuple(find_storage<std::remove_const_t<Ts>>()...);
+    const auto excluded = std::array<const SparseSet*, sizeof...(Us) + 1>{
+        static_cast<const SparseSet*>(find_storage<std::remove_const_t<Us>>())..., nullptr};
+    auto is_excluded = [&excluded](Entity e) {
+      for (const SparseSet* s : excluded)
+        if (s && s->contains(e)) return true;
+      return false;
+    };
+    const Entity* ents = d.set->data();
+    constexpr bool wants_entity = std::is_invocable_v<F&, Entity, Ts&...>;
+    static_assert(wants_entity || std::is_invocable_v<F&, Ts&...>,
+                  "query callback must take (Ts&...) or (Entity, Ts&...)");
 
-  if (d.group) {
-    // Packed prefix: every storage holds the same entity at position i.
-    auto values = std::make_tuple(std::get<Storage<std::remove_const_t<Ts>>*>(pools)->values()...);
-    for (std::size_t i = begin; i < end; ++i) {
-      if constexpr (sizeof...(Us) > 0)
-        if (is_excluded(ents[i])) continue;
-      if constexpr (wants_entity)
-        f(ents[i], static_cast<Ts&>(std::get<std::remove_const_t<Ts>*>(values)[i])...);
-      else
-        f(static_cast<Ts&>(std::get<std::remove_const_t<Ts>*>(values)[i])...);
+    if (d.group) {
+      // Packed prefix: every storage holds the same entity at position i.
+      auto values = std::make_tuple(std::get<Storage<std::remove_const_t<Ts>>*>(pools)->values()...);
+      for (std::size_t i = begin; i < end; ++i) {
+        if constexpr (sizeof...(Us) > 0)
+          if (is_excluded(ents[i])) continue;
+        if constexpr (wants_entity)
+          f(ents[i], static_cast<Ts&>(std::get<std::remove_const_t<Ts>*>(values)[i])...);
+        else
+          f(static_cast<Ts&>(std::get<std::remove_const_t<Ts>*>(values)[i])...);
+      }
+      return;
     }
-    return;
-  }
-  for (std::size_t i = begin; i < end; ++i) {
-    const Entity e = ents[i];
-    const std::array<std::uint32_t, sizeof...(Ts)> at{
-        std::get<Storage<std::remove_const_t<Ts>>*>(pools)->index_of(e)...};
-    bool all = true;
-    for (std::uint32_t a : at) all = all && a != SparseSet::npos;
-    if (!all) continue;
-    if constexpr (sizeof...(Us) > 0)
-      if (is_excluded(e)) continue;
-    [&]<std::size_t... I>(std::index_sequence<I...>) {
-      if constexpr (wants_entity)
-        f(e, static_cast<Ts&>(std::get<I>(pools)->at(at[I]))...);
-      else
-        f(static_cast<Ts&>(std::get<I>(pools)->at(at[I]))...);
-    }(std::index_sequence_for<Ts...>{});
-  }
+    for (std::size_t i = begin; i < end; ++i) {
+      const Entity e = ents[i];
+      const std::array<std::uint32_t, sizeof...(Ts)> at{
+          std::get<Storage<std::remove_const_t<Ts>>*>(pools)->index_of(e)...};
+      bool all = true;
+      for (std::uint32_t a : at) all = all && a != SparseSet::npos;
+      if (!all) continue;
+      if constexpr (sizeof...(Us) > 0)
+        if (is_excluded(e)) continue;
+      [&]<std::size_t... I>(std::index_sequence<I...>) {
+        if constexpr (wants_entity)
+          f(e, static_cast<Ts&>(std::get<I>(pools)->at(at[I]))...);
+        else
+          f(static_cast<Ts&>(std::get<I>(pools)->at(at[I]))...);
+      }
+      (std::index_sequence_for<Ts...>{});
+    }
   }
 }
 

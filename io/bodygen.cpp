@@ -38,10 +38,8 @@ namespace bodygen_detail {
 
 Counts counts_for(BodyLod lod) {
   if (lod == BodyLod::reduced)
-    return Counts{24, 1, 12, 10, 32, 1, 2, 2, 2, 5, 2, 22, 13, 4, 5, 4, 4,
-                  10, 2, 3, 6, 2, 12, 3, 4};
-  return Counts{48, 5, 26, 20, 64, 3, 6, 4, 5, 12, 5, 60, 34, 9, 10, 9, 9,
-                20, 4, 7, 12, 5, 24, 7, 9};
+    return Counts{24, 1, 12, 10, 32, 1, 2, 2, 2, 5, 2, 22, 13, 4, 5, 4, 4, 10, 2, 3, 6, 2, 12, 3, 4};
+  return Counts{48, 5, 26, 20, 64, 3, 6, 4, 5, 12, 5, 60, 34, 9, 10, 9, 9, 20, 4, 7, 12, 5, 24, 7, 9};
 }
 
 using meshkit::mirror_x;
@@ -63,8 +61,13 @@ void BodyBuilder::build() {
   t0 = b.tris.size();
   build_leg(+1);
   b.mirror_appended(v0, t0, {{kHip, kHip}, {kLThigh, kRThigh}, {kLShin, kRShin}, {kLFoot, kRFoot}});
-  for (auto [l, r] : {std::pair{kLCollar, kRCollar}, {kLShoulder, kRShoulder}, {kLForearm, kRForearm},
-                      {kLHand, kRHand}, {kLThigh, kRThigh}, {kLShin, kRShin}, {kLFoot, kRFoot}})
+  for (auto [l, r] : {std::pair{kLCollar, kRCollar},
+                      {kLShoulder, kRShoulder},
+                      {kLForearm, kRForearm},
+                      {kLHand, kRHand},
+                      {kLThigh, kRThigh},
+                      {kLShin, kRShin},
+                      {kLFoot, kRFoot}})
     centre[static_cast<std::size_t>(r)] = mirror_x(centre[static_cast<std::size_t>(l)]);
   build_neck_and_head();
 }
@@ -84,17 +87,28 @@ enum Paint : int { kSkin, kLips, kHair, kEyeWhite, kIris, kShirt, kTrousers, kBe
 
 glm::vec3 paint_colour(const bodygen_detail::Palette& p, int paint) {
   switch (paint) {
-    case kSkin: return p.skin;
-    case kLips: return p.lips;
-    case kHair: return p.hair;
-    case kEyeWhite: return p.eye_white;
-    case kIris: return p.iris;
-    case kShirt: return p.shirt;
-    case kTrousers: return p.trousers;
-    case kBelt: return p.belt;
-    case kShoes: return p.shoes;
-    case kSole: return p.sole;
-    default: return p.skin * 0.93f + (p.lips - p.skin) * 0.25f;  // ears, a little redder and darker
+    case kSkin:
+      return p.skin;
+    case kLips:
+      return p.lips;
+    case kHair:
+      return p.hair;
+    case kEyeWhite:
+      return p.eye_white;
+    case kIris:
+      return p.iris;
+    case kShirt:
+      return p.shirt;
+    case kTrousers:
+      return p.trousers;
+    case kBelt:
+      return p.belt;
+    case kShoes:
+      return p.shoes;
+    case kSole:
+      return p.sole;
+    default:
+      return p.skin * 0.93f + (p.lips - p.skin) * 0.25f;  // ears, a little redder and darker
   }
 }
 

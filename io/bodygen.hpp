@@ -79,7 +79,7 @@ struct BodyDimensions {
   double stature = 0, bmi = 0, mass = 0;
   // Landmark / joint-centre heights.
   double eye_height = 0, chin_height = 0, skull_base_height = 0, neck_base_height = 0;
-  double shoulder_height = 0;  ///< glenohumeral joint centre
+  double shoulder_height = 0;      ///< glenohumeral joint centre
   double shoulder_top_height = 0;  ///< skin over the acromion
   double armpit_height = 0, chest_height = 0, thoracic_height = 0, rib_height = 0;
   double navel_height = 0, lumbar_height = 0, waistband_height = 0, pelvis_height = 0;

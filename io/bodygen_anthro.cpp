@@ -102,9 +102,7 @@ double ratio(const Ctx& c, const Measure& m) {
   return c.female ? m.female_mean / kFemaleRefStature : m.male_mean / kMaleRefStature;
 }
 /// Coefficient of variation of an ANSUR measure.
-double cv(const Ctx& c, const Measure& m) {
-  return c.female ? m.female_sd / m.female_mean : m.male_sd / m.male_mean;
-}
+double cv(const Ctx& c, const Measure& m) { return c.female ? m.female_sd / m.female_mean : m.male_sd / m.male_mean; }
 
 /// Scale a soft-tissue dimension with build. Isometric scaling keeps shape but
 /// makes BMI grow with H, so `build` compares the BMI with the ANSUR mean BMI
@@ -183,10 +181,10 @@ Anthro make_anthro(const BodyParams& p) {
   const double hip_dc = 0.525;  // hip joint centre; [DC] 0.530, [AN] trochanterion 0.512 / 0.519
   d.hip_height = sexed(hip_dc, 0.512, 0.519) * H * leg;
   d.crotch_height = (a.female ? 0.480 : 0.481) * H * leg;  // [AN] crotch height
-  d.knee_height = sexed(0.285, 0.280, 0.286) * H * leg;     // [DC] knee, [AN] women/men
-  d.ankle_height = (a.female ? 0.0386 : 0.039) * H * leg;   // [DC] ankle (men), [AN] lateral malleolus (women)
-  d.ankle_seam_height = d.ankle_height + 0.021 * H;         // top of the shoe (assumption)
-  auto trunk = [&](double frac) {  // trunk landmarks stretch with the leg variation
+  d.knee_height = sexed(0.285, 0.280, 0.286) * H * leg;    // [DC] knee, [AN] women/men
+  d.ankle_height = (a.female ? 0.0386 : 0.039) * H * leg;  // [DC] ankle (men), [AN] lateral malleolus (women)
+  d.ankle_seam_height = d.ankle_height + 0.021 * H;        // top of the shoe (assumption)
+  auto trunk = [&](double frac) {                          // trunk landmarks stretch with the leg variation
     const double y0 = d.hip_height / leg, y1 = d.neck_base_height;
     const double t = (frac * H - y0) / (y1 - y0);
     return d.hip_height + t * (y1 - d.hip_height);
@@ -197,9 +195,9 @@ Anthro make_anthro(const BodyParams& p) {
   d.navel_height = trunk(0.602);
   d.rib_height = trunk(0.682);
   d.thoracic_height = trunk(0.690);
-  d.elbow_height = d.shoulder_height - (d.shoulder_height - sexed(0.630, 0.613, 0.614) * H) * arm;  // [DC] elbow
+  d.elbow_height = d.shoulder_height - (d.shoulder_height - sexed(0.630, 0.613, 0.614) * H) * arm;         // [DC] elbow
   d.wrist_height = d.elbow_height - (sexed(0.630, 0.613, 0.614) - sexed(0.485, 0.4825, 0.487)) * H * arm;  // [DC] wrist
-  d.hand_length = sexed(0.108, 0.110, 0.111) * H * arm * (1.0 + 0.5 * cv(c, kHandLength) * z_hand);  // [DC] hand
+  d.hand_length = sexed(0.108, 0.110, 0.111) * H * arm * (1.0 + 0.5 * cv(c, kHandLength) * z_hand);        // [DC] hand
   d.fingertip_height = d.wrist_height - d.hand_length;
   d.hand_breadth = breadth(kHandBreadth, 0.05, z_hand);
   d.foot_length = sexed(0.152, 0.154, 0.151) * H * (1.0 + 0.5 * cv(c, kFootLength) * z_foot);  // [DC] foot
@@ -313,12 +311,36 @@ Anthro make_anthro(const BodyParams& p) {
     const double pp = val * (1 - sat), q = val * (1 - sat * fr), tt = val * (1 - sat * (1 - fr));
     double r = val, g = tt, b = pp;
     switch (sector) {
-      case 0: r = val; g = tt; b = pp; break;
-      case 1: r = q; g = val; b = pp; break;
-      case 2: r = pp; g = val; b = tt; break;
-      case 3: r = pp; g = q; b = val; break;
-      case 4: r = tt; g = pp; b = val; break;
-      default: r = val; g = pp; b = q; break;
+      case 0:
+        r = val;
+        g = tt;
+        b = pp;
+        break;
+      case 1:
+        r = q;
+        g = val;
+        b = pp;
+        break;
+      case 2:
+        r = pp;
+        g = val;
+        b = tt;
+        break;
+      case 3:
+        r = pp;
+        g = q;
+        b = val;
+        break;
+      case 4:
+        r = tt;
+        g = pp;
+        b = val;
+        break;
+      default:
+        r = val;
+        g = pp;
+        b = q;
+        break;
     }
     a.colours.shirt = rgb(r, g, b);
     const glm::vec3 trousers[] = {rgb(0.20, 0.27, 0.42), rgb(0.10, 0.10, 0.11), rgb(0.36, 0.36, 0.38),
@@ -353,6 +375,5 @@ void validate(const BodyParams& p) {
   if (p.hair != HairStyle::from_seed && p.hair != HairStyle::short_hair && p.hair != HairStyle::long_hair)
     throw std::invalid_argument("bodygen: hair must be from_seed, short_hair or long_hair");
 }
-
 
 }  // namespace simhuman::io

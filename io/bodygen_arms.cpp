@@ -5,8 +5,8 @@
 #include <cmath>
 #include <cstddef>
 #include <functional>
-#include <vector>
 #include <glm/geometric.hpp>
+#include <vector>
 
 #include "io/bodygen_body.hpp"
 
@@ -39,9 +39,7 @@ Profile BodyBuilder::forearm_flat() { return Profile{{0.0, 0.0}, {0.3, 0.07}, {1
 /// and wide hips then hold the arms a little abducted.
 void BodyBuilder::place_arms() {
   const double clr = 0.008 * H_;
-  auto trunk_half = [&](double y) {
-    return trunk_section(std::clamp(y, y_split(), d_.armpit_height)).a;
-  };
+  auto trunk_half = [&](double y) { return trunk_section(std::clamp(y, y_split(), d_.armpit_height)).a; };
   const Profile up = upper_arm_profile(), fore = forearm_profile(), flat = forearm_flat();
   // Push the line x0 -> x1 (over y0 -> y1) out until every sample clears.
   auto fix = [&](double& x0, double& x1, double y0, double y1, const std::function<double(double)>& medial) {
@@ -116,7 +114,8 @@ void BodyBuilder::build_arm(int side) {
     const double t = static_cast<double>(k) / n_.forearm_levels;
     const dvec3 c = mix(elbow, wrist, t);
     const double r = r_fa(t), fl = flat(t);
-    frings.push_back(b.ring(section_ring(c, elbow - wrist, na, r * (1 - fl), r * (1 - fl), r * (1 + fl), r * (1 + fl), 2.2, side)));
+    frings.push_back(
+        b.ring(section_ring(c, elbow - wrist, na, r * (1 - fl), r * (1 - fl), r * (1 + fl), r * (1 + fl), 2.2, side)));
   }
   for (std::size_t k = 0; k + 1 < frings.size(); ++k) b.band(frings[k + 1], frings[k], fa);
 
@@ -147,7 +146,7 @@ void BodyBuilder::build_hand(int side, const Ring& wrist_ring, const dvec3& wris
     const double tzb = mix(wtz, tz_palm, smoothstep(0, 1, t));
     const double zc = 0.5 * (tzf - tzb);
     std::vector<dvec3> pts = section_ring(at(s, 0.02 * hb * t, zc), up, nh, tx, tx * (1 + 0.25 * t), 0.5 * (tzf + tzb),
-                                       0.5 * (tzf + tzb), 2.4, side);
+                                          0.5 * (tzf + tzb), 2.4, side);
     rings.push_back(b.ring(pts));
   }
   for (std::size_t k = 0; k + 1 < rings.size(); ++k) b.band(rings[k + 1], rings[k], hd);
@@ -182,14 +181,16 @@ void BodyBuilder::build_hand(int side, const Ring& wrist_ring, const dvec3& wris
     for (int k = 0; k < nl; ++k) {
       const double t = static_cast<double>(k) / nl;
       const double r = r_thumb * mix(1.12, 0.85, std::sqrt(t));
-      tr.push_back(b.ring(section_ring(mix(base, tip, t), base - tip, n_.thumb_around, r * 0.95, r * 0.95, r, r, 2.0, side)));
+      tr.push_back(
+          b.ring(section_ring(mix(base, tip, t), base - tip, n_.thumb_around, r * 0.95, r * 0.95, r, r, 2.0, side)));
     }
     // Rounded end: two shrinking rings and the pole.
     const dvec3 dir = glm::normalize(tip - base);
     const double re = r_thumb * 0.85;
     for (double ang : {0.45, 0.9}) {
       const double rr = re * std::cos(ang * kPi / 2 * 1.0);
-      tr.push_back(b.ring(section_ring(tip + dir * (re * std::sin(ang * kPi / 2)), base - tip, n_.thumb_around, rr, rr, rr, rr, 2.0, side)));
+      tr.push_back(b.ring(section_ring(tip + dir * (re * std::sin(ang * kPi / 2)), base - tip, n_.thumb_around, rr, rr,
+                                       rr, rr, 2.0, side)));
     }
     const std::uint32_t pole = b.add(tip + dir * re);
     b.align(thumb_loop, dvec3(1, 0, 0), dvec3(0, 1, 0));
@@ -230,7 +231,7 @@ void BodyBuilder::build_hand(int side, const Ring& wrist_ring, const dvec3& wris
     for (double ang : {0.4, 0.75}) {
       const double k = std::cos(ang * kPi / 2);
       pr.push_back(b.ring(section_ring(c_end + down * (cap_len * std::sin(ang * kPi / 2)), up, nh, rtx * k, rtx * k,
-                                    rtz * k, rtz * k, 2.4, side)));
+                                       rtz * k, rtz * k, 2.4, side)));
     }
     const std::uint32_t pole = b.add(c_end + down * cap_len);
     b.align(palm_loop, dvec3(1, 0, 0), dvec3(0, 1, 0));

@@ -49,15 +49,13 @@ enum Seg : int {
   kSegCount
 };
 inline constexpr std::array<const char*, kSegCount> kSegNames = {
-    "Hip",           "Abdomen",      "Chest",       "Neck",          "Head",
-    "Left_Collar",   "Left_Shoulder", "Left_Forearm", "Left_Hand",    "Right_Collar",
-    "Right_Shoulder", "Right_Forearm", "Right_Hand",  "Left_Thigh",   "Left_Shin",
-    "Left_Foot",     "Right_Thigh",  "Right_Shin",  "Right_Foot"};
-inline constexpr std::array<int, kSegCount> kSegParent = {-1, kHip,      kAbdomen,   kChest,     kNeck,
-                                                          kChest,        kLCollar,   kLShoulder, kLForearm,
-                                                          kChest,        kRCollar,   kRShoulder, kRForearm,
-                                                          kHip,          kLThigh,    kLShin,     kHip,
-                                                          kRThigh,       kRShin};
+    "Hip",          "Abdomen",   "Chest",        "Neck",           "Head",          "Left_Collar", "Left_Shoulder",
+    "Left_Forearm", "Left_Hand", "Right_Collar", "Right_Shoulder", "Right_Forearm", "Right_Hand",  "Left_Thigh",
+    "Left_Shin",    "Left_Foot", "Right_Thigh",  "Right_Shin",     "Right_Foot"};
+inline constexpr std::array<int, kSegCount> kSegParent = {-1,       kHip,       kAbdomen,   kChest,    kNeck,
+                                                          kChest,   kLCollar,   kLShoulder, kLForearm, kChest,
+                                                          kRCollar, kRShoulder, kRForearm,  kHip,      kLThigh,
+                                                          kLShin,   kHip,       kRThigh,    kRShin};
 
 // Level-of-detail counts. Every ring count that meets another segment's ring is
 // derived from these, so seams match at both levels.

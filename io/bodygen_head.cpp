@@ -6,8 +6,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
-#include <vector>
 #include <glm/geometric.hpp>
+#include <vector>
 
 #include "io/bodygen_body.hpp"
 
@@ -49,7 +49,9 @@ void BodyBuilder::build_neck_and_head() {
     const double X = p0.x / s, Y = p0.y / s, Z = p0.z / s;
     double dr = 0;
     const double front = smoothstep(0.03, 0.08, Z);
-    auto g2 = [](double dx, double sx, double dy, double sy) { return gauss(dx * dx / (sx * sx) + dy * dy / (sy * sy)); };
+    auto g2 = [](double dx, double sx, double dy, double sy) {
+      return gauss(dx * dx / (sx * sx) + dy * dy / (sy * sy));
+    };
     // Nose: a ridge from the root (eye level) down to a rounded tip 0.04 below
     // it, with the nostril wings either side.
     {

@@ -44,7 +44,8 @@ void BodyBuilder::build_leg(int side) {
       dvec3 q = p;
       // Patella at the front of the knee; vastus medialis just above it.
       q.z += 0.008 * H_ * smoothstep(0.8, 1.0, t) * std::pow(std::max(0.0, fwd), 3.0);
-      q.x -= side * 0.004 * H_ * gauss((t - 0.82) * (t - 0.82) / 0.006) * std::max(0.0, -lat) * std::max(0.0, fwd + 0.3);
+      q.x -= side * 0.004 * H_ * gauss((t - 0.82) * (t - 0.82) / 0.006) * std::max(0.0, -lat) *
+             std::max(0.0, fwd + 0.3);
       (void)lat;
       return q;
     };
@@ -59,7 +60,8 @@ void BodyBuilder::build_leg(int side) {
     auto bump = thigh_bump(t);
     // The inner thighs never meet: the medial half-width stops 0.4 % H short
     // of the midline (heavy builds flatten there instead).
-    const double ax_med = std::min(ax, std::abs(c.x) - 0.004 * H_ - 0.004 * H_ * gauss((t - 0.82) * (t - 0.82) / 0.006));
+    const double ax_med = std::min(ax,
+                                   std::abs(c.x) - 0.004 * H_ - 0.004 * H_ * gauss((t - 0.82) * (t - 0.82) / 0.006));
     std::vector<dvec3> pts = section_ring(c, tc - knee, nl, ax, ax_med, azf * 0.95, azb * 1.05, 2.2, side, bump);
     if (k == 0)
       for (dvec3& p : pts) p.y += 0.008 * H_ * std::clamp(side * (p.x - c.x) / at, -1.0, 1.0);  // tilt
@@ -180,7 +182,8 @@ void BodyBuilder::build_foot(int side, const Ring& ankle_ring, const dvec3& ac, 
       w *= k2;
       hh = h * (0.35 + 0.65 * k2);
     }
-    const dvec3 c(ac.x + side * toe_out * (z - z0), 0.5 * hh + (z > z_ball ? 0.003 * H_ * smoothstep(z_ball, z_tip, z) : 0.0), z);
+    const dvec3 c(ac.x + side * toe_out * (z - z0),
+                  0.5 * hh + (z > z_ball ? 0.003 * H_ * smoothstep(z_ball, z_tip, z) : 0.0), z);
     std::vector<dvec3> pts;
     for (int i = 0; i < nf; ++i) {
       const double phi = kTwoPi * i / nf;
@@ -193,7 +196,8 @@ void BodyBuilder::build_foot(int side, const Ring& ankle_ring, const dvec3& ac, 
   }
   for (std::size_t k = 0; k + 1 < rings.size(); ++k) b.band(rings[k + 1], rings[k], ft);
   const dvec3 last = b.centroid(rings.back());
-  const std::uint32_t pole = b.add(dvec3(ac.x + side * toe_out * (z_tip - z0), std::max(0.3 * 0.018 * H_, last.y * 0.9), z_tip));
+  const std::uint32_t pole = b.add(
+      dvec3(ac.x + side * toe_out * (z_tip - z0), std::max(0.3 * 0.018 * H_, last.y * 0.9), z_tip));
   b.cap_below(pole, rings.back(), ft);
 }
 

@@ -7,8 +7,8 @@
 #include <array>
 #include <cmath>
 #include <cstddef>
-#include <vector>
 #include <glm/geometric.hpp>
+#include <vector>
 
 #include "io/bodygen_body.hpp"
 
@@ -73,9 +73,9 @@ void BodyBuilder::build_shoulders(const Ring& rc) {
   }
   std::vector<double> acc(kFine + 1, 0.0);
   for (int i = 0; i < kFine; ++i)
-    acc[static_cast<std::size_t>(i + 1)] =
-        acc[static_cast<std::size_t>(i)] +
-        glm::length(fine[static_cast<std::size_t>((i + 1) % kFine)] - fine[static_cast<std::size_t>(i)]);
+    acc[static_cast<std::size_t>(i + 1)] = acc[static_cast<std::size_t>(i)] +
+                                           glm::length(fine[static_cast<std::size_t>((i + 1) % kFine)] -
+                                                       fine[static_cast<std::size_t>(i)]);
   // Uniform in arc length over the front half (x axis to x axis through +z)
   // and over the back half separately, so that the samples pair up as mirror
   // images (the front and back halves differ in length).
@@ -121,8 +121,10 @@ void BodyBuilder::build_shoulders(const Ring& rc) {
   };
   const std::size_t lf = pick(+1, true), lb = pick(+1, false);
   // The right folds are the mirror partners of the left ones.
-  const std::size_t rf = (static_cast<std::size_t>(ns) / 2 + static_cast<std::size_t>(ns) - lf) % static_cast<std::size_t>(ns);
-  const std::size_t rb = (static_cast<std::size_t>(ns) / 2 + static_cast<std::size_t>(ns) - lb) % static_cast<std::size_t>(ns);
+  const std::size_t rf = (static_cast<std::size_t>(ns) / 2 + static_cast<std::size_t>(ns) - lf) %
+                         static_cast<std::size_t>(ns);
+  const std::size_t rb = (static_cast<std::size_t>(ns) / 2 + static_cast<std::size_t>(ns) - lb) %
+                         static_cast<std::size_t>(ns);
   // Left: bridge from the back fold (lb) to the front fold (lf); the ring
   // runs lb -> 0 -> lf around the left arm.
   Ring bridge_l = make_bridge(lb, lf);
@@ -215,12 +217,11 @@ void BodyBuilder::build_shoulders(const Ring& rc) {
   };
   auto in_right_arc = [&](std::size_t i) { return i >= rf && i < rb; };
   for (int k = 0; k < m; ++k) {
-    b.grid_band(levels[static_cast<std::size_t>(k)], levels[static_cast<std::size_t>(k + 1)],
-                [&](std::size_t i) {
-                  if (k < k1 && in_left_arc(i)) return static_cast<int>(kLCollar);
-                  if (k < k1 && in_right_arc(i)) return static_cast<int>(kRCollar);
-                  return static_cast<int>(kChest);
-                });
+    b.grid_band(levels[static_cast<std::size_t>(k)], levels[static_cast<std::size_t>(k + 1)], [&](std::size_t i) {
+      if (k < k1 && in_left_arc(i)) return static_cast<int>(kLCollar);
+      if (k < k1 && in_right_arc(i)) return static_cast<int>(kRCollar);
+      return static_cast<int>(kChest);
+    });
   }
   // Collar joints: the sternoclavicular joints, beside the suprasternal notch.
   for (int side : {1, -1}) {

@@ -27,14 +27,13 @@ struct ParsedFile {
 };
 
 struct Open {
-  std::size_t index;        // into joints
-  std::size_t offset;       // of the NODE keyword
+  std::size_t index;   // into joints
+  std::size_t offset;  // of the NODE keyword
   std::size_t min_offset = 0, max_offset = 0;
   bool has_centre = false, has_min = false, has_max = false;
 };
 
-void add_warning(std::vector<std::string>* warnings, const TextScanner& sc, std::size_t offset,
-                 const std::string& m) {
+void add_warning(std::vector<std::string>* warnings, const TextScanner& sc, std::size_t offset, const std::string& m) {
   if (!warnings) return;
   SourcePos p = sc.pos_at(offset);
   warnings->push_back(sc.file_name() + ":" + std::to_string(p.line) + ":" + std::to_string(p.column) +
@@ -49,7 +48,8 @@ glm::vec3 read_vec3(TextScanner& sc, const Token& keyword) {
     if (t.empty()) sc.fail_expected(t, "a number after '" + kw + "' (x y z)", true);
     float f = 0;
     switch (parse_float(t.text, f)) {
-      case NumberStatus::ok: break;
+      case NumberStatus::ok:
+        break;
       case NumberStatus::not_finite:
         sc.fail(t.offset, "expected a finite number after '" + kw + "', found " + sc.describe(t) +
                               " (NaN and infinity are not allowed)");
@@ -63,8 +63,7 @@ glm::vec3 read_vec3(TextScanner& sc, const Token& keyword) {
     }
     v[i] = f;
   }
-  if (!sc.at_line_end())
-    sc.fail_expected(sc.next_in_line(), "end of line after the 3 numbers of '" + kw + "'");
+  if (!sc.at_line_end()) sc.fail_expected(sc.next_in_line(), "end of line after the 3 numbers of '" + kw + "'");
   return v;
 }
 
@@ -86,8 +85,8 @@ ParsedFile parse_impl(TextScanner& sc, std::vector<std::string>* warnings) {
     t = sc.next();
     if (t.empty()) {
       if (!stack.empty())
-        sc.fail_expected(t, "END for NODE '" + name_of(stack.back()) + "' opened at line " +
-                                line_of(stack.back().offset));
+        sc.fail_expected(t,
+                         "END for NODE '" + name_of(stack.back()) + "' opened at line " + line_of(stack.back().offset));
       if (out.joints.empty()) sc.fail_expected(t, "at least one NODE");
       break;
     }
@@ -99,8 +98,8 @@ ParsedFile parse_impl(TextScanner& sc, std::vector<std::string>* warnings) {
         sc.fail(name.offset, "expected a unique NODE name, found a second '" + std::string(name.text) +
                                  "' (first at line " + line_of(prev->second) + ")");
       if (stack.size() >= max_joint_depth)
-        sc.fail(t.offset, "expected NODEs nested at most " + std::to_string(max_joint_depth) +
-                              " deep, found deeper nesting");
+        sc.fail(t.offset,
+                "expected NODEs nested at most " + std::to_string(max_joint_depth) + " deep, found deeper nesting");
       if (!sc.at_line_end())
         sc.fail_expected(sc.next_in_line(), "end of line after 'NODE " + std::string(name.text) + "'");
       names.emplace(std::string(name.text), t.offset);
@@ -116,8 +115,8 @@ ParsedFile parse_impl(TextScanner& sc, std::vector<std::string>* warnings) {
       JointDef& jd = out.joints[o.index].def;
       bool& seen = t.text == "min" ? o.has_min : t.text == "max" ? o.has_max : o.has_centre;
       if (seen)
-        sc.fail(t.offset, "expected one '" + std::string(t.text) + "' line in NODE '" + jd.name +
-                              "', found a second one");
+        sc.fail(t.offset,
+                "expected one '" + std::string(t.text) + "' line in NODE '" + jd.name + "', found a second one");
       seen = true;
       glm::vec3 v = read_vec3(sc, t);
       if (t.text == "min") {
@@ -141,8 +140,8 @@ ParsedFile parse_impl(TextScanner& sc, std::vector<std::string>* warnings) {
                                      line_of(o.offset) + ", found END " + std::string(name.text) +
                                      " (is an END missing?)");
         add_warning(warnings, sc, name.offset,
-                    "END name '" + std::string(name.text) + "' does not match NODE '" + jd.name +
-                        "' (opened at line " + line_of(o.offset) + "); accepted as closing it");
+                    "END name '" + std::string(name.text) + "' does not match NODE '" + jd.name + "' (opened at line " +
+                        line_of(o.offset) + "); accepted as closing it");
       }
       if (!name.empty() && !sc.at_line_end())
         sc.fail_expected(sc.next_in_line(), "end of line after 'END " + std::string(name.text) + "'");
@@ -198,8 +197,8 @@ BodyModel load_body(const std::filesystem::path& dat, std::vector<std::string>* 
   for (auto& pj : pf.joints) {
     int m = model.find_mesh(pj.def.name);
     if (m < 0)
-      sc.fail(pj.name_offset, "expected a mesh named '" + pj.def.name + "' in " + display_name(wrl) +
-                                  " (the MESH file), found none");
+      sc.fail(pj.name_offset,
+              "expected a mesh named '" + pj.def.name + "' in " + display_name(wrl) + " (the MESH file), found none");
     pj.def.mesh = m;
     model.joints.push_back(std::move(pj.def));
   }

@@ -44,8 +44,7 @@ namespace simhuman::io {
 /// when given; warnings (mismatched END names) are appended to *warnings when
 /// given. JointDef::mesh is left -1.
 std::vector<JointDef> parse_joint_file(std::string_view text, std::string_view file_name,
-                                       std::string* mesh_file = nullptr,
-                                       std::vector<std::string>* warnings = nullptr);
+                                       std::string* mesh_file = nullptr, std::vector<std::string>* warnings = nullptr);
 
 /// Reads a .dat, then the VRML file its MESH line names (relative to the .dat's
 /// folder), and links each joint to the mesh of the same name. The result has

@@ -47,8 +47,8 @@ double Profile::operator()(double x) const {
   const double h = k_[i + 1].first - k_[i].first;
   const double t = (x - k_[i].first) / h;
   const double t2 = t * t, t3 = t2 * t;
-  return (2 * t3 - 3 * t2 + 1) * k_[i].second + (t3 - 2 * t2 + t) * h * m_[i] +
-         (-2 * t3 + 3 * t2) * k_[i + 1].second + (t3 - t2) * h * m_[i + 1];
+  return (2 * t3 - 3 * t2 + 1) * k_[i].second + (t3 - 2 * t2 + t) * h * m_[i] + (-2 * t3 + 3 * t2) * k_[i + 1].second +
+         (t3 - t2) * h * m_[i + 1];
 }
 
 dvec2 superellipse(double phi, double a, double b_pos, double b_neg, double e) {
@@ -104,8 +104,10 @@ void symmetrise_ring(std::vector<dvec3>& pts) {
   const std::size_t n = pts.size();
   for (std::size_t i = 0; i < n; ++i) {
     const std::size_t j = (n / 2 + n - i) % n;  // partner of i
-    if (4 * i == n || 4 * i == 3 * n) pts[i].x = 0.0;
-    else if (4 * i > n && 4 * i < 3 * n) pts[i] = mirror_x(pts[j]);
+    if (4 * i == n || 4 * i == 3 * n)
+      pts[i].x = 0.0;
+    else if (4 * i > n && 4 * i < 3 * n)
+      pts[i] = mirror_x(pts[j]);
   }
 }
 

@@ -46,8 +46,8 @@ Posture parse_posture(std::string_view text, std::string_view file_name, const B
       if (have_name)
         sc.fail(t.offset, "expected one NAME line, found a second one (first at line " + line_of(name_offset) + ")");
       if (!p.joints.empty())
-        sc.fail(t.offset, "expected NAME before the first joint line, found it after line " +
-                              line_of(seen.begin()->second));
+        sc.fail(t.offset,
+                "expected NAME before the first joint line, found it after line " + line_of(seen.begin()->second));
       Token name = sc.next_in_line();
       if (name.empty()) sc.fail_expected(name, "a posture name after NAME", true);
       if (!sc.at_line_end()) sc.fail_expected(sc.next_in_line(), "end of line after the posture name (one token)");
@@ -66,8 +66,8 @@ Posture parse_posture(std::string_view text, std::string_view file_name, const B
                             "', but the body has no joints (a plain VRML model holds only meshes: load its joint "
                             "hierarchy file, the .dat, instead)");
     if (body && body->find_joint(t.text) < 0)
-      sc.fail(t.offset, "expected a joint of body '" + body->name + "', found unknown joint '" + std::string(t.text) +
-                            "'");
+      sc.fail(t.offset,
+              "expected a joint of body '" + body->name + "', found unknown joint '" + std::string(t.text) + "'");
     JointAngles ja;
     ja.joint = std::string(t.text);
     for (int i = 0; i < 3; ++i) {
@@ -76,7 +76,8 @@ Posture parse_posture(std::string_view text, std::string_view file_name, const B
       if (a.empty()) sc.fail_expected(a, what, true);
       float f = 0;
       switch (parse_float(a.text, f)) {
-        case NumberStatus::ok: break;
+        case NumberStatus::ok:
+          break;
         case NumberStatus::not_finite:
           sc.fail(a.offset, "expected a finite angle after '" + ja.joint + "', found " + sc.describe(a) +
                                 " (NaN and infinity are not allowed)");
@@ -90,8 +91,7 @@ Posture parse_posture(std::string_view text, std::string_view file_name, const B
       }
       ja.angles[i] = f;
     }
-    if (!sc.at_line_end())
-      sc.fail_expected(sc.next_in_line(), "end of line after the 3 angles of '" + ja.joint + "'");
+    if (!sc.at_line_end()) sc.fail_expected(sc.next_in_line(), "end of line after the 3 angles of '" + ja.joint + "'");
     seen.emplace(ja.joint, t.offset);
     p.joints.push_back(std::move(ja));
   }

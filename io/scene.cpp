@@ -131,8 +131,10 @@ Pos first_overflowing_number(std::string_view t) {
   for (std::size_t i = 0; i < t.size(); ++i) {
     const char c = t[i];
     if (in_string) {
-      if (c == '\\') ++i;
-      else if (c == '"') in_string = false;
+      if (c == '\\')
+        ++i;
+      else if (c == '"')
+        in_string = false;
     } else if (c == '"') {
       in_string = true;
     } else if (c == '-' || (c >= '0' && c <= '9')) {
@@ -183,8 +185,12 @@ class Reader {
     return out;
   }
   static std::string kind(const json& v) {
-    return v.is_null() ? "null" : v.is_boolean() ? "a boolean" : v.is_number() ? "a number" : v.is_string() ? "a string"
-           : v.is_array() ? "an array" : "an object";
+    return v.is_null()      ? "null"
+           : v.is_boolean() ? "a boolean"
+           : v.is_number()  ? "a number"
+           : v.is_string()  ? "a string"
+           : v.is_array()   ? "an array"
+                            : "an object";
   }
   void keys(const json& obj, const std::string& ptr, std::initializer_list<const char*> allowed) const {
     if (!obj.is_object()) fail(ptr, "expected an object, found " + kind(obj));
@@ -209,7 +215,8 @@ class Reader {
     }
     return d;
   }
-  glm::dvec3 vec3(const json& obj, const std::string& ptr, const char* key, glm::dvec3 fallback, double limit = 1e6) const {
+  glm::dvec3 vec3(const json& obj, const std::string& ptr, const char* key, glm::dvec3 fallback,
+                  double limit = 1e6) const {
     if (!obj.contains(key)) return fallback;
     const json& v = obj[key];
     const std::string p = ptr + "/" + key;

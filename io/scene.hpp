@@ -52,7 +52,7 @@ struct SceneField {
 };
 
 struct SceneHuman {
-  std::filesystem::path model;    ///< resolved against the scene file's folder
+  std::filesystem::path model;  ///< resolved against the scene file's folder
   std::string name;
   glm::vec3 position{0.0f};
   float heading = 0;

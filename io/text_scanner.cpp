@@ -27,9 +27,7 @@ std::string located(const std::string& file, int line, int column, const std::st
   return s;
 }
 
-bool is_blank(char c) noexcept {
-  return c == ' ' || c == '\t' || c == '\r' || c == '\f' || c == '\v';
-}
+bool is_blank(char c) noexcept { return c == ' ' || c == '\t' || c == '\r' || c == '\f' || c == '\v'; }
 
 char lower(char c) noexcept { return (c >= 'A' && c <= 'Z') ? static_cast<char>(c - 'A' + 'a') : c; }
 
@@ -55,8 +53,10 @@ long long decimal_magnitude(std::string_view s) noexcept {
     ++i;
     for (; i < s.size() && s[i] >= '0' && s[i] <= '9'; ++i) {
       if (!seen_nonzero) {
-        if (s[i] == '0') ++leading_frac_zeros;
-        else seen_nonzero = true;
+        if (s[i] == '0')
+          ++leading_frac_zeros;
+        else
+          seen_nonzero = true;
       }
     }
   }
@@ -120,8 +120,7 @@ ParseError::ParseError(std::string file, int line, int column, std::string messa
 NumberStatus parse_float(std::string_view token, float& out) noexcept { return parse_real(token, out); }
 NumberStatus parse_double(std::string_view token, double& out) noexcept { return parse_real(token, out); }
 
-NumberStatus parse_int(std::string_view token, std::int64_t& out, std::int64_t min,
-                       std::int64_t max) noexcept {
+NumberStatus parse_int(std::string_view token, std::int64_t& out, std::int64_t min, std::int64_t max) noexcept {
   if (token.empty()) return NumberStatus::not_a_number;
   std::string_view s = token;
   bool neg = false;
@@ -139,8 +138,7 @@ NumberStatus parse_int(std::string_view token, std::int64_t& out, std::int64_t m
   }
   auto r = std::from_chars(digits.data(), digits.data() + digits.size(), mag, base);
   if (r.ec == std::errc{} && r.ptr == digits.data() + digits.size()) {
-    if (mag > static_cast<std::uint64_t>(std::numeric_limits<std::int64_t>::max()))
-      return NumberStatus::out_of_range;
+    if (mag > static_cast<std::uint64_t>(std::numeric_limits<std::int64_t>::max())) return NumberStatus::out_of_range;
     std::int64_t v = neg ? -static_cast<std::int64_t>(mag) : static_cast<std::int64_t>(mag);
     if (v < min || v > max) return NumberStatus::out_of_range;
     out = v;
@@ -262,8 +260,7 @@ Token TextScanner::scan_token() {
         if (text_[i] == '\\' && i + 1 < text_.size()) ++i;
         ++i;
       }
-      if (i >= text_.size())
-        fail(pos_, "unterminated string: expected a closing '\"' before the end of the file");
+      if (i >= text_.size()) fail(pos_, "unterminated string: expected a closing '\"' before the end of the file");
       t.text = text_.substr(pos_, i + 1 - pos_);
       pos_ = i + 1;
       return t;
@@ -370,16 +367,15 @@ std::string read_text_file(const std::filesystem::path& path) {
   if (!in) throw FileError("cannot open '" + display_name(path) + "' for reading");
   auto size = std::filesystem::file_size(path, ec);
   if (!ec && size > max_input_file_size)
-    throw FileError("'" + display_name(path) + "' is too large (" + std::to_string(size) +
-                    " bytes; the limit is " + std::to_string(max_input_file_size) + ")");
+    throw FileError("'" + display_name(path) + "' is too large (" + std::to_string(size) + " bytes; the limit is " +
+                    std::to_string(max_input_file_size) + ")");
   std::string content;
   if (!ec) content.reserve(static_cast<std::size_t>(size));
   std::array<char, 65536> buf{};
   while (in) {
     in.read(buf.data(), buf.size());
     content.append(buf.data(), static_cast<std::size_t>(in.gcount()));
-    if (content.size() > max_input_file_size)
-      throw FileError("'" + display_name(path) + "' is too large");
+    if (content.size() > max_input_file_size) throw FileError("'" + display_name(path) + "' is too large");
   }
   if (in.bad()) throw FileError("error while reading '" + display_name(path) + "'");
   return content;
@@ -389,8 +385,7 @@ void write_file_atomically(const std::filesystem::path& path, std::string_view c
   namespace fs = std::filesystem;
   static std::atomic<unsigned> counter{0};
   if (path.filename().empty()) throw FileError("cannot write '" + display_name(path) + "': no file name");
-  auto stamp = static_cast<unsigned long long>(
-      std::chrono::steady_clock::now().time_since_epoch().count());
+  auto stamp = static_cast<unsigned long long>(std::chrono::steady_clock::now().time_since_epoch().count());
   std::string tmp_name(1, '.');
   tmp_name.append(path.filename().string());
   tmp_name.append(".tmp.");

@@ -58,8 +58,7 @@ NumberStatus parse_float(std::string_view token, float& out) noexcept;
 NumberStatus parse_double(std::string_view token, double& out) noexcept;
 /// Decimal or hexadecimal integer with optional sign; also accepts a decimal
 /// with a zero fraction ("3.0"). Must fit in [min, max].
-NumberStatus parse_int(std::string_view token, std::int64_t& out, std::int64_t min,
-                       std::int64_t max) noexcept;
+NumberStatus parse_int(std::string_view token, std::int64_t& out, std::int64_t min, std::int64_t max) noexcept;
 /// True when the token starts like a number (digit, sign or '.').
 bool looks_numeric(std::string_view token) noexcept;
 /// True for nan/inf/infinity spellings with optional sign (any case).

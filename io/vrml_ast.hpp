@@ -27,11 +27,11 @@ struct NumberToken {
 struct FieldValue {
   enum class Kind { empty, numbers, strings, boolean, nodes };
   Kind kind = Kind::empty;
-  std::size_t offset = 0;         ///< where the value starts
+  std::size_t offset = 0;  ///< where the value starts
   std::vector<NumberToken> numbers;
   std::vector<std::string> strings;
   bool boolean = false;
-  std::vector<NodePtr> nodes;     ///< NULL is a nullptr entry
+  std::vector<NodePtr> nodes;  ///< NULL is a nullptr entry
 };
 
 struct Field {
@@ -42,8 +42,8 @@ struct Field {
 
 struct Node {
   std::string type;
-  std::string def_name;     ///< empty when not DEF'd
-  std::size_t offset = 0;   ///< where the node (its DEF, or its type name) starts
+  std::string def_name;    ///< empty when not DEF'd
+  std::size_t offset = 0;  ///< where the node (its DEF, or its type name) starts
   std::vector<Field> fields;
   /// The field as written in this node (the last one if repeated), or nullptr.
   const Field* find(std::string_view name) const noexcept;

@@ -23,9 +23,7 @@ const Field* ProtoDecl::find(std::string_view name) const noexcept {
 
 namespace {
 
-bool is_punct(std::string_view t) noexcept {
-  return t == "{" || t == "}" || t == "[" || t == "]";
-}
+bool is_punct(std::string_view t) noexcept { return t == "{" || t == "}" || t == "[" || t == "]"; }
 bool is_string(std::string_view t) noexcept { return !t.empty() && t[0] == '"'; }
 bool is_word(std::string_view t) noexcept { return !t.empty() && !is_punct(t) && !is_string(t); }
 bool is_bool(std::string_view t) noexcept { return t == "TRUE" || t == "FALSE"; }
@@ -42,8 +40,7 @@ class Parser {
       Token t = sc_.next();
       if (t.empty()) break;
       if (statement_keyword(t)) continue;
-      if (!is_word(t.text))
-        sc_.fail_expected(t, "a node, PROTO, EXTERNPROTO or ROUTE statement");
+      if (!is_word(t.text)) sc_.fail_expected(t, "a node, PROTO, EXTERNPROTO or ROUTE statement");
       NodePtr n = parse_node(t, "the top level");
       if (n) doc_.roots.push_back(std::move(n));
     }
@@ -54,15 +51,13 @@ class Parser {
   void check_header() {
     std::string_view rest = sc_.text().substr(sc_.offset());
     std::size_t at = sc_.offset();
-    if (rest.size() >= 2 && static_cast<unsigned char>(rest[0]) == 0x1f &&
-        static_cast<unsigned char>(rest[1]) == 0x8b)
+    if (rest.size() >= 2 && static_cast<unsigned char>(rest[0]) == 0x1f && static_cast<unsigned char>(rest[1]) == 0x8b)
       sc_.fail(at, "expected the header '#VRML V2.0 utf8', found gzip-compressed data (gunzip the file first)");
     constexpr std::string_view header = "#VRML V2.0 utf8";
     if (rest.substr(0, header.size()) == header) return;
     std::size_t eol = rest.find('\n');
     Token first{rest.substr(0, eol == std::string_view::npos ? rest.size() : eol), at};
-    while (!first.text.empty() && (first.text.back() == '\r' || first.text.back() == ' '))
-      first.text.remove_suffix(1);
+    while (!first.text.empty() && (first.text.back() == '\r' || first.text.back() == ' ')) first.text.remove_suffix(1);
     if (rest.substr(0, 10) == "#VRML V1.0")
       sc_.fail(at, "expected the header '#VRML V2.0 utf8' (VRML97), found " + sc_.describe(first) +
                        " (VRML 1.0 is not supported)");
@@ -121,11 +116,10 @@ class Parser {
       if (t.text == "]") break;
       bool with_value = t.text == "field" || t.text == "exposedField" || t.text == "initializeOnly" ||
                         t.text == "inputOutput";
-      bool event = t.text == "eventIn" || t.text == "eventOut" || t.text == "inputOnly" ||
-                   t.text == "outputOnly";
+      bool event = t.text == "eventIn" || t.text == "eventOut" || t.text == "inputOnly" || t.text == "outputOnly";
       if (!with_value && !event)
-        sc_.fail_expected(t, "field, exposedField, eventIn, eventOut or ']' in the interface of " +
-                                 std::string(kw) + " '" + decl.name + "'");
+        sc_.fail_expected(t, "field, exposedField, eventIn, eventOut or ']' in the interface of " + std::string(kw) +
+                                 " '" + decl.name + "'");
       expect_word("a field type (e.g. SFVec3f)");
       Token fname = expect_word("a field name");
       if (with_value && !external) {
@@ -149,8 +143,10 @@ class Parser {
         if (t.empty())
           sc_.fail_expected(t, "'}' to close the body of PROTO '" + decl.name + "' opened at line " +
                                    std::to_string(sc_.pos_at(open.offset).line));
-        if (t.text == "{") ++level;
-        else if (t.text == "}") --level;
+        if (t.text == "{")
+          ++level;
+        else if (t.text == "}")
+          --level;
       }
     }
     doc_.protos[decl.name] = std::move(decl);
@@ -163,8 +159,8 @@ class Parser {
       Token name = expect_word("a name after USE");
       auto it = defs_.find(name.text);
       if (it == defs_.end())
-        sc_.fail(name.offset, "expected a name defined earlier with DEF after USE, found undefined name " +
-                                  sc_.describe(name));
+        sc_.fail(name.offset,
+                 "expected a name defined earlier with DEF after USE, found undefined name " + sc_.describe(name));
       return it->second;
     }
     std::string def_name;
@@ -201,8 +197,7 @@ class Parser {
       if (statement_keyword(t)) continue;
       bool with_value = t.text == "field" || t.text == "exposedField" || t.text == "initializeOnly" ||
                         t.text == "inputOutput";
-      bool event = t.text == "eventIn" || t.text == "eventOut" || t.text == "inputOnly" ||
-                   t.text == "outputOnly";
+      bool event = t.text == "eventIn" || t.text == "eventOut" || t.text == "inputOnly" || t.text == "outputOnly";
       if (with_value || event) {  // Script interface declaration
         expect_word("a field type (e.g. SFVec3f)");
         Token fname = expect_word("a field name");
@@ -229,8 +224,8 @@ class Parser {
   }
 
   [[noreturn]] void fail_non_finite(const Token& t, std::string_view field) {
-    sc_.fail(t.offset, "expected a finite number in field '" + std::string(field) + "', found " +
-                           sc_.describe(t) + " (NaN and infinity are not allowed)");
+    sc_.fail(t.offset, "expected a finite number in field '" + std::string(field) + "', found " + sc_.describe(t) +
+                           " (NaN and infinity are not allowed)");
   }
 
   NumberToken number_token(const Token& t) {
@@ -296,8 +291,7 @@ class Parser {
         if (t.text == "]") return;
         if (t.empty()) sc_.fail_expected(t, close_msg());
         if (is_non_finite_word(t.text)) fail_non_finite(t, field);
-        if (!looks_numeric(t.text))
-          sc_.fail_expected(t, "a number or ']' in field '" + std::string(field) + "'");
+        if (!looks_numeric(t.text)) sc_.fail_expected(t, "a number or ']' in field '" + std::string(field) + "'");
         v.numbers.push_back(number_token(t));
       }
     }
@@ -307,8 +301,7 @@ class Parser {
         Token t = sc_.next();
         if (t.text == "]") return;
         if (t.empty()) sc_.fail_expected(t, close_msg());
-        if (!is_string(t.text))
-          sc_.fail_expected(t, "a string or ']' in field '" + std::string(field) + "'");
+        if (!is_string(t.text)) sc_.fail_expected(t, "a string or ']' in field '" + std::string(field) + "'");
         v.strings.push_back(TextScanner::unquote(t.text));
       }
     }

@@ -39,23 +39,20 @@ struct Ctx {
 // Non-positional node types that contribute nothing to a body; skipped silently.
 bool is_ignorable(std::string_view t) {
   static const std::set<std::string_view> names = {
-      "Viewpoint",        "NavigationInfo",       "Background",          "Fog",
-      "DirectionalLight", "PointLight",           "SpotLight",           "Sound",
-      "AudioClip",        "TimeSensor",           "TouchSensor",         "ProximitySensor",
-      "VisibilitySensor", "PlaneSensor",          "SphereSensor",        "CylinderSensor",
-      "Script",           "ColorInterpolator",    "CoordinateInterpolator", "NormalInterpolator",
-      "OrientationInterpolator", "PositionInterpolator", "ScalarInterpolator", "Site",
-      "Displacer",
+      "Viewpoint", "NavigationInfo", "Background", "Fog", "DirectionalLight", "PointLight", "SpotLight", "Sound",
+      "AudioClip", "TimeSensor", "TouchSensor", "ProximitySensor", "VisibilitySensor", "PlaneSensor", "SphereSensor",
+      "CylinderSensor", "Script", "ColorInterpolator", "CoordinateInterpolator", "NormalInterpolator",
+      "OrientationInterpolator", "PositionInterpolator", "ScalarInterpolator", "Site", "Displacer",
       // property nodes, harmless when DEF'd at the top level for later USE
-      "Appearance", "Material", "Coordinate", "Normal", "Color", "TextureCoordinate", "ImageTexture",
-      "PixelTexture", "MovieTexture", "TextureTransform", "FontStyle"};
+      "Appearance", "Material", "Coordinate", "Normal", "Color", "TextureCoordinate", "ImageTexture", "PixelTexture",
+      "MovieTexture", "TextureTransform", "FontStyle"};
   return names.count(t) != 0;
 }
 
 bool is_geometry(std::string_view t) {
-  static const std::set<std::string_view> names = {"Box",       "Cone",           "Cylinder", "Sphere",
-                                                   "ElevationGrid", "Extrusion", "IndexedFaceSet",
-                                                   "IndexedLineSet", "PointSet", "Text"};
+  static const std::set<std::string_view> names = {"Box",           "Cone",      "Cylinder",       "Sphere",
+                                                   "ElevationGrid", "Extrusion", "IndexedFaceSet", "IndexedLineSet",
+                                                   "PointSet",      "Text"};
   return names.count(t) != 0;
 }
 
@@ -88,9 +85,12 @@ class Reader {
   BodyModel run(std::string default_name, bool* explicit_name) {
     Ctx root;
     for (const NodePtr& n : doc_.roots) visit(n, root, 0);
-    if (!humanoid_name_.empty()) model_.name = humanoid_name_;
-    else if (!title_.empty()) model_.name = title_;
-    else model_.name = std::move(default_name);
+    if (!humanoid_name_.empty())
+      model_.name = humanoid_name_;
+    else if (!title_.empty())
+      model_.name = title_;
+    else
+      model_.name = std::move(default_name);
     if (explicit_name) *explicit_name = !humanoid_name_.empty() || !title_.empty();
     return std::move(model_);
   }
@@ -118,9 +118,7 @@ class Reader {
                        " elements (nodes, points, corners), found more: USE instancing expands too far");
     budget_ -= n;
   }
-  std::size_t budget_for_message() const {
-    return (std::size_t{1} << 20) + sc_.text().size() * 16;
-  }
+  std::size_t budget_for_message() const { return (std::size_t{1} << 20) + sc_.text().size() * 16; }
 
   // ---- field access ------------------------------------------------------
   const FieldValue* get(const Node& n, std::string_view field) const {
@@ -133,11 +131,16 @@ class Reader {
 
   static const char* kind_name(FieldValue::Kind k) {
     switch (k) {
-      case FieldValue::Kind::empty: return "an empty list";
-      case FieldValue::Kind::numbers: return "numbers";
-      case FieldValue::Kind::strings: return "a string";
-      case FieldValue::Kind::boolean: return "TRUE/FALSE";
-      case FieldValue::Kind::nodes: return "a node";
+      case FieldValue::Kind::empty:
+        return "an empty list";
+      case FieldValue::Kind::numbers:
+        return "numbers";
+      case FieldValue::Kind::strings:
+        return "a string";
+      case FieldValue::Kind::boolean:
+        return "TRUE/FALSE";
+      case FieldValue::Kind::nodes:
+        return "a node";
     }
     return "a value";
   }
@@ -379,8 +382,8 @@ class Reader {
       if (!s.empty()) name = s;
     }
     if (segs.size() > 1)
-      warn(segs[1]->offset, "Joint '" + jname + "' has several Segments; their shapes are merged into mesh '" +
-                                name + "'");
+      warn(segs[1]->offset,
+           "Joint '" + jname + "' has several Segments; their shapes are merged into mesh '" + name + "'");
     int existing = model_.find_joint(name);
     if (existing >= 0 || mesh_index_.count(name))
       fail(n.offset, "expected unique joint and segment names, found a second '" + name + "'");
@@ -541,7 +544,8 @@ class Reader {
     std::vector<glm::vec3> nvec;
     NodePtr nnode = sfnode(g, "normal");
     if (nnode) {
-      if (nnode->type == "Normal") nvec = vec3s(*nnode, "vector");
+      if (nnode->type == "Normal")
+        nvec = vec3s(*nnode, "vector");
       else {
         warn(nnode->offset, "normal node '" + nnode->type + "' is not supported; normals computed");
         nnode = nullptr;
@@ -553,7 +557,8 @@ class Reader {
     std::vector<glm::vec3> cvec;
     NodePtr cnode = sfnode(g, "color");
     if (cnode) {
-      if (cnode->type == "Color") cvec = vec3s(*cnode, "color");
+      if (cnode->type == "Color")
+        cvec = vec3s(*cnode, "color");
       else {
         warn(cnode->offset, "color node '" + cnode->type + "' is not supported; colours ignored");
         cnode = nullptr;
@@ -589,8 +594,7 @@ class Reader {
         continue;
       }
       std::int32_t v = ci.v[i];
-      if (v < -1)
-        fail(ci.at(i), "expected a point index or -1 in coordIndex, found " + std::to_string(v));
+      if (v < -1) fail(ci.at(i), "expected a point index or -1 in coordIndex, found " + std::to_string(v));
       if (static_cast<std::size_t>(v) >= npoints)
         fail(ci.at(i), "expected a point index below " + std::to_string(npoints) + " (the Coordinate has " +
                            std::to_string(npoints) + " points) in coordIndex, found " + std::to_string(v));
@@ -608,8 +612,8 @@ class Reader {
                             (sep ? "-1 where coordIndex ends a polygon" : "an index where coordIndex has one") +
                             "), found " + std::to_string(l.v[i]));
         if (!sep && (l.v[i] < 0 || static_cast<std::size_t>(l.v[i]) >= count))
-          fail(l.at(i), std::string("expected an index below ") + std::to_string(count) + " in " + field +
-                            ", found " + std::to_string(l.v[i]));
+          fail(l.at(i), std::string("expected an index below ") + std::to_string(count) + " in " + field + ", found " +
+                            std::to_string(l.v[i]));
       }
     };
     auto check_face_list = [&](const IntList& l, const char* field, std::size_t count) {
@@ -618,13 +622,13 @@ class Reader {
                            " (one per face), found " + std::to_string(l.v.size()));
       for (std::size_t f = 0; f < polys.size(); ++f)
         if (l.v[f] < 0 || static_cast<std::size_t>(l.v[f]) >= count)
-          fail(l.at(f), std::string("expected an index below ") + std::to_string(count) + " in " + field +
-                            ", found " + std::to_string(l.v[f]));
+          fail(l.at(f), std::string("expected an index below ") + std::to_string(count) + " in " + field + ", found " +
+                            std::to_string(l.v[f]));
     };
     auto check_ordered = [&](std::size_t count, const char* what, const Node& holder, const char* field) {
       if (count < polys.size())
-        fail(get(holder, field)->offset, std::string("expected at least ") + std::to_string(polys.size()) + " " +
-                                             what + " (one per face), found " + std::to_string(count));
+        fail(get(holder, field)->offset, std::string("expected at least ") + std::to_string(polys.size()) + " " + what +
+                                             " (one per face), found " + std::to_string(count));
     };
     auto check_per_coord = [&](std::size_t count, const char* what) {
       for (std::size_t i = 0; i < ci.v.size(); ++i)
@@ -634,18 +638,36 @@ class Reader {
                              std::to_string(ci.v[i]));
     };
     switch (nb) {
-      case Binding::per_corner: check_corner_list(ni, "normalIndex", nvec.size()); break;
-      case Binding::per_coord: check_per_coord(nvec.size(), "Normal"); break;
-      case Binding::per_face_indexed: check_face_list(ni, "normalIndex", nvec.size()); break;
-      case Binding::per_face_ordered: check_ordered(nvec.size(), "normal vectors", *nnode, "vector"); break;
-      case Binding::none: break;
+      case Binding::per_corner:
+        check_corner_list(ni, "normalIndex", nvec.size());
+        break;
+      case Binding::per_coord:
+        check_per_coord(nvec.size(), "Normal");
+        break;
+      case Binding::per_face_indexed:
+        check_face_list(ni, "normalIndex", nvec.size());
+        break;
+      case Binding::per_face_ordered:
+        check_ordered(nvec.size(), "normal vectors", *nnode, "vector");
+        break;
+      case Binding::none:
+        break;
     }
     switch (kb) {
-      case Binding::per_corner: check_corner_list(ki, "colorIndex", cvec.size()); break;
-      case Binding::per_coord: check_per_coord(cvec.size(), "Color"); break;
-      case Binding::per_face_indexed: check_face_list(ki, "colorIndex", cvec.size()); break;
-      case Binding::per_face_ordered: check_ordered(cvec.size(), "colours", *cnode, "color"); break;
-      case Binding::none: break;
+      case Binding::per_corner:
+        check_corner_list(ki, "colorIndex", cvec.size());
+        break;
+      case Binding::per_coord:
+        check_per_coord(cvec.size(), "Color");
+        break;
+      case Binding::per_face_indexed:
+        check_face_list(ki, "colorIndex", cvec.size());
+        break;
+      case Binding::per_face_ordered:
+        check_ordered(cvec.size(), "colours", *cnode, "color");
+        break;
+      case Binding::none:
+        break;
     }
 
     Mesh mesh;
@@ -667,14 +689,25 @@ class Reader {
       std::int32_t c0 = ci.v[corner];
       std::int32_t n = -1, k = -1;
       switch (nb) {
-        case Binding::per_coord: n = c0; break;
-        case Binding::per_corner: n = ni.v[corner]; break;
-        case Binding::per_face_indexed: n = ni.v[face]; break;
-        case Binding::per_face_ordered: n = static_cast<std::int32_t>(face); break;
-        case Binding::none: break;
+        case Binding::per_coord:
+          n = c0;
+          break;
+        case Binding::per_corner:
+          n = ni.v[corner];
+          break;
+        case Binding::per_face_indexed:
+          n = ni.v[face];
+          break;
+        case Binding::per_face_ordered:
+          n = static_cast<std::int32_t>(face);
+          break;
+        case Binding::none:
+          break;
       }
-      if (kb == Binding::per_coord) k = c0;
-      else if (kb == Binding::per_corner) k = ki.v[corner];
+      if (kb == Binding::per_coord)
+        k = c0;
+      else if (kb == Binding::per_corner)
+        k = ki.v[corner];
       auto cu = static_cast<std::size_t>(c0);
       if (!claimed[cu]) {
         claimed[cu] = true;
@@ -715,8 +748,10 @@ class Reader {
         continue;
       }
       std::uint32_t k = 0;
-      if (kb == Binding::per_face_indexed) k = static_cast<std::uint32_t>(ki.v[f]);
-      else if (kb == Binding::per_face_ordered) k = static_cast<std::uint32_t>(f);
+      if (kb == Binding::per_face_indexed)
+        k = static_cast<std::uint32_t>(ki.v[f]);
+      else if (kb == Binding::per_face_ordered)
+        k = static_cast<std::uint32_t>(f);
       bool any = false;
       for (std::size_t j = 1; j + 1 < corner_vertex.size(); ++j) {
         std::uint32_t a = corner_vertex[0], b = corner_vertex[j], d = corner_vertex[j + 1];

@@ -26,9 +26,7 @@ void quoted(std::string& out, std::string_view s) {
 }
 
 void check_mesh(const Mesh& m) {
-  auto bad = [&](const std::string& why) {
-    throw std::invalid_argument("to_vrml: mesh '" + m.name + "': " + why);
-  };
+  auto bad = [&](const std::string& why) { throw std::invalid_argument("to_vrml: mesh '" + m.name + "': " + why); };
   if (!is_vrml_identifier(m.name)) bad("the name is not a valid VRML identifier");
   const std::size_t n = m.positions.size();
   for (const auto& t : m.triangles)
@@ -139,9 +137,9 @@ bool is_vrml_identifier(std::string_view s) noexcept {
   if (!first_ok(static_cast<unsigned char>(s[0]))) return false;
   for (std::size_t i = 1; i < s.size(); ++i)
     if (!rest_ok(static_cast<unsigned char>(s[i]))) return false;
-  static const std::set<std::string_view> reserved = {"DEF", "USE", "PROTO", "EXTERNPROTO", "ROUTE", "TO", "IS",
-                                                      "NULL", "TRUE", "FALSE", "eventIn", "eventOut", "field",
-                                                      "exposedField"};
+  static const std::set<std::string_view> reserved = {"DEF",     "USE",      "PROTO", "EXTERNPROTO", "ROUTE",
+                                                      "TO",      "IS",       "NULL",  "TRUE",        "FALSE",
+                                                      "eventIn", "eventOut", "field", "exposedField"};
   return reserved.count(s) == 0;
 }
 
@@ -149,8 +147,7 @@ std::string to_vrml(const BodyModel& model) {
   std::set<std::string_view> names;
   for (const Mesh& m : model.meshes) {
     check_mesh(m);
-    if (!names.insert(m.name).second)
-      throw std::invalid_argument("to_vrml: mesh name '" + m.name + "' is used twice");
+    if (!names.insert(m.name).second) throw std::invalid_argument("to_vrml: mesh name '" + m.name + "' is used twice");
   }
   std::string out = "#VRML V2.0 utf8\n";
   out += "# Written by simhuman: one Shape per body segment, coordinates in metres (model space).\n\n";

@@ -110,8 +110,10 @@ Posture mirror_posture(const Posture& p) {
   Posture m{p.name + "_mirrored", {}};
   for (const JointAngles& j : p.joints) {
     std::string name = j.joint;
-    if (name.rfind("Left_", 0) == 0) name = "Right_" + name.substr(5);
-    else if (name.rfind("Right_", 0) == 0) name = "Left_" + name.substr(6);
+    if (name.rfind("Left_", 0) == 0)
+      name = "Right_" + name.substr(5);
+    else if (name.rfind("Right_", 0) == 0)
+      name = "Left_" + name.substr(6);
     m.joints.push_back({name, {j.angles.x, -j.angles.y, -j.angles.z}});
   }
   return m;
@@ -143,7 +145,8 @@ void grasp_ball(ecs::World& w, ecs::Entity ball, ecs::Entity hand_joint, glm::ve
 }
 
 void release_ball(ecs::World& w, ecs::Entity ball, const glm::dvec3& velocity, ecs::Entity ignore) {
-  if (!w.alive(ball) || !w.has<BallState>(ball)) throw ecs::Error("release_ball: " + w.describe(ball) + " is not a ball");
+  if (!w.alive(ball) || !w.has<BallState>(ball))
+    throw ecs::Error("release_ball: " + w.describe(ball) + " is not a ball");
   if (!finite(velocity)) throw std::invalid_argument("release_ball: the velocity must be finite");
   w.remove<Grasped>(ball);
   if (BallPlay* play = w.try_get<BallPlay>(ball)) play->holder = ecs::null_entity;

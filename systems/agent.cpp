@@ -4,12 +4,12 @@
 #include <atomic>
 #include <cmath>
 #include <limits>
-#include <optional>
 #include <numbers>
+#include <optional>
 
 #include <glm/geometric.hpp>
-#include <glm/matrix.hpp>
 #include <glm/gtc/matrix_transform.hpp>
+#include <glm/matrix.hpp>
 
 #include "components/joint.hpp"
 #include "components/person.hpp"
@@ -100,8 +100,9 @@ void begin_reach(Ctx& c, glm::vec3 target, const std::shared_ptr<const ReachChai
     g->active = true;
     return;
   }
-  std::shared_ptr<const SkeletonLayout> layout =
-      c.skeleton && c.skeleton->layout ? c.skeleton->layout : make_skeleton_layout(c.person.body->model);
+  std::shared_ptr<const SkeletonLayout> layout = c.skeleton && c.skeleton->layout
+                                                     ? c.skeleton->layout
+                                                     : make_skeleton_layout(c.person.body->model);
   c.new_goal = make_reach_goal(std::move(layout), target, chain);
 }
 void stop_clip(Ctx& c) {
@@ -144,7 +145,9 @@ std::optional<float> clearance(const Ctx& c, glm::vec3 p) {
   });
   return d;
 }
-bool partner_alive(const Ctx& c) { return c.a.partner != ecs::null_entity && c.s.agents.has<RootTransform>(c.a.partner); }
+bool partner_alive(const Ctx& c) {
+  return c.a.partner != ecs::null_entity && c.s.agents.has<RootTransform>(c.a.partner);
+}
 const RootTransform& partner_root(const Ctx& c) { return c.s.agents.get<const RootTransform>(c.a.partner); }
 
 bool walker_idle(const Walker& wk) {
@@ -405,8 +408,8 @@ void do_chase(Ctx& c, const BallState& ball, const RigidBall& rb) {
   // floor (the hand gets about half a metre in front of the feet bending down).
   const AgentTuning& t = c.s.t;
   const bool low_ball = ball.position.y < t.low_ball;
-  const float near =
-      std::max(t.nearest_approach, (low_ball ? t.floor_reach : t.air_reach * c.act.arm_reach) - c.a.approach);
+  const float near = std::max(t.nearest_approach,
+                              (low_ball ? t.floor_reach : t.air_reach * c.act.arm_reach) - c.a.approach);
   const bool walking = c.walker.state != WalkState::stationary;
   if (dist > near + (walking ? 0.0f : t.standing_slack)) {
     if (reaching(c)) end_reach(c);
@@ -419,7 +422,9 @@ void do_chase(Ctx& c, const BallState& ball, const RigidBall& rb) {
   const float err = wrap_angle(heading_to(c.root.translation, target) - c.root.heading);
   // Face the ball before reaching, unless it is close enough to reach to the side
   // (turning on the spot with the ball at the feet would kick it away).
-  const float allowed = dist < t.side_reach_within ? t.side_reach_angle : reaching(c) ? t.reaching_angle : t.reach_angle;
+  const float allowed = dist < t.side_reach_within ? t.side_reach_angle
+                        : reaching(c)              ? t.reaching_angle
+                                                   : t.reach_angle;
   if (std::abs(err) > allowed) {
     end_reach(c);
     face(c, heading_to(c.root.translation, target), t.face_ball);
@@ -527,8 +532,8 @@ void do_throw(Ctx& c, BallState& ball, const RigidBall& rb, BallPlay& play) {
     const Agent* pa = c.s.agents.try_get<const Agent>(partner);
     const float shoulder = pa && pa->actions ? pa->actions->shoulder_height : c.s.t.default_shoulder;
     // In front of the partner's chest, where both hands can meet it.
-    glm::vec3 aim =
-        pr.translation + forward_of(pr.heading) * c.s.t.aim_ahead + glm::vec3(0, shoulder - c.s.t.aim_below_shoulder, 0);
+    glm::vec3 aim = pr.translation + forward_of(pr.heading) * c.s.t.aim_ahead +
+                    glm::vec3(0, shoulder - c.s.t.aim_below_shoulder, 0);
     if (c.a.throw_spread > 0) {  // an imperfect throw: the aim point off by a normal error
       aim.x += c.a.throw_spread * next_normal(c.a.rng);
       aim.z += c.a.throw_spread * next_normal(c.a.rng);
@@ -679,13 +684,20 @@ void referee(const Scene& sc, Game& game, const std::vector<ecs::Entity>& player
 namespace simhuman {
 const char* agent_task_name(AgentTask t) {
   switch (t) {
-    case AgentTask::idle: return "idle";
-    case AgentTask::chase: return "chase";
-    case AgentTask::receive: return "receive";
-    case AgentTask::aim: return "aim";
-    case AgentTask::throwing: return "throw";
-    case AgentTask::kicking: return "kick";
-    case AgentTask::return_home: return "return home";
+    case AgentTask::idle:
+      return "idle";
+    case AgentTask::chase:
+      return "chase";
+    case AgentTask::receive:
+      return "receive";
+    case AgentTask::aim:
+      return "aim";
+    case AgentTask::throwing:
+      return "throw";
+    case AgentTask::kicking:
+      return "kick";
+    case AgentTask::return_home:
+      return "return home";
   }
   return "?";
 }
@@ -708,7 +720,8 @@ void attach_agent(ecs::World& w, ecs::Entity person, ecs::Entity ball, ecs::Enti
                   std::shared_ptr<const ActionSet> actions) {
   if (!w.alive(person) || !w.has<Person>(person) || !w.has<RootTransform>(person))
     throw ecs::Error("attach_agent: " + w.describe(person) + " is not a person");
-  if (!w.has<Walker>(person)) throw ecs::Error("attach_agent: " + w.describe(person) + " has no Walker (attach_walker)");
+  if (!w.has<Walker>(person))
+    throw ecs::Error("attach_agent: " + w.describe(person) + " has no Walker (attach_walker)");
   if (!w.alive(ball) || !w.has<BallState>(ball) || !w.has<RigidBall>(ball))
     throw ecs::Error("attach_agent: " + w.describe(ball) + " is not a ball");
   if (partner != ecs::null_entity && !w.has<RootTransform>(partner))
@@ -753,8 +766,15 @@ void agent_system(AgentQuery agents, BallQuery balls, ecs::Query<Joint> joints, 
                   ecs::OptRes<const AgentTuning> tuning, ecs::Res<const ecs::Time> time,
                   ecs::EventWriter<BallThrown> thrown, ecs::EventWriter<BallDropped> dropped,
                   ecs::EventWriter<BallKicked> kicked, ecs::Commands cmd) {
-  const Scene sc{agents,   balls, joints, transforms, planes, settings ? *settings : PhysicsSettings{},
-                 tuning ? *tuning : AgentTuning{}, time->dt, time->sim_time};
+  const Scene sc{agents,
+                 balls,
+                 joints,
+                 transforms,
+                 planes,
+                 settings ? *settings : PhysicsSettings{},
+                 tuning ? *tuning : AgentTuning{},
+                 time->dt,
+                 time->sim_time};
   // The games: the agents of one ball (and, through partners, any ball they are
   // tied to) decide together, in query order; different games touch different
   // people and balls, so they are decided in parallel.
@@ -774,7 +794,8 @@ void agent_system(AgentQuery agents, BallQuery balls, ecs::Query<Joint> joints, 
   for (std::size_t i = 0; i < members.size(); ++i) {
     std::size_t g = games.size();
     for (std::size_t j = 0; j < i && g == games.size(); ++j)
-      if (members[j].ball == members[i].ball || members[j].e == members[i].partner || members[j].partner == members[i].e)
+      if (members[j].ball == members[i].ball || members[j].e == members[i].partner ||
+          members[j].partner == members[i].e)
         g = game_of[j];
     if (g == games.size()) {
       games.emplace_back();
@@ -859,8 +880,8 @@ void catch_system(ecs::Query<Agent, const Person, ecs::With<ReachGoal>> agents,
     if (glm::length(p0 + t * d - palm) > a.catch_radius) return;
     // A ball served into the game (no thrower) is not a throw.
     const bool thrown_to_me = play.in_flight && play.receiver == e && play.thrower != ecs::null_entity;
-    cmd->add(a.ball, make_grasp(hand, ht->world, s.position, a.actions->palm[side],
-                                balls.get<const RigidBall>(a.ball).radius));
+    cmd->add(a.ball,
+             make_grasp(hand, ht->world, s.position, a.actions->palm[side], balls.get<const RigidBall>(a.ball).radius));
     cmd->remove<IgnorePerson>(a.ball);
     if (thrown_to_me)
       caught.send(BallCaught{a.ball, e, play.thrower,
@@ -875,7 +896,6 @@ void catch_system(ecs::Query<Agent, const Person, ecs::With<ReachGoal>> agents,
   });
 }
 
-
 void look_at_system(ecs::Query<const Person, const RootTransform, const LookAt> lookers, ecs::Query<Joint> joints) {
   // Each person's head and neck are its own joint entities: people are independent.
   lookers.par_each(
@@ -884,8 +904,9 @@ void look_at_system(ecs::Query<const Person, const RootTransform, const LookAt> 
         if (neck < 0 || head < 0 || p.joints.size() != p.body->model.joints.size()) return;
         const BodyModel& m = p.body->model;
         // The eyes are about at the head joint, rest pose: yaw and pitch from there.
-        const glm::vec3 eye = root.translation + glm::vec3(glm::rotate(glm::mat4(1.0f), root.heading, glm::vec3(0, 1, 0)) *
-                                                           glm::vec4(m.joints[head].centre, 0.0f));
+        const glm::vec3 eye = root.translation +
+                              glm::vec3(glm::rotate(glm::mat4(1.0f), root.heading, glm::vec3(0, 1, 0)) *
+                                        glm::vec4(m.joints[head].centre, 0.0f));
         const glm::vec3 d = look.target - eye;
         const float horizontal = glm::length(glm::vec2(d.x, d.z));
         if (horizontal < 1e-3f && std::abs(d.y) < 1e-3f) return;
@@ -919,7 +940,8 @@ void limit_check_system(ecs::Query<const Joint> joints, ecs::Res<LimitStats> sta
 }
 
 void update_look_at(ecs::World& w) {
-  look_at_system(ecs::Query<const Person, const RootTransform, const LookAt>(w, nullptr), ecs::Query<Joint>(w, nullptr));
+  look_at_system(ecs::Query<const Person, const RootTransform, const LookAt>(w, nullptr),
+                 ecs::Query<Joint>(w, nullptr));
 }
 
 void check_limits(ecs::World& w) {

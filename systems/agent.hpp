@@ -21,16 +21,16 @@
 #include <memory>
 #include <optional>
 
+#include <glm/vec3.hpp>
 #include "components/agent.hpp"
-#include "components/keyframe.hpp"
 #include "components/events.hpp"
 #include "components/joint.hpp"
+#include "components/keyframe.hpp"
 #include "components/person.hpp"
 #include "components/physics.hpp"
 #include "components/reach.hpp"
 #include "components/transform.hpp"
 #include "ecs/system.hpp"
-#include <glm/vec3.hpp>
 
 #include "ecs/scheduler.hpp"
 #include "ecs/world.hpp"

@@ -125,10 +125,14 @@ float ease(Easing e, float t) {
   if (!(t > 0)) return 0;
   if (!(t < 1)) return 1;
   switch (e) {
-    case Easing::linear: return t;
-    case Easing::ease_in_out: return t * t * (3 - 2 * t);
-    case Easing::ease_in: return t * t;
-    case Easing::ease_out: return 1 - (1 - t) * (1 - t);
+    case Easing::linear:
+      return t;
+    case Easing::ease_in_out:
+      return t * t * (3 - 2 * t);
+    case Easing::ease_in:
+      return t * t;
+    case Easing::ease_out:
+      return 1 - (1 - t) * (1 - t);
   }
   return t;
 }
@@ -179,8 +183,7 @@ glm::vec3 interpolate_joint(glm::vec3 from, glm::vec3 to, float t, Interpolation
   // to rounding), and most joints of a walk are such hinges or do not move at all.
   for (int axis = 0; axis < 3; ++axis) {
     const int b = (axis + 1) % 3, c = (axis + 2) % 3;
-    if (from[b] == 0 && from[c] == 0 && to[b] == 0 && to[c] == 0 && std::abs(to[axis] - from[axis]) <= kPi)
-      return lerp;
+    if (from[b] == 0 && from[c] == 0 && to[b] == 0 && to[c] == 0 && std::abs(to[axis] - from[axis]) <= kPi) return lerp;
   }
   const glm::quat qa = joint_rotation(from);
   glm::quat qb = joint_rotation(to);

@@ -19,8 +19,8 @@ namespace simhuman::systems {
 
 namespace {
 
-constexpr double kTol = 1e-7;         // metres: contact found when this close
-constexpr double kRestGap = 1e-5;     // metres: a ball this close to a plane may rest on it
+constexpr double kTol = 1e-7;      // metres: contact found when this close
+constexpr double kRestGap = 1e-5;  // metres: a ball this close to a plane may rest on it
 
 struct CellKey {
   std::int32_t x, y, z;
@@ -39,9 +39,7 @@ class Grid {
  public:
   explicit Grid(double cell) : cell_(cell), inv_(1.0 / cell) {}
   CellKey key(const glm::dvec3& p) const {
-    auto c = [this](double v) {
-      return static_cast<std::int32_t>(std::clamp(std::floor(v * inv_), -1e9, 1e9));
-    };
+    auto c = [this](double v) { return static_cast<std::int32_t>(std::clamp(std::floor(v * inv_), -1e9, 1e9)); };
     return {c(p.x), c(p.y), c(p.z)};
   }
   void insert(std::uint32_t item, const glm::dvec3& lo, const glm::dvec3& hi) {
@@ -98,11 +96,11 @@ struct Limb {
 // A contact found on the step's path.
 struct Hit {
   double t = std::numeric_limits<double>::infinity();
-  glm::dvec3 normal{0.0};        // world, pointing from the surface to the ball
+  glm::dvec3 normal{0.0};  // world, pointing from the surface to the ball
   glm::dvec3 surface_velocity{0.0};
   double restitution = 1, friction = 1;
-  int kind = 0;                  // 1 plane, 2 limb
-  ecs::Entity other;             // the plane's or the limb's entity
+  int kind = 0;       // 1 plane, 2 limb
+  ecs::Entity other;  // the plane's or the limb's entity
 };
 
 glm::dvec3 at(const glm::dvec3& p0, const glm::dvec3& v0, const glm::dvec3& a, double t) {
@@ -303,7 +301,8 @@ void step_ball(const StepContext& c, BallState& b, const RigidBall& ball, ApexLo
     }
     if (!c.limbs.empty()) {
       const glm::dvec3 p_end = at(b.position, b.velocity, a, h);
-      const glm::dvec3 lo = glm::min(b.position, p_end) - glm::dvec3(r), hi = glm::max(b.position, p_end) + glm::dvec3(r);
+      const glm::dvec3 lo = glm::min(b.position, p_end) - glm::dvec3(r),
+                       hi = glm::max(b.position, p_end) + glm::dvec3(r);
       c.grid.query(lo, hi, c.limbs.size(), candidates);
       limb_hits(c, candidates, b.position, b.velocity, a, r, h, ignore, best);
     }
@@ -319,9 +318,9 @@ void step_ball(const StepContext& c, BallState& b, const RigidBall& ball, ApexLo
     if (best.kind == 0) break;
     const double closing = -glm::dot(b.velocity - best.surface_velocity, best.normal);
     if (count.impacts && closing > kImpactSpeed)
-      count.impacts->push_back(Contact{ecs::null_entity, best.other, best.kind == 1 ? Contact::With::plane : Contact::With::limb,
-                                       glm::vec3(b.position), static_cast<float>(closing),
-                                       count.time + (c.tick_dt - h)});
+      count.impacts->push_back(
+          Contact{ecs::null_entity, best.other, best.kind == 1 ? Contact::With::plane : Contact::With::limb,
+                  glm::vec3(b.position), static_cast<float>(closing), count.time + (c.tick_dt - h)});
     b.velocity = respond(b.velocity, best, ball.restitution * best.restitution, ball.sliding_friction * best.friction);
     if (best.kind == 1) {
       ++count.plane;
@@ -350,7 +349,9 @@ void resolve_ball_pairs(ecs::Query<BallState, const RigidBall>& balls, std::span
     ecs::Entity e;
   };
   std::vector<Item> items;
-  balls.each(ecs::exclude<Grasped>, [&](ecs::Entity e, BallState& s, const RigidBall& b) { items.push_back({&s, &b, e}); });
+  balls.each(ecs::exclude<Grasped>, [&](ecs::Entity e, BallState& s, const RigidBall& b) {
+    items.push_back({&s, &b, e});
+  });
   if (items.size() < 2) return;
   double max_r = 0;
   for (const Item& i : items) max_r = std::max(max_r, i.b->radius);
@@ -379,8 +380,8 @@ void resolve_ball_pairs(ecs::Query<BallState, const RigidBall>& balls, std::span
       keep_out_of_planes(b, bb.radius, planes);
       const double vn = glm::dot(b.velocity - a.velocity, n);
       if (-vn > kImpactSpeed)
-        impacts.push_back(Contact{items[i].e, items[j].e, Contact::With::ball, glm::vec3(a.position),
-                                  static_cast<float>(-vn), time});
+        impacts.push_back(
+            Contact{items[i].e, items[j].e, Contact::With::ball, glm::vec3(a.position), static_cast<float>(-vn), time});
       if (vn < 0) {
         const double e = std::min(ab.restitution, bb.restitution);
         const double j_imp = -(1 + e) * vn / (wa + wb);
@@ -429,7 +430,8 @@ void add_room(ecs::World& w, double half_x, double half_z, double restitution, d
 ecs::Entity spawn_ball(ecs::World& w, const RigidBall& ball, glm::dvec3 position, glm::dvec3 velocity, bool log_apex) {
   if (!(ball.radius > 0) || !(ball.mass > 0) || !(ball.restitution >= 0 && ball.restitution <= 1) ||
       !std::isfinite(position.x + position.y + position.z + velocity.x + velocity.y + velocity.z))
-    throw ecs::Error("spawn_ball: radius and mass must be positive, restitution in [0, 1], position and velocity finite");
+    throw ecs::Error(
+        "spawn_ball: radius and mass must be positive, restitution in [0, 1], position and velocity finite");
   const ecs::Entity e = w.create(ball, BallState{position, velocity, false});
   if (log_apex) w.add<ApexLog>(e);
   return e;
@@ -506,24 +508,27 @@ void physics_system(ecs::Query<BallState, const RigidBall> balls, ecs::Query<Ape
   std::mutex impacts_mutex;
   std::vector<std::pair<std::uint64_t, std::vector<Contact>>> impacts;
   const double now = time->sim_time;
-  balls.par_each(ecs::exclude<Grasped>, [&](ecs::Entity e, BallState& b, const RigidBall& ball) {
-    thread_local std::vector<std::uint32_t> candidates;
-    thread_local std::vector<Contact> mine;
-    mine.clear();
-    BallCounters count;
-    count.impacts = &mine;
-    count.time = now;
-    const IgnorePerson* skip = ignore.try_get<const IgnorePerson>(e);
-    step_ball(ctx, b, ball, apex.try_get<ApexLog>(e), skip ? skip->person : ecs::null_entity, count, candidates);
-    if (count.plane) plane_n += count.plane;
-    if (count.limb) limb_n += count.limb;
-    if (count.limit) limit_n += count.limit;
-    if (!mine.empty()) {
-      for (Contact& c : mine) c.ball = e;
-      std::lock_guard lock(impacts_mutex);
-      impacts.emplace_back(e.bits(), mine);
-    }
-  }, 256);
+  balls.par_each(
+      ecs::exclude<Grasped>,
+      [&](ecs::Entity e, BallState& b, const RigidBall& ball) {
+        thread_local std::vector<std::uint32_t> candidates;
+        thread_local std::vector<Contact> mine;
+        mine.clear();
+        BallCounters count;
+        count.impacts = &mine;
+        count.time = now;
+        const IgnorePerson* skip = ignore.try_get<const IgnorePerson>(e);
+        step_ball(ctx, b, ball, apex.try_get<ApexLog>(e), skip ? skip->person : ecs::null_entity, count, candidates);
+        if (count.plane) plane_n += count.plane;
+        if (count.limb) limb_n += count.limb;
+        if (count.limit) limit_n += count.limit;
+        if (!mine.empty()) {
+          for (Contact& c : mine) c.ball = e;
+          std::lock_guard lock(impacts_mutex);
+          impacts.emplace_back(e.bits(), mine);
+        }
+      },
+      256);
   std::uint64_t pairs = 0;
   std::vector<Contact> ball_impacts;
   resolve_ball_pairs(balls, pl, pairs, settings->broad_phase_cell, ball_impacts, now + time->dt);
@@ -567,11 +572,13 @@ void step_physics(ecs::World& w, double dt, ecs::ThreadPool* pool) {
                       ecs::Res<const ecs::Time>(t), ecs::Commands(cmd));
   cmd.apply(w);
   physics_system(ecs::Query<BallState, const RigidBall>(w, pool), ecs::Query<ApexLog>(w, pool),
-                 ecs::Query<const IgnorePerson>(w, pool), ecs::Query<const PlaneCollider>(w, pool), ecs::Query<const LimbPose, const BoundingCylinder>(w, pool),
+                 ecs::Query<const IgnorePerson>(w, pool), ecs::Query<const PlaneCollider>(w, pool),
+                 ecs::Query<const LimbPose, const BoundingCylinder>(w, pool),
                  ecs::Res<const PhysicsSettings>(w.resource<PhysicsSettings>()),
                  ecs::Res<PhysicsStats>(w.resource<PhysicsStats>()), ecs::Res<const ecs::Time>(t),
-                 ecs::EventWriter<Contact>(w.has_resource<ecs::Events<Contact>>() ? w.resource<ecs::Events<Contact>>()
-                                                                                   : w.emplace_resource<ecs::Events<Contact>>()));
+                 ecs::EventWriter<Contact>(w.has_resource<ecs::Events<Contact>>()
+                                               ? w.resource<ecs::Events<Contact>>()
+                                               : w.emplace_resource<ecs::Events<Contact>>()));
 }
 
 }  // namespace simhuman::systems

@@ -65,10 +65,9 @@ void follow_grasp_system(ecs::Query<BallState, const Grasped, const RigidBall> b
                          ecs::Query<const JointTransform> joints, ecs::Query<const PlaneCollider> planes,
                          ecs::Res<const ecs::Time> time, ecs::Commands cmd);
 void physics_system(ecs::Query<BallState, const RigidBall> balls, ecs::Query<ApexLog> apex,
-                    ecs::Query<const IgnorePerson> ignore,
-                    ecs::Query<const PlaneCollider> planes, ecs::Query<const LimbPose, const BoundingCylinder> limbs,
-                    ecs::Res<const PhysicsSettings> settings, ecs::Res<PhysicsStats> stats,
-                    ecs::Res<const ecs::Time> time, ecs::EventWriter<Contact> contacts);
+                    ecs::Query<const IgnorePerson> ignore, ecs::Query<const PlaneCollider> planes,
+                    ecs::Query<const LimbPose, const BoundingCylinder> limbs, ecs::Res<const PhysicsSettings> settings,
+                    ecs::Res<PhysicsStats> stats, ecs::Res<const ecs::Time> time, ecs::EventWriter<Contact> contacts);
 
 /// Adds the three systems above to a scheduler's FixedUpdate stage in sets::physics,
 /// the resources they need and the Contact event (PhysicsPlugin does this).

@@ -63,8 +63,9 @@ void DiagnosticsPlugin::build(ecs::App& app) {
 }
 
 std::vector<std::shared_ptr<ecs::Plugin>> default_plugins() {
-  return {std::make_shared<LocomotionPlugin>(), std::make_shared<PosingPlugin>(), std::make_shared<PhysicsPlugin>(),
-          std::make_shared<SteeringPlugin>(),   std::make_shared<AgentsPlugin>(),  std::make_shared<DiagnosticsPlugin>()};
+  return {std::make_shared<LocomotionPlugin>(), std::make_shared<PosingPlugin>(),
+          std::make_shared<PhysicsPlugin>(),    std::make_shared<SteeringPlugin>(),
+          std::make_shared<AgentsPlugin>(),     std::make_shared<DiagnosticsPlugin>()};
 }
 
 }  // namespace simhuman::systems

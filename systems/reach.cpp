@@ -67,9 +67,9 @@ constexpr float kMaxTurn = 1.0f;  // radians: CCD's largest turn of one joint pe
 // pin_feet posture terms (see Problem::violation): a foot tilted by 1 rad counts as
 // 0.1 m of imbalance, and 1 cm of imbalance costs the search as much as 10 cm of
 // distance, so the searches trade reach for balance only in the last millimetres.
-constexpr float kTiltLever = 0.1f;   // metres per radian
+constexpr float kTiltLever = 0.1f;  // metres per radian
 constexpr float kPenalty = 10.0f;
-constexpr float kSlack = 1e-3f;      // metres of violation CCD/FABRIK turns may leave
+constexpr float kSlack = 1e-3f;  // metres of violation CCD/FABRIK turns may leave
 
 bool finite(glm::vec3 v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
 
@@ -129,8 +129,8 @@ class Problem {
     bool moves_feet = false;      // pin_feet, and the joint or its mirror is an ancestor of a foot
   };
 
-  std::vector<glm::vec3> ang;    // every joint's angles (the chain's change)
-  bool best_branch = false;      // turn(): pick the Euler branch that best survives the limits
+  std::vector<glm::vec3> ang;  // every joint's angles (the chain's change)
+  bool best_branch = false;    // turn(): pick the Euler branch that best survives the limits
   std::vector<Link> links;
   glm::vec3 target{0.0f};
   glm::vec3 anchor[2] = {glm::vec3(0.0f), glm::vec3(0.0f)};
@@ -174,8 +174,7 @@ class Problem {
       if (lock) x.lo = x.hi = ang[k.joint];  // held where it is; its mirror follows it
       x.moves_effector = is_ancestor_or_self(layout, k.joint, chain.effector);
       if (chain.pin_feet)
-        for (std::size_t f : {chain.feet[0], chain.feet[1]})
-          x.moves_feet = x.moves_feet || affects(k, f);
+        for (std::size_t f : {chain.feet[0], chain.feet[1]}) x.moves_feet = x.moves_feet || affects(k, f);
       if (layout.parents[k.joint] < 0 && k.mirror < 0 && x.hi != x.lo) lean_ = int(links.size());
       links.push_back(x);
       // Start inside the limits, the mirror on the same angles.
@@ -497,15 +496,19 @@ bool adaptive_sweep(Problem& pr, AdaptiveState& s, Links which, bool& all_min) {
       if (plus[d] != cur[d]) tilt ? place(plus) : (pr.set(x, plus), pr.update(x)), cp = pr.cost(), holds = 1;
       if (minus[d] != cur[d]) tilt ? place(minus) : (pr.set(x, minus), pr.update(x)), cm = pr.cost(), holds = -1;
       int dir = 0;
-      if (cp < best && cp <= cm) dir = 1;
-      else if (cm < best) dir = -1;
+      if (cp < best && cp <= cm)
+        dir = 1;
+      else if (cm < best)
+        dir = -1;
       if (dir == 0) {
         v *= 0.5f;
         if (holds != 0) tilt ? place(cur) : (pr.set(x, cur), pr.update(x));
       } else {
         // The joint "shakes" when the better direction flips: approach finer.
-        if (last != 0 && float(dir) != last) v *= 0.5f;
-        else v = std::min(v * 1.5f, s.max_step);
+        if (last != 0 && float(dir) != last)
+          v *= 0.5f;
+        else
+          v = std::min(v * 1.5f, s.max_step);
         last = float(dir);
         best = dir > 0 ? cp : cm;
         improved = true;
@@ -629,8 +632,10 @@ int fabrik_iterate(Problem& pr, AdaptiveState& s, int max_iterations, float tole
       for (std::size_t i = 0; i < n; ++i) {
         const Problem::Link& x = pr.links[arm[i]];
         const glm::vec3 c = pr.centre(x.joint);
-        if (i + 1 < n) pr.aim2(x, c, point(i + 1), p[i + 1], point(i + 2), p[i + 2]);
-        else pr.aim(x, c, point(i + 1), p[i + 1]);
+        if (i + 1 < n)
+          pr.aim2(x, c, point(i + 1), p[i + 1], point(i + 2), p[i + 2]);
+        else
+          pr.aim(x, c, point(i + 1), p[i + 1]);
       }
     }
     const float c = pr.cost();
@@ -674,9 +679,12 @@ int iterate(ReachSolverKind kind, Problem& pr, AdaptiveState& s, int max_iterati
   // best-branch choice), FABRIK gains with it (94% against 80%).
   pr.best_branch = kind == ReachSolverKind::fabrik;
   switch (kind) {
-    case ReachSolverKind::adaptive: return adaptive_iterate(pr, s, max_iterations, tolerance);
-    case ReachSolverKind::ccd: return ccd_iterate(pr, s, max_iterations, tolerance);
-    case ReachSolverKind::fabrik: return fabrik_iterate(pr, s, max_iterations, tolerance);
+    case ReachSolverKind::adaptive:
+      return adaptive_iterate(pr, s, max_iterations, tolerance);
+    case ReachSolverKind::ccd:
+      return ccd_iterate(pr, s, max_iterations, tolerance);
+    case ReachSolverKind::fabrik:
+      return fabrik_iterate(pr, s, max_iterations, tolerance);
   }
   throw std::invalid_argument("reach: unknown solver kind " + std::to_string(int(kind)) +
                               " (expected adaptive, ccd or fabrik)");
@@ -712,9 +720,12 @@ std::unique_ptr<ReachSolver> make_reach_solver(ReachSolverKind kind) {
 
 const char* reach_solver_name(ReachSolverKind kind) {
   switch (kind) {
-    case ReachSolverKind::adaptive: return "adaptive";
-    case ReachSolverKind::ccd: return "ccd";
-    case ReachSolverKind::fabrik: return "fabrik";
+    case ReachSolverKind::adaptive:
+      return "adaptive";
+    case ReachSolverKind::ccd:
+      return "ccd";
+    case ReachSolverKind::fabrik:
+      return "fabrik";
   }
   return "unknown";
 }
@@ -739,10 +750,10 @@ void balance_model(const BodyModel& body, ReachChain& c) {
     float mass;
   };
   static constexpr Share kShares[] = {
-      {"Hip", 0.142f},         {"Abdomen", 0.139f},       {"Chest", 0.216f},         {"Head", 0.081f},
+      {"Hip", 0.142f},           {"Abdomen", 0.139f},        {"Chest", 0.216f},        {"Head", 0.081f},
       {"Left_Shoulder", 0.028f}, {"Right_Shoulder", 0.028f}, {"Left_Forearm", 0.016f}, {"Right_Forearm", 0.016f},
-      {"Left_Hand", 0.006f},   {"Right_Hand", 0.006f},    {"Left_Thigh", 0.100f},    {"Right_Thigh", 0.100f},
-      {"Left_Shin", 0.0465f},  {"Right_Shin", 0.0465f},   {"Left_Foot", 0.0145f},    {"Right_Foot", 0.0145f},
+      {"Left_Hand", 0.006f},     {"Right_Hand", 0.006f},     {"Left_Thigh", 0.100f},   {"Right_Thigh", 0.100f},
+      {"Left_Shin", 0.0465f},    {"Right_Shin", 0.0465f},    {"Left_Foot", 0.0145f},   {"Right_Foot", 0.0145f},
   };
   c.masses.assign(body.joints.size(), glm::vec4(0.0f));
   for (const Share& s : kShares) {

@@ -80,8 +80,7 @@ std::shared_ptr<const SkeletonLayout> make_skeleton_layout(const BodyModel& mode
   // a reverse sweep sees every child before its parent).
   for (std::size_t i = 0; i < n; ++i) l->subtree_end[i] = static_cast<std::uint16_t>(i + 1);
   for (std::size_t i = n; i-- > 0;)
-    if (l->parents[i] >= 0)
-      l->subtree_end[l->parents[i]] = std::max(l->subtree_end[l->parents[i]], l->subtree_end[i]);
+    if (l->parents[i] >= 0) l->subtree_end[l->parents[i]] = std::max(l->subtree_end[l->parents[i]], l->subtree_end[i]);
   std::vector<int> depth(n, 0);
   for (std::size_t i = 0; i < n; ++i) depth[i] = l->parents[i] < 0 ? 0 : depth[l->parents[i]] + 1;
   l->level_order.resize(n);
@@ -214,8 +213,7 @@ void compute_pose(const SkeletonLayout& l, SkeletonPose& pose, const glm::mat4& 
   to = std::min(to, n);
   if (from >= to) return;
   for (std::size_t i = from; i < to; ++i) pose.angles[i] = glm::clamp(pose.angles[i], l.min[i], l.max[i]);
-  run_flat(l.parents.data(), l.centres.data(), pose.angles.data(), nullptr, nullptr, root, pose.world.data(), from,
-           to);
+  run_flat(l.parents.data(), l.centres.data(), pose.angles.data(), nullptr, nullptr, root, pose.world.data(), from, to);
 }
 
 void attach_skeleton(ecs::World& w, ecs::Entity person) {
@@ -248,7 +246,8 @@ void update_skeletons_system(ecs::Query<const Person, const RootTransform, Skele
   const ecs::Storage<Joint>* js = joints.storage<const Joint>();
   ecs::Storage<JointTransform>* ts = joints.storage<JointTransform>();
   if (!js || !ts) return;
-  persons.par_each([&](const Person& p, const RootTransform& r, Skeleton& s) { update_person(p, r, s, 0, SIZE_MAX, *js, *ts); },
+  persons.par_each([&](const Person& p, const RootTransform& r,
+                       Skeleton& s) { update_person(p, r, s, 0, SIZE_MAX, *js, *ts); },
                    16);
 }
 

@@ -88,9 +88,8 @@ void run_skin(const kernels::SkinKernels& k, const SkinAsset& skin, std::span<co
     if (p.influences == 1)
       k.rigid(mats + 16 * static_cast<std::size_t>(p.joint), skin.rest.data(), out.data.data(), n, p.begin, p.end);
     else
-      k.blend(mats, skin.influence_joints.data() + p.first_influence,
-              skin.influence_weights.data() + p.first_influence, p.influences, skin.rest.data(), out.data.data(), n,
-              p.begin, p.end, normalize);
+      k.blend(mats, skin.influence_joints.data() + p.first_influence, skin.influence_weights.data() + p.first_influence,
+              p.influences, skin.rest.data(), out.data.data(), n, p.begin, p.end, normalize);
   }
 }
 
@@ -270,7 +269,8 @@ std::shared_ptr<const SkinAsset> make_skin(const BodyAsset& body, SkinMode mode,
       skin->triangles.push_back(
           {skin->skin_index[mi][tri[0]], skin->skin_index[mi][tri[1]], skin->skin_index[mi][tri[2]]});
       glm::vec3 col = mesh.material.diffuse;
-      if (t < mesh.face_colors.size() && mesh.face_colors[t] < mesh.colors.size()) col = mesh.colors[mesh.face_colors[t]];
+      if (t < mesh.face_colors.size() && mesh.face_colors[t] < mesh.colors.size())
+        col = mesh.colors[mesh.face_colors[t]];
       skin->face_colors.push_back(col);
     }
   }

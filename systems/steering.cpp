@@ -21,9 +21,8 @@ bool steer(Walker& wk, const RootTransform& root, Destination& d, const Steering
   const glm::vec2 to(d.point.x - root.translation.x, d.point.z - root.translation.z);
   const float dist = std::hypot(to.x, to.y);
   const float err = dist > 1e-6f ? wrap_angle(std::atan2(to.x, to.y) - root.heading) : 0.0f;
-  if (wk.state == WalkState::side_left || wk.state == WalkState::side_right ||
-      wk.command == WalkCommand::side_left || wk.command == WalkCommand::side_right ||
-      wk.command == WalkCommand::backward) {
+  if (wk.state == WalkState::side_left || wk.state == WalkState::side_right || wk.command == WalkCommand::side_left ||
+      wk.command == WalkCommand::side_right || wk.command == WalkCommand::backward) {
     wk.command = WalkCommand::stop;  // finish what it was doing first
     return false;
   }

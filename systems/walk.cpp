@@ -29,9 +29,9 @@ constexpr float kLimitSnap = 1e-4f;
 // Knee lift of the swinging leg at mid-swing (radians of knee flexion), per kind of
 // step. The thigh flexes by kThighLift and the ankle dorsiflexes by kFootLift times
 // as much, which raises the whole foot level instead of swinging the toes down.
-constexpr float kLiftWalk = 0.75f;   // ~43°: the normal walk's swing knee peaks near 60° with the keys' own flexion
+constexpr float kLiftWalk = 0.75f;  // ~43°: the normal walk's swing knee peaks near 60° with the keys' own flexion
 constexpr float kLiftStartStop = 0.6f;
-constexpr float kLiftPivot = 0.7f;   // on the spot: the foot comes ~5 cm off the floor
+constexpr float kLiftPivot = 0.7f;  // on the spot: the foot comes ~5 cm off the floor
 constexpr float kLiftSide = 0.45f;
 constexpr float kThighLift = 0.5f;
 constexpr float kFootLift = 0.4f;
@@ -105,14 +105,22 @@ Pose to_full_pose(const PoseKey& key, const Pose& fallback) {
 const Pose& key_pose(const Walker& wk, Key k) {
   const GaitAsset& g = *wk.gait;
   switch (k) {
-    case Key::rest: return g.rest->angles;
-    case Key::walk1: return wk.keys->walk1;
-    case Key::walk2: return wk.keys->walk2;
-    case Key::side1: return g.side1_level;
-    case Key::side2: return g.side2->angles;
-    case Key::side1_right: return g.side1_right;
-    case Key::side2_right: return g.side2_right;
-    case Key::none: break;
+    case Key::rest:
+      return g.rest->angles;
+    case Key::walk1:
+      return wk.keys->walk1;
+    case Key::walk2:
+      return wk.keys->walk2;
+    case Key::side1:
+      return g.side1_level;
+    case Key::side2:
+      return g.side2->angles;
+    case Key::side1_right:
+      return g.side1_right;
+    case Key::side2_right:
+      return g.side2_right;
+    case Key::none:
+      break;
   }
   return wk.step.from;
 }
@@ -246,7 +254,8 @@ void fit_swing_slopes(Walker& wk) {
     swing_pose(t0, a);
     swing_pose(t1, b);
     const glm::vec3 dp = rotate_y(swing_twist, (apply(foot_matrix(g, sw, b), g.legs[sw].sole[k]) -
-                                                apply(foot_matrix(g, sw, a), g.legs[sw].sole[k])) / h);
+                                                apply(foot_matrix(g, sw, a), g.legs[sw].sole[k])) /
+                                                   h);
     const glm::vec3 r = rotate_y(swing_twist, p - hip);
     // dp·slope + (r.z, −r.x)·twist_rate = −v, in the floor plane.
     const float ax = dp.x, az = dp.z, bx = r.z, bz = -r.x;
@@ -291,9 +300,7 @@ void begin_step(Walker& wk, const RootTransform& root, Kind kind, Foot planted, 
 
 bool turn_pending(const Walker& wk) { return std::abs(wk.turn_request) > kTurnEpsilon; }
 
-int command_direction(WalkCommand c) {
-  return c == WalkCommand::forward ? 1 : c == WalkCommand::backward ? -1 : 0;
-}
+int command_direction(WalkCommand c) { return c == WalkCommand::forward ? 1 : c == WalkCommand::backward ? -1 : 0; }
 
 // The share of the turn request one rotate state takes: equal shares of at most
 // max_pivot, made smaller while the planted thigh's twisted angles would leave
@@ -393,8 +400,10 @@ bool begin_next(Walker& wk, const RootTransform& root) {
   switch (prev) {
     case Kind::start:
     case Kind::cycle:
-      if (dir == wk.direction) begin_cycle(wk, root, landed);
-      else begin_stop(wk, root, landed);
+      if (dir == wk.direction)
+        begin_cycle(wk, root, landed);
+      else
+        begin_stop(wk, root, landed);
       return true;
     case Kind::side_out:
       begin_side_in(wk, root, landed);
@@ -543,8 +552,10 @@ std::vector<glm::vec3> mirrored(const BodyModel& body, const Pose& pose) {
   for (std::size_t i = 0; i < body.joints.size(); ++i) {
     const std::string& n = body.joints[i].name;
     std::string m = n;
-    if (n.rfind("Left_", 0) == 0) m = "Right_" + n.substr(5);
-    else if (n.rfind("Right_", 0) == 0) m = "Left_" + n.substr(6);
+    if (n.rfind("Left_", 0) == 0)
+      m = "Right_" + n.substr(5);
+    else if (n.rfind("Right_", 0) == 0)
+      m = "Left_" + n.substr(6);
     const int k = body.find_joint(m);
     const glm::vec3 a = pose[static_cast<std::size_t>(k < 0 ? static_cast<int>(i) : k)];
     out[i] = glm::vec3(a.x, -a.y, -a.z);
@@ -781,8 +792,9 @@ namespace {
 
 Walker& walker_of(ecs::World& w, ecs::Entity person, const char* what) {
   Walker* wk = w.alive(person) ? w.try_get<Walker>(person) : nullptr;
-  if (!wk) throw std::invalid_argument(std::string(what) + ": expected a person with a Walker (attach_walker), got " +
-                                       w.describe(person));
+  if (!wk)
+    throw std::invalid_argument(std::string(what) + ": expected a person with a Walker (attach_walker), got " +
+                                w.describe(person));
   return *wk;
 }
 
@@ -811,14 +823,18 @@ void attach_walker(ecs::World& w, ecs::Entity person, std::shared_ptr<const Gait
 
 float stopping_distance(const Walker& wk) {
   switch (wk.state) {
-    case WalkState::starting: return wk.step_length * (0.5f * (1 - wk.phase) + 0.5f);
+    case WalkState::starting:
+      return wk.step_length * (0.5f * (1 - wk.phase) + 0.5f);
     case WalkState::left_forward:
-    case WalkState::right_forward: return wk.step_length * ((1 - wk.phase) + 0.5f);
-    case WalkState::stopping: return wk.step_length * 0.5f * (1 - wk.phase);
+    case WalkState::right_forward:
+      return wk.step_length * ((1 - wk.phase) + 0.5f);
+    case WalkState::stopping:
+      return wk.step_length * 0.5f * (1 - wk.phase);
     case WalkState::rotate_left_leg:
     case WalkState::rotate_right_leg:
       return wk.command == WalkCommand::forward ? wk.step_length * ((1 - wk.phase) + 0.5f) : 0.0f;
-    default: return 0.0f;
+    default:
+      return 0.0f;
   }
 }
 
@@ -836,22 +852,32 @@ void turn_by(ecs::World& w, ecs::Entity person, float radians) {
 
 WalkState walk_state(const ecs::World& w, ecs::Entity person) {
   const Walker* wk = w.alive(person) ? w.try_get<Walker>(person) : nullptr;
-  if (!wk) throw std::invalid_argument("walk_state: expected a person with a Walker (attach_walker), got " +
-                                       w.describe(person));
+  if (!wk)
+    throw std::invalid_argument("walk_state: expected a person with a Walker (attach_walker), got " +
+                                w.describe(person));
   return wk->state;
 }
 
 const char* walk_state_name(WalkState s) {
   switch (s) {
-    case WalkState::stationary: return "stationary";
-    case WalkState::starting: return "starting";
-    case WalkState::left_forward: return "left_forward";
-    case WalkState::right_forward: return "right_forward";
-    case WalkState::stopping: return "stopping";
-    case WalkState::rotate_left_leg: return "rotate_left_leg";
-    case WalkState::rotate_right_leg: return "rotate_right_leg";
-    case WalkState::side_left: return "side_left";
-    case WalkState::side_right: return "side_right";
+    case WalkState::stationary:
+      return "stationary";
+    case WalkState::starting:
+      return "starting";
+    case WalkState::left_forward:
+      return "left_forward";
+    case WalkState::right_forward:
+      return "right_forward";
+    case WalkState::stopping:
+      return "stopping";
+    case WalkState::rotate_left_leg:
+      return "rotate_left_leg";
+    case WalkState::rotate_right_leg:
+      return "rotate_right_leg";
+    case WalkState::side_left:
+      return "side_left";
+    case WalkState::side_right:
+      return "side_right";
   }
   return "unknown";
 }
@@ -951,7 +977,8 @@ void step_walking(ecs::World& w, double dt) {
 
 std::vector<glm::vec3> sole_world(const ecs::World& w, ecs::Entity person, Foot foot) {
   const Walker* wk = w.alive(person) ? w.try_get<Walker>(person) : nullptr;
-  if (!wk || !wk->gait) throw std::invalid_argument("sole_world: expected a person with a Walker, got " + w.describe(person));
+  if (!wk || !wk->gait)
+    throw std::invalid_argument("sole_world: expected a person with a Walker, got " + w.describe(person));
   if (foot == Foot::none) throw std::invalid_argument("sole_world: expected Foot::left or Foot::right");
   const GaitLeg& leg = wk->gait->legs[leg_of(foot)];
   const glm::mat4& m = w.get<JointTransform>(w.get<Person>(person).joints[leg.foot]).world;

@@ -94,8 +94,8 @@ std::shared_ptr<const GaitKeys> gait_keys(const GaitAsset& gait, float step_leng
 /// How far (m, horizontally, model frame) the body moves while the `planted` foot
 /// rolls from pose `from` to pose `to` (the walk system's root motion, replayed):
 /// for one walk cycle step, the step length.
-glm::vec3 step_displacement(const GaitAsset& gait, const std::vector<glm::vec3>& from,
-                            const std::vector<glm::vec3>& to, Foot planted);
+glm::vec3 step_displacement(const GaitAsset& gait, const std::vector<glm::vec3>& from, const std::vector<glm::vec3>& to,
+                            Foot planted);
 
 /// Step length and cadence for a stature (m), from docs/anthropometry.md §5.
 struct GaitSize {

@@ -58,15 +58,16 @@ std::shared_ptr<const KeyframeClip> wave_clip(const BodyModel& body) {
       body, Posture{"down", {{"Right_Shoulder", {0, 0, 0}}, {"Right_Forearm", {0, 0, 0}}, {"Right_Hand", {0, 0, 0}}}});
   auto clip = std::make_shared<KeyframeClip>();
   clip->name = "wave";
-  clip->keys = {{pose("up", 0.0f), 0.5f}, {pose("left", 0.4f), 0.25f}, {pose("right", -0.4f), 0.25f},
+  clip->keys = {{pose("up", 0.0f), 0.5f},    {pose("left", 0.4f), 0.25f},   {pose("right", -0.4f), 0.25f},
                 {pose("left", 0.4f), 0.25f}, {pose("right", -0.4f), 0.25f}, {down, 0.6f}};
   return clip;
 }
 
 // The example's own system: typed access only, so the scheduler can check it.
-void greet(ecs::Query<Greeter, const RootTransform, const Person, ecs::Opt<LookAt>, ecs::Opt<const KeyframePlayer>> people,
-           ecs::Query<const JointTransform> joints, ecs::Res<const WaveClips> clips, ecs::Res<const ecs::Time> time,
-           ecs::EventWriter<Greeted> out, ecs::Commands cmd) {
+void greet(
+    ecs::Query<Greeter, const RootTransform, const Person, ecs::Opt<LookAt>, ecs::Opt<const KeyframePlayer>> people,
+    ecs::Query<const JointTransform> joints, ecs::Res<const WaveClips> clips, ecs::Res<const ecs::Time> time,
+    ecs::EventWriter<Greeted> out, ecs::Commands cmd) {
   struct Seen {
     ecs::Entity e;
     glm::vec3 at, head;
@@ -79,32 +80,32 @@ void greet(ecs::Query<Greeter, const RootTransform, const Person, ecs::Opt<LookA
                              : r.translation + glm::vec3(0, 1.6f, 0);
     everyone.push_back({e, r.translation, eyes});
   });
-  people.each([&](ecs::Entity me, Greeter& g, const RootTransform& r, const Person& p, LookAt* look,
-                  const KeyframePlayer* kp) {
-    const glm::vec3 ahead(std::sin(r.heading), 0, std::cos(r.heading));
-    const Seen* met = nullptr;
-    for (const Seen& o : everyone) {
-      const glm::vec3 d = o.at - r.translation;
-      const float dist = glm::length(d);
-      if (o.e == me || dist > g.range || dist < 1e-3f) continue;
-      if (glm::dot(d / dist, ahead) > -0.2f && (!met || dist < glm::length(met->at - r.translation))) met = &o;
-    }
-    if (!met) {
-      if (look) cmd->remove<LookAt>(me);  // the head goes back to looking where it walks
-    } else if (look) {
-      look->target = met->head;
-    } else {
-      cmd->add(me, LookAt{met->head});
-    }
-    if (met && std::find(g.greeted.begin(), g.greeted.end(), met->e) == g.greeted.end() && !kp) {
-      g.greeted.push_back(met->e);
-      KeyframePlayer wave;
-      wave.clip = clips->by_body.at(p.body.get());  // starts from the joints as they are
-      cmd->add(me, std::move(wave));
-      out.send({me, met->e, time->sim_time});
-    }
-    if (kp && kp->finished) cmd->remove<KeyframePlayer>(me);
-  });
+  people.each(
+      [&](ecs::Entity me, Greeter& g, const RootTransform& r, const Person& p, LookAt* look, const KeyframePlayer* kp) {
+        const glm::vec3 ahead(std::sin(r.heading), 0, std::cos(r.heading));
+        const Seen* met = nullptr;
+        for (const Seen& o : everyone) {
+          const glm::vec3 d = o.at - r.translation;
+          const float dist = glm::length(d);
+          if (o.e == me || dist > g.range || dist < 1e-3f) continue;
+          if (glm::dot(d / dist, ahead) > -0.2f && (!met || dist < glm::length(met->at - r.translation))) met = &o;
+        }
+        if (!met) {
+          if (look) cmd->remove<LookAt>(me);  // the head goes back to looking where it walks
+        } else if (look) {
+          look->target = met->head;
+        } else {
+          cmd->add(me, LookAt{met->head});
+        }
+        if (met && std::find(g.greeted.begin(), g.greeted.end(), met->e) == g.greeted.end() && !kp) {
+          g.greeted.push_back(met->e);
+          KeyframePlayer wave;
+          wave.clip = clips->by_body.at(p.body.get());  // starts from the joints as they are
+          cmd->add(me, std::move(wave));
+          out.send({me, met->e, time->sim_time});
+        }
+        if (kp && kp->finished) cmd->remove<KeyframePlayer>(me);
+      });
 }
 
 }  // namespace

@@ -42,16 +42,16 @@ int main(int argc, char** argv) try {
   // Reach for a point in front of the right shoulder, looking at it.
   const float h = sim.heading(man);
   const glm::vec3 p = sim.position(man);
-  const glm::vec3 target = p + glm::vec3(std::sin(h), 0, std::cos(h)) * 0.35f + glm::vec3(-0.2f * std::cos(h), 1.2f,
-                                                                                          0.2f * std::sin(h));
+  const glm::vec3 target = p + glm::vec3(std::sin(h), 0, std::cos(h)) * 0.35f +
+                           glm::vec3(-0.2f * std::cos(h), 1.2f, 0.2f * std::sin(h));
   sim.look_at(man, target);
   sim.reach(man, target, simhuman::Side::right);
   sim.step(2.0);
   const float miss = glm::length(sim.hand_position(man, simhuman::Side::right) - target);
   std::printf("reached for (%.2f, %.2f, %.2f): the palm is %.1f cm away\n", target.x, target.y, target.z, 100 * miss);
 
-  const bool ok = glm::length(walked - glm::vec3(0, 0, -2.5f)) > 2.0f && std::abs(sim.heading(man) - glm::radians(90.0f)) < 0.05f &&
-                  miss < 0.03f;
+  const bool ok = glm::length(walked - glm::vec3(0, 0, -2.5f)) > 2.0f &&
+                  std::abs(sim.heading(man) - glm::radians(90.0f)) < 0.05f && miss < 0.03f;
   std::printf("%s\n", ok ? "ok" : "FAILED");
   return ok ? 0 : 1;
 } catch (const std::exception& e) {

@@ -41,8 +41,8 @@ struct SceneLoaders {
 SceneLoaders file_loaders(BodyCache& cache);
 
 struct SceneWorldOptions {
-  bool log_apex = false;                  ///< give every ball an ApexLog
-  std::filesystem::path posture_override; ///< when set, applied to every human instead of theirs
+  bool log_apex = false;                   ///< give every ball an ApexLog
+  std::filesystem::path posture_override;  ///< when set, applied to every human instead of theirs
 };
 
 /// Populates w from the scene (w should be empty). Throws on unreadable models or

@@ -67,36 +67,38 @@ Simulation::~Simulation() = default;
 
 ecs::Entity Simulation::add_human(const std::filesystem::path& model, glm::vec3 position, float heading) {
   return guarded("add_human", [&] {
-  std::error_code ec;
-  const std::filesystem::path key = std::filesystem::weakly_canonical(model, ec);
-  auto it = bodies_.find(ec ? model : key);
-  if (it == bodies_.end())
-    it = bodies_.emplace(ec ? model : key, make_body_asset(io::load_model(model))).first;
-  const ecs::Entity p = systems::spawn_person(*world_, it->second, RootTransform{position, heading});
-  make_actor(p, options_.data_dir.empty() ? model.parent_path() : options_.data_dir);
-  return p;
+    std::error_code ec;
+    const std::filesystem::path key = std::filesystem::weakly_canonical(model, ec);
+    auto it = bodies_.find(ec ? model : key);
+    if (it == bodies_.end()) it = bodies_.emplace(ec ? model : key, make_body_asset(io::load_model(model))).first;
+    const ecs::Entity p = systems::spawn_person(*world_, it->second, RootTransform{position, heading});
+    make_actor(p, options_.data_dir.empty() ? model.parent_path() : options_.data_dir);
+    return p;
   });
 }
 
 void Simulation::make_actor(ecs::Entity person, const std::filesystem::path& data_dir) {
   guarded("make_actor", [&] {
-  ecs::World& w = *world_;
-  if (!w.alive(person) || !w.has<Person>(person)) throw ecs::Error("make_actor: " + w.describe(person) + " is not a person");
-  const std::shared_ptr<const BodyAsset>& body = w.get<Person>(person).body;
-  const std::filesystem::path dir = data_dir.empty() ? options_.data_dir : data_dir;
-  const BodyModel& m = body->model;
-  auto g = gaits_.find(body.get());
-  if (g == gaits_.end()) {
-    g = gaits_.emplace(body.get(), systems::make_gait(m, read_posture_for(dir, "rest", m), read_posture_for(dir, "walk1", m),
-                                                      read_posture_for(dir, "walk2", m), read_posture_for(dir, "side1", m),
-                                                      read_posture_for(dir, "side2", m)))
-            .first;
-    systems::ActionPostures ap{read_posture_for(dir, "rest", m), read_posture_for(dir, "throw", m),
-                               read_posture_for(dir, "kick", m)};
-    action_sets_[body.get()] = systems::make_action_set(*body, ap);
-  }
-  systems::attach_skeleton(w, person);
-  if (!w.has<Walker>(person)) systems::attach_walker(w, person, g->second, action_sets_[body.get()]->stature);
+    ecs::World& w = *world_;
+    if (!w.alive(person) || !w.has<Person>(person))
+      throw ecs::Error("make_actor: " + w.describe(person) + " is not a person");
+    const std::shared_ptr<const BodyAsset>& body = w.get<Person>(person).body;
+    const std::filesystem::path dir = data_dir.empty() ? options_.data_dir : data_dir;
+    const BodyModel& m = body->model;
+    auto g = gaits_.find(body.get());
+    if (g == gaits_.end()) {
+      g = gaits_
+              .emplace(body.get(),
+                       systems::make_gait(m, read_posture_for(dir, "rest", m), read_posture_for(dir, "walk1", m),
+                                          read_posture_for(dir, "walk2", m), read_posture_for(dir, "side1", m),
+                                          read_posture_for(dir, "side2", m)))
+              .first;
+      systems::ActionPostures ap{read_posture_for(dir, "rest", m), read_posture_for(dir, "throw", m),
+                                 read_posture_for(dir, "kick", m)};
+      action_sets_[body.get()] = systems::make_action_set(*body, ap);
+    }
+    systems::attach_skeleton(w, person);
+    if (!w.has<Walker>(person)) systems::attach_walker(w, person, g->second, action_sets_[body.get()]->stature);
   });
 }
 
@@ -172,7 +174,8 @@ bool Simulation::grasp(ecs::Entity h, ecs::Entity ball, Side side) {
   return guarded("grasp", [&] {
     const ActionSet& a = actions(h);
     if (side != Side::left && side != Side::right) throw ecs::Error("grasp: the side must be left or right");
-    if (!world_->alive(ball) || !world_->has<BallState>(ball)) throw ecs::Error(world_->describe(ball) + " is not a ball");
+    if (!world_->alive(ball) || !world_->has<BallState>(ball))
+      throw ecs::Error(world_->describe(ball) + " is not a ball");
     const glm::vec3 palm = hand_position(h, side);
     if (glm::length(glm::vec3(world_->get<BallState>(ball).position) - palm) > 0.25f) return false;
     const int s = static_cast<int>(side);
@@ -190,7 +193,8 @@ bool Simulation::grasp(ecs::Entity h, ecs::Entity ball, Side side) {
 void Simulation::kick(ecs::Entity h, ecs::Entity ball) {
   guarded("kick", [&] {
     const ActionSet& a = actions(h);
-    if (!world_->alive(ball) || !world_->has<BallState>(ball)) throw ecs::Error(world_->describe(ball) + " is not a ball");
+    if (!world_->alive(ball) || !world_->has<BallState>(ball))
+      throw ecs::Error(world_->describe(ball) + " is not a ball");
     if (!world_->has<Agent>(h)) {
       systems::attach_agent(*world_, h, ball, ecs::null_entity, action_sets_.at(world_->get<Person>(h).body.get()));
       world_->get<Agent>(h).throw_back = false;

@@ -36,10 +36,11 @@
 namespace simhuman {
 
 struct SimulationOptions {
-  double fixed_dt = 1.0 / 60;      ///< seconds per simulation step
-  unsigned threads = 1;            ///< worker threads including the caller (0: all cores)
-  std::filesystem::path data_dir;  ///< postures (rest, walk1, walk2, side1, side2, throw, kick .pos); empty: next to each model
-  bool room = true;                ///< add the dissertation's room (8 m x 8 m, the floor and four walls)
+  double fixed_dt = 1.0 / 60;  ///< seconds per simulation step
+  unsigned threads = 1;        ///< worker threads including the caller (0: all cores)
+  std::filesystem::path
+      data_dir;      ///< postures (rest, walk1, walk2, side1, side2, throw, kick .pos); empty: next to each model
+  bool room = true;  ///< add the dissertation's room (8 m x 8 m, the floor and four walls)
   double room_half_x = 4, room_half_z = 4;
   /// The plugins to assemble from; empty: systems::default_plugins(). Add, remove
   /// or replace them later through app().
@@ -81,7 +82,7 @@ class Simulation {
   void remove_human(ecs::Entity human);
 
   // Table 6.1, grown up. Each throws ecs::Error for an entity that is not an actor.
-  void walk(ecs::Entity human);                  ///< forward, until stop()
+  void walk(ecs::Entity human);  ///< forward, until stop()
   void walk_backward(ecs::Entity human);
   void step_sideways(ecs::Entity human, Side side);
   void stop(ecs::Entity human);
@@ -91,7 +92,7 @@ class Simulation {
   void look_at(ecs::Entity human, glm::vec3 point);
   /// Takes the ball in the hand if the palm is within 0.25 m of it; returns whether it did.
   bool grasp(ecs::Entity human, ecs::Entity ball, Side side = Side::right);
-  void kick(ecs::Entity human, ecs::Entity ball);   ///< a right-foot kick (needs an agent: play_catch or this adds one)
+  void kick(ecs::Entity human, ecs::Entity ball);  ///< a right-foot kick (needs an agent: play_catch or this adds one)
   /// Walks to a floor point and stops within `radius` (m) of it (the steering
   /// plugin; a GoalReached event says when); an agent playing the game overrides it.
   void go_to(ecs::Entity human, glm::vec3 point, float radius = 0.25f);

@@ -24,10 +24,14 @@ std::optional<CameraMode> parse_camera_mode(std::string_view s) {
 
 const char* camera_mode_name(CameraMode m) {
   switch (m) {
-    case CameraMode::standard: return "standard";
-    case CameraMode::trace: return "trace";
-    case CameraMode::eye: return "eye";
-    case CameraMode::debug: return "debug";
+    case CameraMode::standard:
+      return "standard";
+    case CameraMode::trace:
+      return "trace";
+    case CameraMode::eye:
+      return "eye";
+    case CameraMode::debug:
+      return "debug";
   }
   return "?";
 }

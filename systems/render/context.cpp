@@ -35,8 +35,9 @@ HeadlessContext::HeadlessContext() : impl_(std::make_unique<Impl>()) {
   EGLConfig config = nullptr;
   EGLint count = 0;
   eglChooseConfig(d, config_attribs, &config, 1, &count);
-  const EGLint ctx_attribs[] = {EGL_CONTEXT_MAJOR_VERSION, 3, EGL_CONTEXT_MINOR_VERSION, 3,
-                                EGL_CONTEXT_OPENGL_PROFILE_MASK, EGL_CONTEXT_OPENGL_CORE_PROFILE_BIT, EGL_NONE};
+  const EGLint ctx_attribs[] = {
+      EGL_CONTEXT_MAJOR_VERSION,           3,       EGL_CONTEXT_MINOR_VERSION, 3, EGL_CONTEXT_OPENGL_PROFILE_MASK,
+      EGL_CONTEXT_OPENGL_CORE_PROFILE_BIT, EGL_NONE};
   impl_->context = eglCreateContext(d, count > 0 ? config : EGL_NO_CONFIG_KHR, EGL_NO_CONTEXT, ctx_attribs);
   if (impl_->context == EGL_NO_CONTEXT) throw std::runtime_error(egl_error("no OpenGL 3.3 core context"));
   if (!eglMakeCurrent(d, EGL_NO_SURFACE, EGL_NO_SURFACE, impl_->context))

@@ -31,8 +31,8 @@ struct RenderTarget {
   /// true: render offscreen and read back into `image`; false: draw into the
   /// framebuffer that is bound (a window's).
   bool offscreen = true;
-  Image image;                ///< the last offscreen frame
-  std::uint64_t frames = 0;   ///< frames drawn
+  Image image;               ///< the last offscreen frame
+  std::uint64_t frames = 0;  ///< frames drawn
 };
 
 class RenderPlugin final : public ecs::Plugin {

@@ -766,7 +766,8 @@ std::vector<glm::vec3> Renderer::gpu_skinned_positions(const ecs::World& w, ecs:
   glUseProgram(0);
   glBindFramebuffer(GL_FRAMEBUFFER, 0);
   const GLenum err = glGetError();
-  if (err != GL_NO_ERROR) throw std::runtime_error("renderer: OpenGL error " + std::to_string(err) + " in transform feedback");
+  if (err != GL_NO_ERROR)
+    throw std::runtime_error("renderer: OpenGL error " + std::to_string(err) + " in transform feedback");
   return out;
 }
 

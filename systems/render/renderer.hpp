@@ -36,19 +36,19 @@ struct Light {
 
 /// What surrounds the humans: the room and the lights.
 struct Stage {
-  float half_x = 4, half_z = 4, height = 3;  ///< floor y = 0, walls at ±half_x, ±half_z
-  std::vector<Light> lights{Light{}};        ///< up to 8 used; the first casts the shadows
+  float half_x = 4, half_z = 4, height = 3;                             ///< floor y = 0, walls at ±half_x, ±half_z
+  std::vector<Light> lights{Light{}};                                   ///< up to 8 used; the first casts the shadows
   glm::vec3 floor_a{0.55f, 0.5f, 0.42f}, floor_b{0.42f, 0.38f, 0.31f};  ///< floor tiles
   glm::vec3 wall{0.42f, 0.46f, 0.52f};
-  glm::vec3 sky{0.08f, 0.09f, 0.11f};        ///< clear colour
+  glm::vec3 sky{0.08f, 0.09f, 0.11f};  ///< clear colour
   float ambient = 0.25f;
 };
 
 struct FrameOptions {
   bool shadows = true;
-  bool cylinders = false;     ///< also on when View::show_cylinders (debug camera)
-  bool normals = false;       ///< short lines along the skinned vertex normals
-  bool gpu_skinning = true;   ///< false: skin on the CPU (systems::skin_vertices) and upload
+  bool cylinders = false;    ///< also on when View::show_cylinders (debug camera)
+  bool normals = false;      ///< short lines along the skinned vertex normals
+  bool gpu_skinning = true;  ///< false: skin on the CPU (systems::skin_vertices) and upload
   SkinMode skin_mode = SkinMode::linear_blend;
 };
 

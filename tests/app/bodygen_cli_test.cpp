@@ -21,7 +21,7 @@ TEST(BodygenCommand, WritesABodyThatInfoLoads) {
   const fs::path dir = fs::temp_directory_path() / ("simhuman-bodygen-" + std::to_string(::getpid()));
   fs::create_directories(dir);
   const auto [rc, text] = run_simhuman("bodygen --sex female --height 1.62 --bmi 21 --seed 7 --lod reduced --out " +
-                                   (dir / "ann").string() + " --postures " + (dir / "pos").string());
+                                       (dir / "ann").string() + " --postures " + (dir / "pos").string());
   ASSERT_EQ(rc, 0) << text;
   EXPECT_TRUE(fs::exists(dir / "ann.wrl"));
   EXPECT_TRUE(fs::exists(dir / "pos" / "walk1.pos"));

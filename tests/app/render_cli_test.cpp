@@ -36,8 +36,8 @@ TEST(RenderCommand, WrlAloneWithAPostureSaysToLoadTheDat) {
   const fs::path dir = fs::temp_directory_path() / ("simhuman-render-wrl-alone-" + std::to_string(::getpid()));
   fs::create_directories(dir);
   fs::copy_file(kData / "man.wrl", dir / "man.wrl", fs::copy_options::overwrite_existing);
-  const auto [rc, text] = run_simhuman("render " + q(dir / "man.wrl") + " --posture " + q(kData / "bend.pos") +
-                                       " -o " + q(dir / "x.png") + " --width 64 --height 48");
+  const auto [rc, text] = run_simhuman("render " + q(dir / "man.wrl") + " --posture " + q(kData / "bend.pos") + " -o " +
+                                       q(dir / "x.png") + " --width 64 --height 48");
   EXPECT_EQ(rc, 1) << text;
   EXPECT_NE(text.find("bend.pos:"), std::string::npos) << text;
   EXPECT_NE(text.find("has no joints"), std::string::npos) << text;

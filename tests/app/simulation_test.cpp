@@ -58,10 +58,11 @@ TEST(Simulation, AUserReplacesThePluginsAgentsWithTheirOwn) {
   Simulation sim;
   int decided = 0;
   sim.app().replace_plugin("agents", std::make_shared<ecs::FunctionPlugin>("agents", [&](ecs::App& app) {
-    app.scheduler()
-        .add("my_agents", ecs::Stage::FixedUpdate, [&](ecs::Query<Walker, const RootTransform>) { ++decided; })
-        .in_set(systems::sets::plan);
-  }));
+                             app.scheduler()
+                                 .add("my_agents", ecs::Stage::FixedUpdate,
+                                      [&](ecs::Query<Walker, const RootTransform>) { ++decided; })
+                                 .in_set(systems::sets::plan);
+                           }));
   EXPECT_FALSE(sim.scheduler().has_system("agents"));
   EXPECT_FALSE(sim.scheduler().has_system("catch"));
   const ecs::Entity man = sim.add_human(kData / "man.dat", {0, 0, 0});

@@ -34,7 +34,7 @@ class ViewerTest : public ::testing::Test {
     // So a tube human is not an actor because of its body, not for want of postures.
     ::setenv("SIMHUMAN_DATA", SIMHUMAN_SOURCE_DIR "/data", 0);
     dir_ = fs::temp_directory_path() / ("simhuman_viewer_" + std::to_string(::getpid()) + "_" +
-                                         ::testing::UnitTest::GetInstance()->current_test_info()->name());
+                                        ::testing::UnitTest::GetInstance()->current_test_info()->name());
     fs::create_directories(dir_);
     io::save_body(test_bodies::tube_man(), dir_ / "tube.dat");
     std::ofstream(dir_ / "scene.json") << R"({ "humans": [ { "model": "tube.dat", "position": [0, 0, -1] },
@@ -85,7 +85,8 @@ TEST_F(ViewerTest, KeysRotateTheActivePartWithinItsLimits) {
   ASSERT_EQ(v.scene.humans.size(), 2u);
   app::set_active_part(v, 7);  // Left_Forearm in the tube man's order
   EXPECT_EQ(app::active_part_name(v), "Left_Forearm");
-  const glm::mat4 before = v.scene.world->get<JointTransform>(v.scene.world->get<Person>(v.scene.humans[0]).joints[8]).world;
+  const glm::mat4 before =
+      v.scene.world->get<JointTransform>(v.scene.world->get<Person>(v.scene.humans[0]).joints[8]).world;
   EXPECT_TRUE(app::handle_key(v, 'w'));
   EXPECT_FLOAT_EQ(active(v).angles.x, v.key_step);
   EXPECT_NE(v.scene.world->get<JointTransform>(v.scene.world->get<Person>(v.scene.humans[0]).joints[8]).world, before)
@@ -405,23 +406,26 @@ TEST_F(ViewerTest, OpenReplacesTheScene) {
 }
 
 TEST_F(ViewerTest, SmokeUnderXvfb) {
-  ASSERT_EQ(std::system("command -v xvfb-run > /dev/null 2>&1"), 0) << "xvfb-run missing (Debian xvfb, scripts/deps.sh)";
+  ASSERT_EQ(std::system("command -v xvfb-run > /dev/null 2>&1"), 0)
+      << "xvfb-run missing (Debian xvfb, scripts/deps.sh)";
   const fs::path png = dir_ / "view.png";
   // Leak checking is off for the child only: Mesa's GLX driver leaks a little when
   // glfwTerminate unloads it (the viewer's own code is leak-checked in-process above).
-  const std::string cmd = "ASAN_OPTIONS=detect_leaks=0 xvfb-run -a -s '-screen 0 800x600x24' " + std::string(SIMHUMAN_EXE) + " view '" +
-                          (dir_ / "scene.json").string() + "' --frames 3 --width 400 --height 300 --screenshot '" +
-                          png.string() + "' > /dev/null 2>&1";
+  const std::string cmd = "ASAN_OPTIONS=detect_leaks=0 xvfb-run -a -s '-screen 0 800x600x24' " +
+                          std::string(SIMHUMAN_EXE) + " view '" + (dir_ / "scene.json").string() +
+                          "' --frames 3 --width 400 --height 300 --screenshot '" + png.string() + "' > /dev/null 2>&1";
   ASSERT_EQ(std::system(cmd.c_str()), 0);
   ASSERT_TRUE(fs::exists(png));
   EXPECT_GT(fs::file_size(png), 2000u);
 }
 
 TEST(ViewerSmoke, DemoUnderXvfb) {
-  ASSERT_EQ(std::system("command -v xvfb-run > /dev/null 2>&1"), 0) << "xvfb-run missing (Debian xvfb, scripts/deps.sh)";
+  ASSERT_EQ(std::system("command -v xvfb-run > /dev/null 2>&1"), 0)
+      << "xvfb-run missing (Debian xvfb, scripts/deps.sh)";
   const fs::path png = fs::temp_directory_path() / ("simhuman_viewer_demo_" + std::to_string(::getpid()) + ".png");
-  const std::string cmd = "ASAN_OPTIONS=detect_leaks=0 xvfb-run -a -s '-screen 0 800x600x24' " + std::string(SIMHUMAN_EXE) +
-                          " view '" + (fs::path(SIMHUMAN_SOURCE_DIR) / "data" / "scenes" / "room.json").string() +
+  const std::string cmd = "ASAN_OPTIONS=detect_leaks=0 xvfb-run -a -s '-screen 0 800x600x24' " +
+                          std::string(SIMHUMAN_EXE) + " view '" +
+                          (fs::path(SIMHUMAN_SOURCE_DIR) / "data" / "scenes" / "room.json").string() +
                           "' --demo --frames 5 --width 400 --height 300 --screenshot '" + png.string() +
                           "' > /dev/null 2>&1";
   ASSERT_EQ(std::system(cmd.c_str()), 0);

@@ -55,12 +55,12 @@ TEST(Events, ReaderSeesEventsFromLaterAndEarlierSystemsExactlyOnce) {
     s.add_event<Ping>(w);
     w.emplace_resource<Seen>();
     // The reader runs before the writer in Update: it sees last frame's events.
-    s.add("read", Stage::Update, [](EventReader<Ping> in, Res<Seen> seen) {
-      in.each([&](const Ping& p) { seen->values.push_back(p.n); });
-    });
+    s.add("read", Stage::Update,
+          [](EventReader<Ping> in, Res<Seen> seen) { in.each([&](const Ping& p) { seen->values.push_back(p.n); }); });
     s.add("write", Stage::Update, [](EventWriter<Ping> out, Local<int> n) { out.send({++*n}); }).after("read");
     // A second reader after the writer, in a later stage: sees this frame's.
-    s.add("late", Stage::Render, [](EventReader<Ping> in, Local<int> count) { *count += static_cast<int>(in.read().size()); });
+    s.add("late", Stage::Render,
+          [](EventReader<Ping> in, Local<int> count) { *count += static_cast<int>(in.read().size()); });
     for (int i = 0; i < 5; ++i) s.frame(w, 1.0 / 60);
     EXPECT_EQ(w.resource<Seen>().values, (std::vector<int>{1, 2, 3, 4})) << threads << " thread(s)";
     EXPECT_EQ(w.resource<Events<Ping>>().next_id(), 5u);

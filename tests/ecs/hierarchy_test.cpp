@@ -28,8 +28,7 @@ void expect_parents_first(const World& w) {
 TEST(Hierarchy, ParentsComeBeforeChildrenWhateverTheCreationOrder) {
   World w;
   // Create children before parents, as a loader might.
-  const Entity hand = w.create(), forearm = w.create(), shoulder = w.create(), chest = w.create(),
-               hip = w.create();
+  const Entity hand = w.create(), forearm = w.create(), shoulder = w.create(), chest = w.create(), hip = w.create();
   w.set_parent(hand, forearm);
   w.set_parent(forearm, shoulder);
   w.set_parent(shoulder, chest);

@@ -18,7 +18,8 @@ TEST(Hooks, AddAndRemoveHooksSeeTheComponent) {
   World w;
   std::vector<std::string> log;
   w.on_add<Position>([&](World& world, Entity e) { log.push_back("add " + std::to_string(world.get<Position>(e).x)); });
-  w.on_remove<Position>([&](World& world, Entity e) { log.push_back("remove " + std::to_string(world.get<Position>(e).x)); });
+  w.on_remove<Position>(
+      [&](World& world, Entity e) { log.push_back("remove " + std::to_string(world.get<Position>(e).x)); });
   const Entity a = w.create(Position{1, 0, 0});
   const Entity b = w.create();
   w.add<Position>(b, Position{2, 0, 0});

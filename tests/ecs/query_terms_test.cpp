@@ -115,7 +115,8 @@ TEST(ConstWorld, QueriesAndViewsReadThroughAConstWorld) {
   Fixture f;
   const World& cw = f.w;
   float sum = 0;
-  cw.each<const Position, Opt<const Velocity>>([&](const Position& p, const Velocity* v) { sum += p.x + (v ? v->x : 0); });
+  cw.each<const Position, Opt<const Velocity>>(
+      [&](const Position& p, const Velocity* v) { sum += p.x + (v ? v->x : 0); });
   EXPECT_EQ(sum, 1 + 1 + 2 + 3 + 3);
   EXPECT_EQ((cw.count<const Position, With<Velocity>>()), 2u);
   int n = 0;

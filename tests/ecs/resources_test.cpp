@@ -36,7 +36,6 @@ TEST(Rng, DistributionsStayInRange) {
   EXPECT_NEAR(sq / n, 1.0, 0.05);
 }
 
-
 TEST(Config, NumbersParseStrictly) {
   Config c;
   c.set("dt", "0.5");

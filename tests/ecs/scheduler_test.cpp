@@ -197,31 +197,34 @@ std::uint64_t run_sim(unsigned threads, int frames) {
     q.par_each([dt = float(t->dt)](Velocity& v) { v.y -= 9.81f * dt; }, 64);
   });
   s.add("integrate", Stage::FixedUpdate, [](Query<Position, const Velocity> q, Res<const Time> t) {
-    q.par_each([dt = float(t->dt)](Position& p, const Velocity& v) {
-      p.x += v.x * dt;
-      p.y += v.y * dt;
-      p.z += v.z * dt;
-    }, 64);
-  }).after("gravity");
+     q.par_each(
+         [dt = float(t->dt)](Position& p, const Velocity& v) {
+           p.x += v.x * dt;
+           p.y += v.y * dt;
+           p.z += v.z * dt;
+         },
+         64);
+   }).after("gravity");
   s.add("bounce", Stage::FixedUpdate, [](Query<Position, Velocity> q) {
-    q.par_each([](Position& p, Velocity& v) {
-      if (p.y < 0) {
-        p.y = -p.y;
-        v.y = -0.8f * v.y;
-      }
-    }, 64);
-  }).after("integrate");
-  s.add("age", Stage::FixedUpdate, [](Query<Ball> q, Res<const Time> t) {
-    q.par_each([dt = float(t->dt)](Ball& b) { b.age += dt; }, 64);
-  });
+     q.par_each(
+         [](Position& p, Velocity& v) {
+           if (p.y < 0) {
+             p.y = -p.y;
+             v.y = -0.8f * v.y;
+           }
+         },
+         64);
+   }).after("integrate");
+  s.add("age", Stage::FixedUpdate,
+        [](Query<Ball> q, Res<const Time> t) { q.par_each([dt = float(t->dt)](Ball& b) { b.age += dt; }, 64); });
   s.add("expire", Stage::FixedUpdate, [](Query<const Ball> q, Res<SpawnCount> sc, Commands cmd) {
-    q.each([&](Entity e, const Ball& b) {
-      if (b.age > 1.5f) {
-        cmd->destroy(e);
-        ++sc->removed;
-      }
-    });
-  }).after("age");
+     q.each([&](Entity e, const Ball& b) {
+       if (b.age > 1.5f) {
+         cmd->destroy(e);
+         ++sc->removed;
+       }
+     });
+   }).after("age");
   World w;
   w.emplace_resource<Rng>(2026u);
   w.emplace_resource<SpawnCount>();
@@ -285,14 +288,16 @@ TEST(Scheduler, TimeResourceCarriesStageDt) {
 
 TEST(Scheduler, HandDeclaredAccessIsChecked) {
   Scheduler s({.threads = 1});
-  s.add("declared", Stage::Update, [](SystemContext& c) {
-     c.query<Position>().each([](Position& p) { p.x = 5; });
-     (void)c.resource<const Counter>();
-   })
+  s.add("declared", Stage::Update,
+        [](SystemContext& c) {
+          c.query<Position>().each([](Position& p) { p.x = 5; });
+          (void)c.resource<const Counter>();
+        })
       .writes<Position>()
       .reads_resource<Counter>();
-  s.add("sneaky", Stage::Render, [](SystemContext& c) { c.query<Velocity>().each([](Velocity&) {}); })
-      .reads<Velocity>();
+  s.add("sneaky", Stage::Render, [](SystemContext& c) {
+     c.query<Velocity>().each([](Velocity&) {});
+   }).reads<Velocity>();
   World w;
   w.emplace_resource<Counter>();
   const Entity e = w.create(Position{}, Velocity{});
@@ -310,9 +315,8 @@ TEST(Scheduler, CommandsApplyAtEndOfStageInSystemOrder) {
   Scheduler s({.threads = 2});
   s.add("first", Stage::Update, [](Commands c) { c->add(c->spawn(), Counter{1}); });
   s.add("second", Stage::Update, [](Commands c) { c->add(c->spawn(), Counter{2}); }).after("first");
-  s.add("observer", Stage::Update, [](Query<const Counter> q, Res<Log> log) {
-    log->calls.push_back(std::to_string(q.count()));
-  });
+  s.add("observer", Stage::Update,
+        [](Query<const Counter> q, Res<Log> log) { log->calls.push_back(std::to_string(q.count())); });
   World w;
   w.emplace_resource<Log>();
   s.run_stage(w, Stage::Update);

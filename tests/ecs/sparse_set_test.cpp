@@ -26,4 +26,3 @@ TEST(SparseSet, HighIndicesAllocateOnlyTheirPage) {
   EXPECT_FALSE(s.contains(Entity{2'999'999'999u, 0}));
   EXPECT_EQ(*s.try_get(far), 9);
 }
-

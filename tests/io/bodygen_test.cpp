@@ -182,7 +182,8 @@ int self_intersections(const Welded& w) {
         }
         bool hit = false;
         for (std::size_t k = 0; k < 3 && !hit; ++k)
-          hit = segment_hits(A[k], A[(k + 1) % 3], B[0], B[1], B[2]) || segment_hits(B[k], B[(k + 1) % 3], A[0], A[1], A[2]);
+          hit = segment_hits(A[k], A[(k + 1) % 3], B[0], B[1], B[2]) ||
+                segment_hits(B[k], B[(k + 1) % 3], A[0], A[1], A[2]);
         if (hit) hits.insert({std::min(a, b), std::max(a, b)});
       }
   return static_cast<int>(hits.size());
@@ -208,7 +209,8 @@ double girth_plane(const BodyModel& m, const std::vector<std::string>& meshes, c
       }
   }
   if (pts.size() < 3) return 0;
-  std::sort(pts.begin(), pts.end(), [](const glm::dvec2& a, const glm::dvec2& b) { return a.x < b.x || (a.x == b.x && a.y < b.y); });
+  std::sort(pts.begin(), pts.end(),
+            [](const glm::dvec2& a, const glm::dvec2& b) { return a.x < b.x || (a.x == b.x && a.y < b.y); });
   auto cross = [](const glm::dvec2& o, const glm::dvec2& a, const glm::dvec2& b) {
     return (a.x - o.x) * (b.y - o.y) - (a.y - o.y) * (b.x - o.x);
   };
@@ -258,35 +260,34 @@ double width_at(const BodyModel& m, const std::vector<std::string>& meshes, doub
   return hi - lo;
 }
 
-#define EXPECT_RATIO(measured, expected, tol)                                                          \
-  EXPECT_NEAR((measured) / (expected), 1.0, (tol)) << #measured << " = " << (measured) << ", expected " \
-                                                   << (expected) << " within " << (tol) * 100 << " %"
+#define EXPECT_RATIO(measured, expected, tol)      \
+  EXPECT_NEAR((measured) / (expected), 1.0, (tol)) \
+      << #measured << " = " << (measured) << ", expected " << (expected) << " within " << (tol)*100 << " %"
 
 const std::vector<std::string> kTrunk{"Hip", "Abdomen", "Chest"};
 
 // ---------------------------------------------------------------------------
 TEST(BodyGen, JointTreeIsTheDissertationsFigure42) {
   const BodyModel& m = model_of(mean_man());
-  const std::vector<std::pair<std::string, std::string>> expected = {
-      {"Hip", ""},
-      {"Abdomen", "Hip"},
-      {"Chest", "Abdomen"},
-      {"Neck", "Chest"},
-      {"Head", "Neck"},
-      {"Left_Collar", "Chest"},
-      {"Left_Shoulder", "Left_Collar"},
-      {"Left_Forearm", "Left_Shoulder"},
-      {"Left_Hand", "Left_Forearm"},
-      {"Right_Collar", "Chest"},
-      {"Right_Shoulder", "Right_Collar"},
-      {"Right_Forearm", "Right_Shoulder"},
-      {"Right_Hand", "Right_Forearm"},
-      {"Left_Thigh", "Hip"},
-      {"Left_Shin", "Left_Thigh"},
-      {"Left_Foot", "Left_Shin"},
-      {"Right_Thigh", "Hip"},
-      {"Right_Shin", "Right_Thigh"},
-      {"Right_Foot", "Right_Shin"}};
+  const std::vector<std::pair<std::string, std::string>> expected = {{"Hip", ""},
+                                                                     {"Abdomen", "Hip"},
+                                                                     {"Chest", "Abdomen"},
+                                                                     {"Neck", "Chest"},
+                                                                     {"Head", "Neck"},
+                                                                     {"Left_Collar", "Chest"},
+                                                                     {"Left_Shoulder", "Left_Collar"},
+                                                                     {"Left_Forearm", "Left_Shoulder"},
+                                                                     {"Left_Hand", "Left_Forearm"},
+                                                                     {"Right_Collar", "Chest"},
+                                                                     {"Right_Shoulder", "Right_Collar"},
+                                                                     {"Right_Forearm", "Right_Shoulder"},
+                                                                     {"Right_Hand", "Right_Forearm"},
+                                                                     {"Left_Thigh", "Hip"},
+                                                                     {"Left_Shin", "Left_Thigh"},
+                                                                     {"Left_Foot", "Left_Shin"},
+                                                                     {"Right_Thigh", "Hip"},
+                                                                     {"Right_Shin", "Right_Thigh"},
+                                                                     {"Right_Foot", "Right_Shin"}};
   ASSERT_EQ(m.joints.size(), expected.size());
   ASSERT_EQ(m.meshes.size(), expected.size());
   EXPECT_EQ(body_joint_names().size(), expected.size());
@@ -350,25 +351,25 @@ void check_drillis_contini_lengths(const BodyParams& p) {
   const double tol = 0.05;
   const glm::vec3 sh = centre(m, "Left_Shoulder"), el = centre(m, "Left_Forearm"), wr = centre(m, "Left_Hand");
   const glm::vec3 hip = centre(m, "Left_Thigh"), kn = centre(m, "Left_Shin"), an = centre(m, "Left_Foot");
-  EXPECT_RATIO(sh.y / H, 0.818, tol);                     // shoulder height
-  EXPECT_RATIO(el.y / H, 0.630, tol);                     // elbow height
-  EXPECT_RATIO(wr.y / H, 0.485, tol);                     // wrist height
-  EXPECT_RATIO(hip.y / H, 0.530, tol);                    // hip height
-  EXPECT_RATIO(kn.y / H, 0.285, tol);                     // knee height
-  EXPECT_RATIO(an.y / H, 0.039, tol);                     // ankle height
-  EXPECT_RATIO(glm::length(sh - el) / H, 0.186, tol);     // upper arm
-  EXPECT_RATIO(glm::length(el - wr) / H, 0.146, tol);     // forearm
-  EXPECT_RATIO(glm::length(hip - kn) / H, 0.245, tol);    // thigh (0.530 - 0.285)
-  EXPECT_RATIO(glm::length(kn - an) / H, 0.246, tol);     // shank (0.285 - 0.039)
+  EXPECT_RATIO(sh.y / H, 0.818, tol);                   // shoulder height
+  EXPECT_RATIO(el.y / H, 0.630, tol);                   // elbow height
+  EXPECT_RATIO(wr.y / H, 0.485, tol);                   // wrist height
+  EXPECT_RATIO(hip.y / H, 0.530, tol);                  // hip height
+  EXPECT_RATIO(kn.y / H, 0.285, tol);                   // knee height
+  EXPECT_RATIO(an.y / H, 0.039, tol);                   // ankle height
+  EXPECT_RATIO(glm::length(sh - el) / H, 0.186, tol);   // upper arm
+  EXPECT_RATIO(glm::length(el - wr) / H, 0.146, tol);   // forearm
+  EXPECT_RATIO(glm::length(hip - kn) / H, 0.245, tol);  // thigh (0.530 - 0.285)
+  EXPECT_RATIO(glm::length(kn - an) / H, 0.246, tol);   // shank (0.285 - 0.039)
   const Box hand = box(mesh(m, "Left_Hand"));
-  EXPECT_RATIO((wr.y - hand.lo.y) / H, 0.108, tol);       // hand: wrist to fingertip
-  EXPECT_RATIO(hand.lo.y / H, 0.377, tol);                // fingertip height
+  EXPECT_RATIO((wr.y - hand.lo.y) / H, 0.108, tol);  // hand: wrist to fingertip
+  EXPECT_RATIO(hand.lo.y / H, 0.377, tol);           // fingertip height
   const Box head = box(mesh(m, "Head"));
   EXPECT_RATIO(head.lo.y / H, 0.870, tol);                // chin height
   EXPECT_RATIO((head.hi.y - head.lo.y) / H, 0.130, tol);  // head, chin to vertex
   const Box foot = box(mesh(m, "Left_Foot"));
-  EXPECT_RATIO((foot.hi.z - foot.lo.z) / H, 0.152, tol);  // foot length
-  EXPECT_RATIO((foot.hi.x - foot.lo.x) / H, 0.055, 0.08); // foot breadth (toe-out adds a little)
+  EXPECT_RATIO((foot.hi.z - foot.lo.z) / H, 0.152, tol);   // foot length
+  EXPECT_RATIO((foot.hi.x - foot.lo.x) / H, 0.055, 0.08);  // foot breadth (toe-out adds a little)
   // "Upper body": vertex to the bottom of the trunk (the crotch) 0.520 H.
   EXPECT_RATIO((H - box(mesh(m, "Hip")).lo.y) / H, 0.520, tol);
 }
@@ -426,7 +427,8 @@ TEST(BodyGen, GirthsMatchAnsurMeansAtTheAnsurMeanBody) {
     // the chest to the centre of its seam with the head): its least girth.
     const glm::dvec3 n0 = seam_centroid(m, "Neck", "Chest"), n1 = seam_centroid(m, "Neck", "Head");
     double neck = 1e9;
-    for (double t = 0.3; t <= 0.8; t += 0.05) neck = std::min(neck, girth_plane(m, {"Neck"}, n0 + (n1 - n0) * t, n1 - n0));
+    for (double t = 0.3; t <= 0.8; t += 0.05)
+      neck = std::min(neck, girth_plane(m, {"Neck"}, n0 + (n1 - n0) * t, n1 - n0));
     EXPECT_RATIO(neck, c.neck, 0.08);
     // The arm and wrist girths are built to the dimensions given.
     EXPECT_RATIO(girth_at(m, {"Left_Forearm"}, d.wrist_height + 0.002 * c.stature), d.wrist_circumference, 0.05);
@@ -492,7 +494,8 @@ void check_closed(const BodyModel& m) {
   std::vector<std::vector<std::pair<std::uint32_t, std::uint32_t>>> around(w.pos.size());
   for (const auto& t : w.tris)
     for (int k = 0; k < 3; ++k)
-      around[t[static_cast<std::size_t>(k)]].push_back({t[static_cast<std::size_t>((k + 1) % 3)], t[static_cast<std::size_t>((k + 2) % 3)]});
+      around[t[static_cast<std::size_t>(k)]].push_back(
+          {t[static_cast<std::size_t>((k + 1) % 3)], t[static_cast<std::size_t>((k + 2) % 3)]});
   int fans_bad = 0;
   for (const auto& fan : around) {
     if (fan.empty()) continue;
@@ -671,7 +674,8 @@ TEST(BodyGen, NormalsAreUnitOutwardAndSmoothAcrossSeams) {
     for (const Mesh& me : m.meshes) {
       for (const glm::vec3& n : me.normals) EXPECT_NEAR(glm::length(n), 1.0f, 1e-5f);
       for (const auto& t : me.triangles) {
-        const glm::vec3 fn = glm::cross(me.positions[t[1]] - me.positions[t[0]], me.positions[t[2]] - me.positions[t[0]]);
+        const glm::vec3 fn = glm::cross(me.positions[t[1]] - me.positions[t[0]],
+                                        me.positions[t[2]] - me.positions[t[0]]);
         const glm::vec3 vn = me.normals[t[0]] + me.normals[t[1]] + me.normals[t[2]];
         agree += glm::dot(fn, vn) > 0 ? 1 : 0;
         ++total;
@@ -830,16 +834,16 @@ TEST(BodyGen, JointLimitsAreAnatomicalAndMirrored) {
   }
   auto lim = [&](const std::string& n) { return m.joints[static_cast<std::size_t>(m.find_joint(n))]; };
   // A few values from docs/anthropometry.md §4 with our signs (components/joint.hpp).
-  EXPECT_NEAR(lim("Left_Thigh").min.x, -125 * kDeg, 1e-4);      // hip flexion 125 [Me][RS]
-  EXPECT_NEAR(lim("Left_Thigh").max.z, 45 * kDeg, 1e-4);        // left hip abduction 45
-  EXPECT_NEAR(lim("Right_Thigh").min.z, -45 * kDeg, 1e-4);      // right hip abduction 45
-  EXPECT_NEAR(lim("Left_Shin").max.x, 140 * kDeg, 1e-4);        // knee flexion 140 [RS]
-  EXPECT_EQ(lim("Left_Shin").min.x, 0.0f);                      // no hyperextension
-  EXPECT_NEAR(lim("Left_Forearm").min.x, -150 * kDeg, 1e-4);    // elbow flexion 150 [Ku]
-  EXPECT_NEAR(lim("Left_Foot").max.x, 50 * kDeg, 1e-4);         // plantarflexion 50 [Me]
-  EXPECT_NEAR(lim("Left_Shoulder").min.x, -180 * kDeg, 1e-4);   // shoulder flexion 180
+  EXPECT_NEAR(lim("Left_Thigh").min.x, -125 * kDeg, 1e-4);                  // hip flexion 125 [Me][RS]
+  EXPECT_NEAR(lim("Left_Thigh").max.z, 45 * kDeg, 1e-4);                    // left hip abduction 45
+  EXPECT_NEAR(lim("Right_Thigh").min.z, -45 * kDeg, 1e-4);                  // right hip abduction 45
+  EXPECT_NEAR(lim("Left_Shin").max.x, 140 * kDeg, 1e-4);                    // knee flexion 140 [RS]
+  EXPECT_EQ(lim("Left_Shin").min.x, 0.0f);                                  // no hyperextension
+  EXPECT_NEAR(lim("Left_Forearm").min.x, -150 * kDeg, 1e-4);                // elbow flexion 150 [Ku]
+  EXPECT_NEAR(lim("Left_Foot").max.x, 50 * kDeg, 1e-4);                     // plantarflexion 50 [Me]
+  EXPECT_NEAR(lim("Left_Shoulder").min.x, -180 * kDeg, 1e-4);               // shoulder flexion 180
   EXPECT_NEAR(lim("Abdomen").max.x + lim("Chest").max.x, 75 * kDeg, 1e-4);  // trunk flexion 75 [Ku]
-  EXPECT_NEAR(lim("Neck").max.y + lim("Head").max.y, 70 * kDeg, 1e-4);     // neck rotation 70 [Ku]
+  EXPECT_NEAR(lim("Neck").max.y + lim("Head").max.y, 70 * kDeg, 1e-4);      // neck rotation 70 [Ku]
 }
 
 TEST(BodyGen, KeyframesAreTheDissertationsPlusKickAndThrow) {
@@ -935,8 +939,10 @@ TEST(BodyGen, ShippedDataIsRegeneratedByteForByte) {
                            "side1.pos", "side2.pos", "bend.pos", "kick.pos", "throw.pos"})
     EXPECT_TRUE(std::binary_search(written.begin(), written.end(), need)) << need;
   for (const std::string& f : written) {
-    ASSERT_TRUE(std::filesystem::exists(data / f)) << "data/" << f << " is missing: run simhuman bodygen --regenerate-data data/";
-    EXPECT_TRUE(slurp(data / f) == slurp(tmp / f)) << "data/" << f << " differs from the generator's output: run simhuman bodygen --regenerate-data data/";
+    ASSERT_TRUE(std::filesystem::exists(data / f))
+        << "data/" << f << " is missing: run simhuman bodygen --regenerate-data data/";
+    EXPECT_TRUE(slurp(data / f) == slurp(tmp / f))
+        << "data/" << f << " differs from the generator's output: run simhuman bodygen --regenerate-data data/";
   }
   // The shipped bodies meet the proportions too.
   for (const ShippedBody& s : shipped_bodies())

@@ -65,13 +65,13 @@ bool contains(const std::string& s, const std::string& part) { return s.find(par
 TEST(InfoCommand, TextForJointFile) {
   Result r = run({"info", data_path("man.dat").string()});
   ASSERT_EQ(r.code, 0) << r.err;
-  for (const char* part : {"model man (", "mesh file: man.wrl", "7 segments, 56 vertices, 84 faces, 7 joints",
-                           "____ Hip ____\nVertices : 8\nColours : 2\nFaces : 12\n"
-                           "Bounding box : (-0.07, 0.36, -0.05) -> (0.07, 0.44, 0.05)\n",
-                           "____ Left_Shin ____", "Joint tree (7 joints",
-                           "\n  Hip  centre (0, 0.4, 0)  min (0, 0, 0)  max (0, 0, 0)\n",
-                           "\n    Abdomen  centre (0, 0.4, 0)  min (-1.45, -0.6, -0.5)  max (0.45, 0.6, 0.5)\n",
-                           "\n      Chest  centre", "\n      Left_Shin  centre (0.037, 0.2, 0.01)"})
+  for (const char* part :
+       {"model man (", "mesh file: man.wrl", "7 segments, 56 vertices, 84 faces, 7 joints",
+        "____ Hip ____\nVertices : 8\nColours : 2\nFaces : 12\n"
+        "Bounding box : (-0.07, 0.36, -0.05) -> (0.07, 0.44, 0.05)\n",
+        "____ Left_Shin ____", "Joint tree (7 joints", "\n  Hip  centre (0, 0.4, 0)  min (0, 0, 0)  max (0, 0, 0)\n",
+        "\n    Abdomen  centre (0, 0.4, 0)  min (-1.45, -0.6, -0.5)  max (0.45, 0.6, 0.5)\n", "\n      Chest  centre",
+        "\n      Left_Shin  centre (0.037, 0.2, 0.01)"})
     EXPECT_TRUE(contains(r.out, part)) << part << "\n--- got:\n" << r.out;
   EXPECT_TRUE(contains(r.err, "man.dat:15:5: warning: END name 'Adbomen'")) << r.err;
 }
@@ -129,8 +129,9 @@ TEST(InfoCommand, Failures) {
   EXPECT_EQ(missing.code, 1);
   EXPECT_TRUE(contains(missing.err, "simhuman: error: cannot open")) << missing.err;
 
-  std::ofstream(dir / "bad.wrl") << "#VRML V2.0 utf8\nShape { geometry IndexedFaceSet {\n coord Coordinate { point [ 0 0 0 ] }\n"
-                                     " coordIndex [ 0 7 0 ] } }\n";
+  std::ofstream(dir / "bad.wrl")
+      << "#VRML V2.0 utf8\nShape { geometry IndexedFaceSet {\n coord Coordinate { point [ 0 0 0 ] }\n"
+         " coordIndex [ 0 7 0 ] } }\n";
   Result bad = run({"info", (dir / "bad.wrl").string()});
   EXPECT_EQ(bad.code, 1);
   EXPECT_TRUE(contains(bad.err, "bad.wrl:4:17: expected a point index below 1")) << bad.err;

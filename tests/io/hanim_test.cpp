@@ -84,10 +84,13 @@ TEST(HAnim, SaveAndLoadBodyRoundTrip) {
 }
 
 TEST(HAnim, WorksWithoutProtoDeclarations) {
-  auto r = parse("Joint { name \"root\" children [\n"
-                 "  Segment { name \"torso\" children [ " + tri(0) + " ] }\n"
-                 "  Joint { name \"bare\" center 0 1 0 }\n"
-                 "] }");
+  auto r = parse(
+      "Joint { name \"root\" children [\n"
+      "  Segment { name \"torso\" children [ " +
+      tri(0) +
+      " ] }\n"
+      "  Joint { name \"bare\" center 0 1 0 }\n"
+      "] }");
   const BodyModel& m = r.model;
   ASSERT_EQ(m.joints.size(), 2u);
   EXPECT_EQ(m.joints[0].name, "torso");
@@ -99,10 +102,11 @@ TEST(HAnim, WorksWithoutProtoDeclarations) {
 }
 
 TEST(HAnim, ProtoInterfaceDefaultsApply) {
-  auto r = parse("PROTO Joint [ exposedField SFString name \"\" exposedField SFVec3f center 0 2 0\n"
-                 "  exposedField MFFloat llimit [ -1 -1 -1 ] exposedField MFFloat ulimit [ 1 1 1 ]\n"
-                 "  exposedField MFNode children [ ] ] { Group { children IS children } }\n"
-                 "Joint { name \"a\" children [ Joint { name \"b\" center 0 1 0 ulimit [ ] } ] }");
+  auto r = parse(
+      "PROTO Joint [ exposedField SFString name \"\" exposedField SFVec3f center 0 2 0\n"
+      "  exposedField MFFloat llimit [ -1 -1 -1 ] exposedField MFFloat ulimit [ 1 1 1 ]\n"
+      "  exposedField MFNode children [ ] ] { Group { children IS children } }\n"
+      "Joint { name \"a\" children [ Joint { name \"b\" center 0 1 0 ulimit [ ] } ] }");
   const BodyModel& m = r.model;
   ASSERT_EQ(m.joints.size(), 2u);
   EXPECT_EQ(m.joints[0].centre, glm::vec3(0, 2, 0));  // from the PROTO default
@@ -125,10 +129,16 @@ TEST(HAnim, JointTransformsMoveChildCentres) {
 }
 
 TEST(HAnim, ShapesOutsideSegmentsAndSeveralSegmentsMerge) {
-  auto r = parse("Joint { name \"j\" children [\n"
-                 "  Segment { name \"s1\" children [ " + tri(0) + " ] }\n"
-                 "  Segment { name \"s2\" children [ " + tri(1) + " ] }\n"
-                 "  " + tri(2) + "\n] }\n" + "DEF Prop " + tri(3));
+  auto r = parse(
+      "Joint { name \"j\" children [\n"
+      "  Segment { name \"s1\" children [ " +
+      tri(0) +
+      " ] }\n"
+      "  Segment { name \"s2\" children [ " +
+      tri(1) +
+      " ] }\n"
+      "  " +
+      tri(2) + "\n] }\n" + "DEF Prop " + tri(3));
   const BodyModel& m = r.model;
   ASSERT_EQ(m.joints.size(), 1u);
   EXPECT_EQ(m.joints[0].name, "s1");
@@ -152,7 +162,8 @@ TEST(HAnim, SwappedLimitsAreFixedWithAWarning) {
 TEST(HAnimErrors, BadLimitsAndDuplicates) {
   EXPECT_PARSE_ERROR(parse("Joint { name \"k\"\n llimit [ 1 0 ] }"), "h.wrl", 3,
                      "expected 0 or 3 numbers (radians about x, y, z) for field 'llimit' of Joint, found 2");
-  EXPECT_PARSE_ERROR(parse("Joint { name \"k\"\n ulimit [ 1 nan 0 ] }"), "h.wrl", 3, "NaN and infinity are not allowed");
+  EXPECT_PARSE_ERROR(parse("Joint { name \"k\"\n ulimit [ 1 nan 0 ] }"), "h.wrl", 3,
+                     "NaN and infinity are not allowed");
   EXPECT_PARSE_ERROR(parse("Joint { name \"a\" children [\n Joint { name \"a\" } ] }"), "h.wrl", 3,
                      "expected unique joint and segment names, found a second 'a'");
   EXPECT_PARSE_ERROR(parse("DEF J Joint { name \"a\" }\nGroup { children [\n USE J ] }"), "h.wrl", 2,

@@ -57,18 +57,18 @@ std::optional<ParseError> catch_parse_error(F&& f) {
 }
 
 /// Asserts that f throws a ParseError at `file:line:` whose message contains `expect`.
-#define EXPECT_PARSE_ERROR(stmt, in_file, at_line, expect)                                        \
-  do {                                                                                            \
-    auto err_ = ::simhuman::io::test::catch_parse_error([&] { (void)(stmt); });                  \
-    if (err_) {                                                                                   \
-      const std::string what_ = err_->what();                                                     \
-      const std::string file_ = (in_file);                                                        \
-      const int line_ = (at_line);                                                                \
-      EXPECT_EQ(err_->file(), file_) << what_;                                                    \
-      EXPECT_EQ(err_->line(), line_) << what_;                                                    \
+#define EXPECT_PARSE_ERROR(stmt, in_file, at_line, expect)                                          \
+  do {                                                                                              \
+    auto err_ = ::simhuman::io::test::catch_parse_error([&] { (void)(stmt); });                     \
+    if (err_) {                                                                                     \
+      const std::string what_ = err_->what();                                                       \
+      const std::string file_ = (in_file);                                                          \
+      const int line_ = (at_line);                                                                  \
+      EXPECT_EQ(err_->file(), file_) << what_;                                                      \
+      EXPECT_EQ(err_->line(), line_) << what_;                                                      \
       EXPECT_NE(what_.find(file_ + ":" + std::to_string(line_) + ":"), std::string::npos) << what_; \
-      EXPECT_NE(what_.find(expect), std::string::npos) << "message: " << what_;                   \
-    }                                                                                             \
+      EXPECT_NE(what_.find(expect), std::string::npos) << "message: " << what_;                     \
+    }                                                                                               \
   } while (0)
 
 /// True when some warning contains all of the given parts.

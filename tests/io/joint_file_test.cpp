@@ -59,17 +59,18 @@ TEST(JointFile, LoadBodyLinksMeshesByName) {
 }
 
 TEST(JointFile, FreeLayoutCommentsCenterSpellingAndBareEnd) {
-  auto joints = parse("# a comment line\nMESH  body files/my body.wrl   # trailing comment\n"
-                      "  NODE Root   # the root\n    max 1 2 3\n    center 0.5 0 0\n"
-                      "    NODE Kid\n    END\n    min -1 -2 -3\n  END Root\n"
-                      "NODE Second\nEND\n");
+  auto joints = parse(
+      "# a comment line\nMESH  body files/my body.wrl   # trailing comment\n"
+      "  NODE Root   # the root\n    max 1 2 3\n    center 0.5 0 0\n"
+      "    NODE Kid\n    END\n    min -1 -2 -3\n  END Root\n"
+      "NODE Second\nEND\n");
   ASSERT_EQ(joints.size(), 3u);
   EXPECT_EQ(joints[0].centre, glm::vec3(0.5f, 0, 0));
   EXPECT_EQ(joints[0].min, glm::vec3(-1, -2, -3));  // attributes may follow the children
   EXPECT_EQ(joints[0].max, glm::vec3(1, 2, 3));
   EXPECT_EQ(joints[1].parent, 0);
   EXPECT_EQ(joints[1].centre, glm::vec3(0));  // missing attributes are zero
-  EXPECT_EQ(joints[2].parent, -1);             // a second root
+  EXPECT_EQ(joints[2].parent, -1);            // a second root
   std::string mesh;
   parse_joint_file("MESH  body files/my body.wrl   # c\nNODE a\nEND", "j.dat", &mesh);
   EXPECT_EQ(mesh, "body files/my body.wrl");
@@ -174,8 +175,10 @@ TEST(JointFile, WriteJointFileIsAtomicReplace) {
 // Bad input
 
 TEST(JointFileErrors, MissingMesh) {
-  EXPECT_PARSE_ERROR(parse("\nNODE Hip\nEND"), "j.dat", 2, "expected 'MESH' followed by the path of the VRML file, found 'NODE'");
-  EXPECT_PARSE_ERROR(parse("MESH\nNODE Hip\nEND"), "j.dat", 1, "expected the path of the VRML file after MESH, found end of line");
+  EXPECT_PARSE_ERROR(parse("\nNODE Hip\nEND"), "j.dat", 2,
+                     "expected 'MESH' followed by the path of the VRML file, found 'NODE'");
+  EXPECT_PARSE_ERROR(parse("MESH\nNODE Hip\nEND"), "j.dat", 1,
+                     "expected the path of the VRML file after MESH, found end of line");
   EXPECT_PARSE_ERROR(parse(""), "j.dat", 1, "expected 'MESH'");
   EXPECT_PARSE_ERROR(parse("MESH a.wrl\n"), "j.dat", 2, "expected at least one NODE, found end of file");
 }
@@ -185,8 +188,10 @@ TEST(JointFileErrors, BadNumbers) {
                      "j.dat:3:10: expected a number after 'centre', found 'abc'");
   EXPECT_PARSE_ERROR(parse("MESH a.wrl\nNODE Hip\nmin 0 nan 0\nEND"), "j.dat", 3,
                      "expected a finite number after 'min', found 'nan' (NaN and infinity are not allowed)");
-  EXPECT_PARSE_ERROR(parse("MESH a.wrl\nNODE Hip\nmax inf 0 0\nEND"), "j.dat", 3, "expected a finite number after 'max', found 'inf'");
-  EXPECT_PARSE_ERROR(parse("MESH a.wrl\nNODE Hip\nmax 1e40 0 0\nEND"), "j.dat", 3, "within float range after 'max', found '1e40'");
+  EXPECT_PARSE_ERROR(parse("MESH a.wrl\nNODE Hip\nmax inf 0 0\nEND"), "j.dat", 3,
+                     "expected a finite number after 'max', found 'inf'");
+  EXPECT_PARSE_ERROR(parse("MESH a.wrl\nNODE Hip\nmax 1e40 0 0\nEND"), "j.dat", 3,
+                     "within float range after 'max', found '1e40'");
   EXPECT_PARSE_ERROR(parse("MESH a.wrl\nNODE Hip\ncentre 0 0.4\nEND"), "j.dat", 3,
                      "expected a number after 'centre' (x y z), found end of line");
   EXPECT_PARSE_ERROR(parse("MESH a.wrl\nNODE Hip\ncentre 0 0.4 0 5\nEND"), "j.dat", 3,
@@ -198,10 +203,12 @@ TEST(JointFileErrors, StructureErrors) {
                      "expected a unique NODE name, found a second 'Hip' (first at line 2)");
   EXPECT_PARSE_ERROR(parse("MESH a.wrl\nNODE Hip\ncentre 0 0 0\n"), "j.dat", 4,
                      "expected END for NODE 'Hip' opened at line 2, found end of file");
-  EXPECT_PARSE_ERROR(parse("MESH a.wrl\nNODE Hip\nNODE Abdomen\nEND Hip\n"), "j.dat", 4,
-                     "expected END Abdomen to close NODE 'Abdomen' opened at line 3, found END Hip (is an END missing?)");
+  EXPECT_PARSE_ERROR(
+      parse("MESH a.wrl\nNODE Hip\nNODE Abdomen\nEND Hip\n"), "j.dat", 4,
+      "expected END Abdomen to close NODE 'Abdomen' opened at line 3, found END Hip (is an END missing?)");
   EXPECT_PARSE_ERROR(parse("MESH a.wrl\nNODE Hip\nEND\nEND\n"), "j.dat", 4, "END without an open NODE");
-  EXPECT_PARSE_ERROR(parse("MESH a.wrl\nNODE\nEND\n"), "j.dat", 2, "expected a joint name after NODE, found end of line");
+  EXPECT_PARSE_ERROR(parse("MESH a.wrl\nNODE\nEND\n"), "j.dat", 2,
+                     "expected a joint name after NODE, found end of line");
   EXPECT_PARSE_ERROR(parse("MESH a.wrl\nNODE Left Thigh\nEND\n"), "j.dat", 2,
                      "expected end of line after 'NODE Left', found 'Thigh'");
   EXPECT_PARSE_ERROR(parse("MESH a.wrl\nNODE Hip\nrotation 0 0 0\nEND\n"), "j.dat", 3,
@@ -209,7 +216,8 @@ TEST(JointFileErrors, StructureErrors) {
   EXPECT_PARSE_ERROR(parse("MESH a.wrl\ncentre 0 0 0\n"), "j.dat", 2, "expected NODE before 'centre'");
   EXPECT_PARSE_ERROR(parse("MESH a.wrl\nNODE Hip\ncentre 0 0 0\ncentre 1 1 1\nEND\n"), "j.dat", 4,
                      "expected one 'centre' line in NODE 'Hip', found a second one");
-  EXPECT_PARSE_ERROR(parse("MESH a.wrl\nMESH b.wrl\nNODE a\nEND"), "j.dat", 2, "expected NODE, found a second MESH line");
+  EXPECT_PARSE_ERROR(parse("MESH a.wrl\nMESH b.wrl\nNODE a\nEND"), "j.dat", 2,
+                     "expected NODE, found a second MESH line");
   EXPECT_PARSE_ERROR(parse("MESH a.wrl\nNODE a\nEND\nbogus"), "j.dat", 4, "expected NODE, found 'bogus'");
 }
 
@@ -233,7 +241,8 @@ TEST(JointFileErrors, LoadBodyNeedsAMeshPerNode) {
   EXPECT_PARSE_ERROR(load_body(dir / "bad.dat"), file, 3, "expected a mesh named 'Tail' in ");
   std::ofstream(dir / "nowrl.dat") << "MESH missing.wrl\nNODE Hip\nEND\n";
   file = display_name(dir / "nowrl.dat");
-  EXPECT_PARSE_ERROR(load_body(dir / "nowrl.dat"), file, 1, "expected a readable VRML file after MESH, found 'missing.wrl'");
+  EXPECT_PARSE_ERROR(load_body(dir / "nowrl.dat"), file, 1,
+                     "expected a readable VRML file after MESH, found 'missing.wrl'");
   // Errors inside the VRML file name the VRML file.
   std::ofstream(dir / "broken.wrl") << "#VRML V2.0 utf8\nShape {\n";
   std::ofstream(dir / "broken.dat") << "MESH broken.wrl\nNODE Hip\nEND\n";

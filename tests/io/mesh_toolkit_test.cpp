@@ -39,11 +39,13 @@ std::vector<dvec3> circle(double y, double r, int n) {
       used.insert(t[static_cast<std::size_t>(k)]);
     }
   for (const auto& [e, n] : edges) {
-    if (n != 1) return ::testing::AssertionFailure() << "edge " << e.first << "-" << e.second << " used " << n << " times";
+    if (n != 1)
+      return ::testing::AssertionFailure() << "edge " << e.first << "-" << e.second << " used " << n << " times";
     if (!edges.count({e.second, e.first}))
       return ::testing::AssertionFailure() << "edge " << e.first << "-" << e.second << " has no twin";
   }
-  const long chi = static_cast<long>(used.size()) - static_cast<long>(edges.size() / 2) + static_cast<long>(b.tris.size());
+  const long chi = static_cast<long>(used.size()) - static_cast<long>(edges.size() / 2) +
+                   static_cast<long>(b.tris.size());
   if (chi != 2) return ::testing::AssertionFailure() << "Euler characteristic " << chi;
   return ::testing::AssertionSuccess();
 }
@@ -76,15 +78,17 @@ TEST(MeshToolkit, ProfileIsMonotoneThroughItsKnots) {
   double prev = p(0.0);
   for (int i = 1; i <= 200; ++i) {  // rising to x = 2, falling after: no overshoot
     const double x = 3.0 * i / 200, v = p(x);
-    if (x <= 2.0) EXPECT_GE(v, prev - 1e-12) << x;
-    else EXPECT_LE(v, prev + 1e-12) << x;
+    if (x <= 2.0)
+      EXPECT_GE(v, prev - 1e-12) << x;
+    else
+      EXPECT_LE(v, prev + 1e-12) << x;
     EXPECT_LE(v, 3.5 + 1e-12);
     prev = v;
   }
 }
 
 TEST(MeshToolkit, SuperellipsePerimeterAndDepthFit) {
-  EXPECT_NEAR(superellipse_perimeter(1, 1, 1, 2), 2 * kPi, 1e-3);   // a circle
+  EXPECT_NEAR(superellipse_perimeter(1, 1, 1, 2), 2 * kPi, 1e-3);  // a circle
   // Towards the enclosing square (perimeter 8) as the exponent grows.
   EXPECT_LT(superellipse_perimeter(1, 1, 1, 2), superellipse_perimeter(1, 1, 1, 4));
   EXPECT_LT(superellipse_perimeter(1, 1, 1, 4), superellipse_perimeter(1, 1, 1, 8));
@@ -163,9 +167,8 @@ TEST(MeshToolkit, GridBandIsMirrorSymmetric) {
   // The set of triangles (as position triples) maps onto itself under x -> -x.
   std::set<std::vector<double>> tris, mirrored;
   auto key = [&](std::array<dvec3, 3> c) {
-    std::sort(c.begin(), c.end(), [](const dvec3& a, const dvec3& d) {
-      return std::tie(a.x, a.y, a.z) < std::tie(d.x, d.y, d.z);
-    });
+    std::sort(c.begin(), c.end(),
+              [](const dvec3& a, const dvec3& d) { return std::tie(a.x, a.y, a.z) < std::tie(d.x, d.y, d.z); });
     std::vector<double> k;
     for (const dvec3& p : c)
       for (double v : {p.x, p.y, p.z}) k.push_back(std::round(v * 1e9) / 1e9 + 0.0);
@@ -196,7 +199,8 @@ TEST(MeshToolkit, SplitRingsMakeTrousersThatStayClosed) {
     b.align(*leg, dvec3(1, 0, 0), dvec3(0, 1, 0));
     const dvec3 cen = b.centroid(*leg);
     std::vector<dvec3> pts;
-    for (std::uint32_t v : *leg) pts.push_back(dvec3(cen.x, -1, cen.z) + 0.5 * (b.pos[v] - dvec3(cen.x, b.pos[v].y, cen.z)));
+    for (std::uint32_t v : *leg)
+      pts.push_back(dvec3(cen.x, -1, cen.z) + 0.5 * (b.pos[v] - dvec3(cen.x, b.pos[v].y, cen.z)));
     const Ring foot = b.ring(pts);
     b.band(foot, *leg, 1);
     b.cap_below(b.add(dvec3(cen.x, -1.3, cen.z)), foot, 1);

@@ -17,8 +17,9 @@ using test::TempDir;
 Posture parse(const std::string& text, const BodyModel* body = nullptr) { return parse_posture(text, "p.pos", body); }
 
 TEST(PostureFile, ParsesTheFormat) {
-  Posture p = parse("# a walking keyframe\r\n\r\nSIMHUMAN-POSTURE 1   # header\r\nNAME walk1\r\n"
-                    "Hip 0 0 0\r\n  Left_Thigh -0.5 0x0 +.25e1  # comment\r\n\r\n");
+  Posture p = parse(
+      "# a walking keyframe\r\n\r\nSIMHUMAN-POSTURE 1   # header\r\nNAME walk1\r\n"
+      "Hip 0 0 0\r\n  Left_Thigh -0.5 0x0 +.25e1  # comment\r\n\r\n");
   EXPECT_EQ(p.name, "walk1");
   ASSERT_EQ(p.joints.size(), 2u);
   EXPECT_EQ(p.joints[0], (JointAngles{"Hip", {0, 0, 0}}));
@@ -106,13 +107,19 @@ TEST(PostureFileErrors, HeaderAndName) {
   EXPECT_PARSE_ERROR(parse("Hip 0 0 0\n"), "p.pos", 1, "expected the header 'SIMHUMAN-POSTURE 1', found 'Hip'");
   EXPECT_PARSE_ERROR(parse(""), "p.pos", 1, "expected the header 'SIMHUMAN-POSTURE 1', found end of file");
   EXPECT_PARSE_ERROR(parse("\nSIMHUMAN-POSTURE 2\n"), "p.pos", 2, "expected format version 1");
-  EXPECT_PARSE_ERROR(parse("SIMHUMAN-POSTURE\nHip 0 0 0"), "p.pos", 1, "expected a format version after 'SIMHUMAN-POSTURE', found end of line");
+  EXPECT_PARSE_ERROR(parse("SIMHUMAN-POSTURE\nHip 0 0 0"), "p.pos", 1,
+                     "expected a format version after 'SIMHUMAN-POSTURE', found end of line");
   EXPECT_PARSE_ERROR(parse("SIMHUMAN-POSTURE x\n"), "p.pos", 1, "expected a format version number");
-  EXPECT_PARSE_ERROR(parse("SIMHUMAN-POSTURE 1 extra\n"), "p.pos", 1, "expected end of line after the header, found 'extra'");
-  EXPECT_PARSE_ERROR(parse("SIMHUMAN-POSTURE 1\nNAME a\nNAME b\n"), "p.pos", 3, "expected one NAME line, found a second one (first at line 2)");
-  EXPECT_PARSE_ERROR(parse("SIMHUMAN-POSTURE 1\nHip 0 0 0\nNAME b\n"), "p.pos", 3, "expected NAME before the first joint line");
-  EXPECT_PARSE_ERROR(parse("SIMHUMAN-POSTURE 1\nNAME\nHip 0 0 0\n"), "p.pos", 2, "expected a posture name after NAME, found end of line");
-  EXPECT_PARSE_ERROR(parse("SIMHUMAN-POSTURE 1\nNAME two words\n"), "p.pos", 2, "expected end of line after the posture name");
+  EXPECT_PARSE_ERROR(parse("SIMHUMAN-POSTURE 1 extra\n"), "p.pos", 1,
+                     "expected end of line after the header, found 'extra'");
+  EXPECT_PARSE_ERROR(parse("SIMHUMAN-POSTURE 1\nNAME a\nNAME b\n"), "p.pos", 3,
+                     "expected one NAME line, found a second one (first at line 2)");
+  EXPECT_PARSE_ERROR(parse("SIMHUMAN-POSTURE 1\nHip 0 0 0\nNAME b\n"), "p.pos", 3,
+                     "expected NAME before the first joint line");
+  EXPECT_PARSE_ERROR(parse("SIMHUMAN-POSTURE 1\nNAME\nHip 0 0 0\n"), "p.pos", 2,
+                     "expected a posture name after NAME, found end of line");
+  EXPECT_PARSE_ERROR(parse("SIMHUMAN-POSTURE 1\nNAME two words\n"), "p.pos", 2,
+                     "expected end of line after the posture name");
   EXPECT_PARSE_ERROR(parse("SIMHUMAN-POSTURE 1\nSIMHUMAN-POSTURE 1\n"), "p.pos", 2, "the header appears only once");
 }
 
@@ -128,8 +135,10 @@ TEST(PostureFileErrors, JointLines) {
                      "expected a number (angle in radians) after 'Hip', found 'abc'");
   EXPECT_PARSE_ERROR(parse("SIMHUMAN-POSTURE 1\nHip 0 NaN 0\n"), "p.pos", 2,
                      "expected a finite angle after 'Hip', found 'NaN' (NaN and infinity are not allowed)");
-  EXPECT_PARSE_ERROR(parse("SIMHUMAN-POSTURE 1\nHip -inf 0 0\n"), "p.pos", 2, "expected a finite angle after 'Hip', found '-inf'");
-  EXPECT_PARSE_ERROR(parse("SIMHUMAN-POSTURE 1\nHip 1e39 0 0\n"), "p.pos", 2, "within float range after 'Hip', found '1e39'");
+  EXPECT_PARSE_ERROR(parse("SIMHUMAN-POSTURE 1\nHip -inf 0 0\n"), "p.pos", 2,
+                     "expected a finite angle after 'Hip', found '-inf'");
+  EXPECT_PARSE_ERROR(parse("SIMHUMAN-POSTURE 1\nHip 1e39 0 0\n"), "p.pos", 2,
+                     "within float range after 'Hip', found '1e39'");
   // Commas are not separators in this format.
   EXPECT_PARSE_ERROR(parse("SIMHUMAN-POSTURE 1\n\nHip 0.5,0 0\n"), "p.pos", 3,
                      "expected a number (angle in radians) after 'Hip', found '0.5,0'");

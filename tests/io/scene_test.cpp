@@ -39,7 +39,8 @@ TEST(Scene, ParsesEverySectionAndResolvesPaths) {
     "balls": [{"position": [0, 1.5, 0], "velocity": [1, 2, 3], "restitution": 0.7}],
     "lights": [{"position": [1, 2.5, 0], "color": [1, 0.9, 0.8], "intensity": 2}],
     "camera": {"mode": "trace", "distance": 5}
-  })", "room.json", "/data/scenes");
+  })",
+                              "room.json", "/data/scenes");
   EXPECT_EQ(s.room.half_x, 5);
   EXPECT_EQ(s.room.half_z, 3.5);
   EXPECT_EQ(s.room.restitution, 0.8);
@@ -71,7 +72,8 @@ TEST(Scene, EmptyObjectIsAnEmptyDefaultRoom) {
 }
 
 TEST(Scene, ErrorsPointAtTheValue) {
-  expect_error("{\n  \"balls\": [\n    {\"radius\": -1}\n  ]\n}", 3, "balls[0].radius: expected a number in [0.001, 10]");
+  expect_error("{\n  \"balls\": [\n    {\"radius\": -1}\n  ]\n}", 3,
+               "balls[0].radius: expected a number in [0.001, 10]");
   expect_error("{\n\"room\": {\"half_x\": 4},\n\"humnas\": []\n}", 3, "unknown key 'humnas'");
   expect_error("{\"humans\": [{\"name\": \"x\"}]}", 1, "needs a \"model\"");
   expect_error("{\n\"humans\": [\n{\"model\": \"m.dat\", \"position\": [0, 0]}]}", 3, "array of three numbers");
@@ -88,9 +90,7 @@ TEST(Scene, SyntaxErrorsGiveLineAndColumn) {
   expect_error("{\n  \"balls\": [{\"radius\": 1e400}]\n}", 2, "invalid JSON value");  // overflows a double
 }
 
-TEST(Scene, UnreadableFileIsAFileError) {
-  EXPECT_THROW(read_scene("/nonexistent/scene.json"), FileError);
-}
+TEST(Scene, UnreadableFileIsAFileError) { EXPECT_THROW(read_scene("/nonexistent/scene.json"), FileError); }
 
 // A file the scene names is opened by whoever builds the scene (io::load_model, a
 // renderer's loader); rethrow_in_scene puts the scene file, the line and column and

@@ -55,7 +55,8 @@ TEST(TextScanner, VrmlTokens) {
                  ScanOptions{true, true, true});
   std::vector<std::string> got;
   for (Token t = sc.next(); !t.empty(); t = sc.next()) got.emplace_back(t.text);
-  std::vector<std::string> want = {"DEF", "a", "{", "b", "[", "1", "2", "-3", "]", "}", "\"s \\\"q\\\" \\\\\"", "c", "d"};
+  std::vector<std::string> want = {"DEF", "a", "{", "b", "[", "1", "2", "-3", "]", "}", "\"s \\\"q\\\" \\\\\"",
+                                   "c",   "d"};
   EXPECT_EQ(got, want);
   EXPECT_EQ(TextScanner::unquote(got[10]), "s \"q\" \\");
 }
@@ -86,7 +87,10 @@ TEST(TextScanner, SkipsUtf8Bom) {
 
 TEST(TextScanner, DescribeEscapesControlBytesAndTruncates) {
   TextScanner sc("", "f");
-  EXPECT_EQ(sc.describe(Token{"a\x01" "b", 0}), "'a\\x01b'");
+  EXPECT_EQ(sc.describe(Token{"a\x01"
+                              "b",
+                              0}),
+            "'a\\x01b'");
   std::string long_text(100, 'x');
   std::string d = sc.describe(Token{long_text, 0});
   EXPECT_LT(d.size(), 50u);
@@ -98,8 +102,8 @@ TEST(Numbers, FloatForms) {
   struct Case {
     const char* text;
     float value;
-  } cases[] = {{"1", 1.0f},       {"-1", -1.0f},        {"+1.5", 1.5f},   {".5", 0.5f},     {"-.5e-3", -0.0005f},
-               {"1E+3", 1000.0f}, {"0x1F", 31.0f},      {"-0x10", -16.0f}, {"5.", 5.0f},     {"0.0024036", 0.0024036f},
+  } cases[] = {{"1", 1.0f},       {"-1", -1.0f},    {"+1.5", 1.5f},    {".5", 0.5f}, {"-.5e-3", -0.0005f},
+               {"1E+3", 1000.0f}, {"0x1F", 31.0f},  {"-0x10", -16.0f}, {"5.", 5.0f}, {"0.0024036", 0.0024036f},
                {"3e-2", 0.03f},   {"1e-40", 1e-40f}};
   for (const auto& c : cases) {
     float f = -99;
@@ -116,7 +120,8 @@ TEST(Numbers, FloatRejects) {
   float f = 0;
   for (const char* s : {"nan", "NaN", "-nan", "inf", "-inf", "infinity", "+Infinity"})
     EXPECT_EQ(parse_float(s, f), NumberStatus::not_finite) << s;
-  for (const char* s : {"1e39", "-3.5e38", "1e999999999999"}) EXPECT_EQ(parse_float(s, f), NumberStatus::out_of_range) << s;
+  for (const char* s : {"1e39", "-3.5e38", "1e999999999999"})
+    EXPECT_EQ(parse_float(s, f), NumberStatus::out_of_range) << s;
   for (const char* s : {"", "abc", "1e", "1.5f", "+-1", "--1", "0x", "0xg", "1..2", "-", ".", "1,2", "0x1.8p3"})
     EXPECT_EQ(parse_float(s, f), NumberStatus::not_a_number) << s;
   double d = 0;

@@ -4,8 +4,8 @@
 #include <numbers>
 #include <random>
 
-#include <glm/geometric.hpp>
 #include <gtest/gtest.h>
+#include <glm/geometric.hpp>
 
 #include "io_test_util.hpp"
 
@@ -31,7 +31,8 @@ void expect_near(const glm::vec3& a, const glm::vec3& b, float eps = 1e-5f) {
 // A single triangle (0,0,0) (1,0,0) (0,1,0) in a Shape; `wrap` surrounds it.
 std::string triangle_shape(const std::string& extra = "") {
   return "Shape { geometry IndexedFaceSet { coord Coordinate { point [ 0 0 0, 1 0 0, 0 1 0 ] } "
-         "coordIndex [ 0 1 2 -1 ] " + extra + " } }";
+         "coordIndex [ 0 1 2 -1 ] " +
+         extra + " } }";
 }
 
 // ---------------------------------------------------------------------------
@@ -96,8 +97,9 @@ TEST(Vrml, ReadsBoxBodyWithComputedOutwardNormals) {
 
 TEST(Vrml, SmoothNormalsAreAreaWeighted) {
   // Point 0 is shared by a big triangle in the z=0 plane and a small one in the x=0 plane.
-  auto r = parse("Shape { geometry IndexedFaceSet { coord Coordinate { point [ 0 0 0, 4 0 0, 0 4 0, 0 0 1, 0 1 0 ] }"
-                 " coordIndex [ 0 1 2 -1 0 4 3 -1 ] } }");
+  auto r = parse(
+      "Shape { geometry IndexedFaceSet { coord Coordinate { point [ 0 0 0, 4 0 0, 0 4 0, 0 0 1, 0 1 0 ] }"
+      " coordIndex [ 0 1 2 -1 0 4 3 -1 ] } }");
   const Mesh& m = r.model.meshes.at(0);
   // Face normals: (0,0,1) with area 8 and (1,0,0) with area 0.5.
   glm::vec3 expected = glm::normalize(glm::vec3(0.5f, 0.0f, 8.0f));
@@ -110,9 +112,10 @@ TEST(Vrml, SmoothNormalsAreAreaWeighted) {
 // Syntax
 
 TEST(Vrml, AcceptsAllNumberFormsCommasAndComments) {
-  auto r = parse("# a comment\nDEF Tri Shape { # another\n geometry IndexedFaceSet {\n"
-                 " coord Coordinate { point [ 0x0 0 0, +1.0e0 -0 .0 # x\n 0,,+.5E+1 -.25e-0 ] }\n"
-                 " coordIndex [ 0x0, 1, 0x2, -1 ] } }");
+  auto r = parse(
+      "# a comment\nDEF Tri Shape { # another\n geometry IndexedFaceSet {\n"
+      " coord Coordinate { point [ 0x0 0 0, +1.0e0 -0 .0 # x\n 0,,+.5E+1 -.25e-0 ] }\n"
+      " coordIndex [ 0x0, 1, 0x2, -1 ] } }");
   const Mesh& m = r.model.meshes.at(0);
   ASSERT_EQ(m.positions.size(), 3u);
   EXPECT_EQ(m.positions[1], glm::vec3(1.0f, 0.0f, 0.0f));
@@ -149,18 +152,20 @@ TEST(Vrml, ProtoExternProtoRouteAndScriptAreParsed) {
       "field SFFloat k 2.5 eventOut SFInt32 out directOutput TRUE }\n"
       "ROUTE T.touchTime TO S.touched\n"
       "Blob { size 2 2 2 }\n"
-      "Far { x 1 }\n" + triangle_shape());
+      "Far { x 1 }\n" +
+      triangle_shape());
   EXPECT_EQ(r.model.meshes.size(), 1u);
   EXPECT_TRUE(has_warning(r.warnings, "instance of PROTO 'Blob' skipped"));
   EXPECT_TRUE(has_warning(r.warnings, "instance of PROTO 'Far' skipped"));
 }
 
 TEST(Vrml, UnknownNodesAndUnsupportedGeometryAreSkippedWithWarnings) {
-  auto r = parse("Frobnicator { size 3 children [ Shape { } ] }\n"
-                 "Shape { geometry Box { size 1 1 1 } }\n"
-                 "Shape { geometry Sphere { } }\n"
-                 "Shape { geometry Box { } }\n" +
-                 triangle_shape());
+  auto r = parse(
+      "Frobnicator { size 3 children [ Shape { } ] }\n"
+      "Shape { geometry Box { size 1 1 1 } }\n"
+      "Shape { geometry Sphere { } }\n"
+      "Shape { geometry Box { } }\n" +
+      triangle_shape());
   ASSERT_EQ(r.model.meshes.size(), 1u);
   EXPECT_TRUE(has_warning(r.warnings, "t.wrl:2:1: warning", "unknown node type 'Frobnicator'"));
   EXPECT_TRUE(has_warning(r.warnings, "t.wrl:3:", "'Box' is not supported"));
@@ -172,7 +177,8 @@ TEST(Vrml, UnknownNodesAndUnsupportedGeometryAreSkippedWithWarnings) {
 
 TEST(Vrml, WarningsAreCapped) {
   std::string body;
-  for (int i = 0; i < 300; ++i) body += "Shape { geometry IndexedFaceSet { coord Coordinate { point [ 0 0 0 ] } coordIndex [ 0 0 0 -1 ] } }\n";
+  for (int i = 0; i < 300; ++i)
+    body += "Shape { geometry IndexedFaceSet { coord Coordinate { point [ 0 0 0 ] } coordIndex [ 0 0 0 -1 ] } }\n";
   auto r = parse(body);
   EXPECT_LE(r.warnings.size(), 101u);
   EXPECT_TRUE(has_warning(r.warnings, "further warnings suppressed"));
@@ -196,10 +202,9 @@ TEST(Vrml, TransformTranslateRotateScale) {
 
 TEST(Vrml, TransformCenterAndScaleOrientation) {
   const float pi = std::numbers::pi_v<float>;
-  auto r = parse("Transform { center 1 0 0 rotation 0 0 1 " + std::to_string(pi) + " children " +
-                 triangle_shape() + " }\n" +
-                 "Transform { scale 2 1 1 scaleOrientation 0 0 1 " + std::to_string(pi / 2) + " children DEF S2 " +
-                 triangle_shape() + " }");
+  auto r = parse("Transform { center 1 0 0 rotation 0 0 1 " + std::to_string(pi) + " children " + triangle_shape() +
+                 " }\n" + "Transform { scale 2 1 1 scaleOrientation 0 0 1 " + std::to_string(pi / 2) +
+                 " children DEF S2 " + triangle_shape() + " }");
   ASSERT_EQ(r.model.meshes.size(), 2u);
   const Mesh& a = r.model.meshes[0];
   EXPECT_EQ(a.name, "Shape_1");
@@ -216,8 +221,7 @@ TEST(Vrml, TransformCenterAndScaleOrientation) {
 TEST(Vrml, NestedTransformsTransformNormals) {
   const float half_pi = std::numbers::pi_v<float> / 2;
   auto r = parse("Transform { translation 1 0 0 children [ Transform { rotation 0 1 0 " + std::to_string(half_pi) +
-                 " children [ " +
-                 triangle_shape("normal Normal { vector [ 0 0 1, 0 0 1, 0 0 1 ] }") + " ] } ] }");
+                 " children [ " + triangle_shape("normal Normal { vector [ 0 0 1, 0 0 1, 0 0 1 ] }") + " ] } ] }");
   const Mesh& m = r.model.meshes.at(0);
   // (1,0,0) rotated +90 deg about y is (0,0,-1); plus the outer translation.
   expect_near(m.positions[1], {1, 0, -1});
@@ -256,11 +260,12 @@ TEST(Vrml, GroupingNodes) {
 // DEF / USE and naming
 
 TEST(Vrml, DefUseSharesNodes) {
-  auto r = parse("DEF Skin Appearance { material DEF Mat Material { diffuseColor 1 0 0 shininess 0.5 } }\n"
-                 "DEF Pts Coordinate { point [ 0 0 0, 1 0 0, 0 1 0 ] }\n"
-                 "DEF A Shape { appearance USE Skin geometry IndexedFaceSet { coord USE Pts coordIndex [ 0 1 2 ] } }\n"
-                 "Transform { translation 0 0 5 children DEF B Shape { appearance Appearance { material USE Mat } "
-                 "geometry IndexedFaceSet { coord USE Pts coordIndex [ 0 1 2 ] } } }\n");
+  auto r = parse(
+      "DEF Skin Appearance { material DEF Mat Material { diffuseColor 1 0 0 shininess 0.5 } }\n"
+      "DEF Pts Coordinate { point [ 0 0 0, 1 0 0, 0 1 0 ] }\n"
+      "DEF A Shape { appearance USE Skin geometry IndexedFaceSet { coord USE Pts coordIndex [ 0 1 2 ] } }\n"
+      "Transform { translation 0 0 5 children DEF B Shape { appearance Appearance { material USE Mat } "
+      "geometry IndexedFaceSet { coord USE Pts coordIndex [ 0 1 2 ] } } }\n");
   ASSERT_EQ(r.model.meshes.size(), 2u);
   const Mesh& a = r.model.meshes[0];
   const Mesh& b = r.model.meshes[1];
@@ -283,12 +288,14 @@ TEST(Vrml, UsedShapeInstancesMergeIntoOneMesh) {
 }
 
 TEST(Vrml, AnonymousShapesTakeEnclosingDefNameAndMerge) {
-  auto r = parse("DEF Arm Transform { children [\n"
-                 " Shape { appearance Appearance { material Material { diffuseColor 1 0 0 } } geometry IndexedFaceSet {"
-                 " coord Coordinate { point [ 0 0 0, 1 0 0, 0 1 0 ] } coordIndex [ 0 1 2 -1 ] } }\n"
-                 " Shape { appearance Appearance { material Material { diffuseColor 0 0 1 } } geometry IndexedFaceSet {"
-                 " coord Coordinate { point [ 0 0 1, 1 0 1, 0 1 1 ] } coordIndex [ 0 1 2 -1 ] } }\n"
-                 "] }\n" + triangle_shape());
+  auto r = parse(
+      "DEF Arm Transform { children [\n"
+      " Shape { appearance Appearance { material Material { diffuseColor 1 0 0 } } geometry IndexedFaceSet {"
+      " coord Coordinate { point [ 0 0 0, 1 0 0, 0 1 0 ] } coordIndex [ 0 1 2 -1 ] } }\n"
+      " Shape { appearance Appearance { material Material { diffuseColor 0 0 1 } } geometry IndexedFaceSet {"
+      " coord Coordinate { point [ 0 0 1, 1 0 1, 0 1 1 ] } coordIndex [ 0 1 2 -1 ] } }\n"
+      "] }\n" +
+      triangle_shape());
   ASSERT_EQ(r.model.meshes.size(), 2u);
   const Mesh& arm = r.model.meshes[0];
   EXPECT_EQ(arm.name, "Arm");
@@ -305,16 +312,18 @@ TEST(Vrml, AnonymousShapesTakeEnclosingDefNameAndMerge) {
 // IndexedFaceSet details
 
 TEST(Vrml, PolygonsOfAnySizeAreFanTriangulated) {
-  auto r = parse("Shape { geometry IndexedFaceSet { coord Coordinate { point [ 1 0 0, 0.3 0.95 0, -0.8 0.6 0,"
-                 " -0.8 -0.6 0, 0.3 -0.95 0 ] } coordIndex [ 0 1 2 3 4 -1 ] } }");
+  auto r = parse(
+      "Shape { geometry IndexedFaceSet { coord Coordinate { point [ 1 0 0, 0.3 0.95 0, -0.8 0.6 0,"
+      " -0.8 -0.6 0, 0.3 -0.95 0 ] } coordIndex [ 0 1 2 3 4 -1 ] } }");
   const Mesh& m = r.model.meshes.at(0);
   ASSERT_EQ(m.triangles.size(), 3u);
   EXPECT_EQ(m.triangles[2], (std::array<std::uint32_t, 3>{0, 3, 4}));
 }
 
 TEST(Vrml, DegeneratePolygonsAreSkippedWithAWarning) {
-  auto r = parse("DEF D Shape { geometry IndexedFaceSet { coord Coordinate { point [ 0 0 0, 1 0 0, 0 1 0, 1 1 0 ] }\n"
-                 " coordIndex [ 0 1 -1 2 2 2 -1 0 1 1 2 -1 0 1 0 -1 1 3 2 0 1 -1 -1 ] } }");
+  auto r = parse(
+      "DEF D Shape { geometry IndexedFaceSet { coord Coordinate { point [ 0 0 0, 1 0 0, 0 1 0, 1 1 0 ] }\n"
+      " coordIndex [ 0 1 -1 2 2 2 -1 0 1 1 2 -1 0 1 0 -1 1 3 2 0 1 -1 -1 ] } }");
   const Mesh& m = r.model.meshes.at(0);
   // "0 1 1 2" keeps one triangle; "1 3 2 0 1" drops the closing repeat: 3 triangles.
   ASSERT_EQ(m.triangles.size(), 3u);
@@ -324,9 +333,10 @@ TEST(Vrml, DegeneratePolygonsAreSkippedWithAWarning) {
 
 TEST(Vrml, PerVertexColoursWithColorIndexSplitVertices) {
   // The shared edge 1-2 gets a different colour in each quad half.
-  auto r = parse("DEF C Shape { geometry IndexedFaceSet { coord Coordinate { point [ 0 0 0, 1 0 0, 0 1 0, 1 1 0 ] }\n"
-                 " coordIndex [ 0 1 2 -1 1 3 2 -1 ]\n"
-                 " color Color { color [ 1 0 0, 0 1 0 ] } colorIndex [ 0 0 0 -1 1 1 1 -1 ] } }");
+  auto r = parse(
+      "DEF C Shape { geometry IndexedFaceSet { coord Coordinate { point [ 0 0 0, 1 0 0, 0 1 0, 1 1 0 ] }\n"
+      " coordIndex [ 0 1 2 -1 1 3 2 -1 ]\n"
+      " color Color { color [ 1 0 0, 0 1 0 ] } colorIndex [ 0 0 0 -1 1 1 1 -1 ] } }");
   const Mesh& m = r.model.meshes.at(0);
   // Points 1 and 2 are split (red in the first triangle, green in the second).
   ASSERT_EQ(m.positions.size(), 6u);
@@ -348,16 +358,18 @@ TEST(Vrml, PerVertexColoursWithoutIndexFollowPoints) {
 }
 
 TEST(Vrml, PerFaceColoursInOrderWithoutIndex) {
-  auto r = parse("Shape { geometry IndexedFaceSet { coord Coordinate { point [ 0 0 0, 1 0 0, 0 1 0, 1 1 0 ] }"
-                 " coordIndex [ 0 1 2 -1 1 3 2 0 -1 ] color Color { color [ 1 0 0, 0 1 0 ] } colorPerVertex FALSE } }");
+  auto r = parse(
+      "Shape { geometry IndexedFaceSet { coord Coordinate { point [ 0 0 0, 1 0 0, 0 1 0, 1 1 0 ] }"
+      " coordIndex [ 0 1 2 -1 1 3 2 0 -1 ] color Color { color [ 1 0 0, 0 1 0 ] } colorPerVertex FALSE } }");
   const Mesh& m = r.model.meshes.at(0);
   EXPECT_EQ(m.face_colors, (std::vector<std::uint32_t>{0, 1, 1}));
 }
 
 TEST(Vrml, NormalIndexSplitsVertices) {
-  auto r = parse("Shape { geometry IndexedFaceSet { coord Coordinate { point [ 0 0 0, 1 0 0, 0 1 0, 0 0 1 ] }\n"
-                 " coordIndex [ 0 1 2 -1 0 3 1 -1 ]\n"
-                 " normal Normal { vector [ 0 0 1, 0 -1 0 ] } normalIndex [ 0 0 0 -1 1 1 1 -1 ] } }");
+  auto r = parse(
+      "Shape { geometry IndexedFaceSet { coord Coordinate { point [ 0 0 0, 1 0 0, 0 1 0, 0 0 1 ] }\n"
+      " coordIndex [ 0 1 2 -1 0 3 1 -1 ]\n"
+      " normal Normal { vector [ 0 0 1, 0 -1 0 ] } normalIndex [ 0 0 0 -1 1 1 1 -1 ] } }");
   const Mesh& m = r.model.meshes.at(0);
   ASSERT_EQ(m.positions.size(), 6u);  // points 0 and 1 each get a second copy
   for (auto v : m.triangles[0]) EXPECT_EQ(m.normals[v], glm::vec3(0, 0, 1));
@@ -365,27 +377,30 @@ TEST(Vrml, NormalIndexSplitsVertices) {
 }
 
 TEST(Vrml, PerFaceNormals) {
-  auto r = parse("Shape { geometry IndexedFaceSet { coord Coordinate { point [ 0 0 0, 1 0 0, 0 1 0, 0 0 1 ] }\n"
-                 " coordIndex [ 0 1 2 -1 0 3 1 -1 ] normalPerVertex FALSE\n"
-                 " normal Normal { vector [ 0 0 1, 0 -1 0 ] } } }");
+  auto r = parse(
+      "Shape { geometry IndexedFaceSet { coord Coordinate { point [ 0 0 0, 1 0 0, 0 1 0, 0 0 1 ] }\n"
+      " coordIndex [ 0 1 2 -1 0 3 1 -1 ] normalPerVertex FALSE\n"
+      " normal Normal { vector [ 0 0 1, 0 -1 0 ] } } }");
   const Mesh& m = r.model.meshes.at(0);
   for (auto v : m.triangles[0]) EXPECT_EQ(m.normals[v], glm::vec3(0, 0, 1));
   for (auto v : m.triangles[1]) EXPECT_EQ(m.normals[v], glm::vec3(0, -1, 0));
 }
 
 TEST(Vrml, NonUnitGivenNormalsAreNormalised) {
-  auto r = parse(triangle_shape("normal Normal { vector [ 0 0 2, 0 0 0, 0 0 1 ] } solid FALSE convex TRUE "
-                                "creaseAngle 0.5"));
+  auto r = parse(
+      triangle_shape("normal Normal { vector [ 0 0 2, 0 0 0, 0 0 1 ] } solid FALSE convex TRUE "
+                     "creaseAngle 0.5"));
   const Mesh& m = r.model.meshes.at(0);
   EXPECT_EQ(m.normals[0], glm::vec3(0, 0, 1));
   EXPECT_EQ(m.normals[1], glm::vec3(0, 0, 1));  // zero length: replaced by the computed one
 }
 
 TEST(Vrml, MaterialFields) {
-  auto r = parse("Shape { appearance Appearance { material Material { diffuseColor 0.1 0.2 0.3 specularColor 0.4 "
-                 "0.5 0.6 emissiveColor 0.7 0.8 0.9 ambientIntensity 0.25 shininess 0.75 transparency 0.5 } "
-                 "texture ImageTexture { url \"skin.png\" } } geometry IndexedFaceSet { coord Coordinate { point [ 0 "
-                 "0 0, 1 0 0, 0 1 0 ] } coordIndex [ 0 1 2 ] } }");
+  auto r = parse(
+      "Shape { appearance Appearance { material Material { diffuseColor 0.1 0.2 0.3 specularColor 0.4 "
+      "0.5 0.6 emissiveColor 0.7 0.8 0.9 ambientIntensity 0.25 shininess 0.75 transparency 0.5 } "
+      "texture ImageTexture { url \"skin.png\" } } geometry IndexedFaceSet { coord Coordinate { point [ 0 "
+      "0 0, 1 0 0, 0 1 0 ] } coordIndex [ 0 1 2 ] } }");
   const Material& mat = r.model.meshes.at(0).material;
   EXPECT_EQ(mat.diffuse, glm::vec3(0.1f, 0.2f, 0.3f));
   EXPECT_EQ(mat.specular, glm::vec3(0.4f, 0.5f, 0.6f));
@@ -434,10 +449,10 @@ TEST(VrmlWriter, PoserLayout) {
   BodyModel m = read_vrml(data_path("left_thigh.wrl"));
   std::string text = to_vrml(m);
   EXPECT_EQ(text.rfind("#VRML V2.0 utf8\n", 0), 0u);
-  for (const char* part : {"DEF Left_Thigh Shape\n{", "appearance Appearance { material Material { } }",
-                           "geometry IndexedFaceSet", "coord Coordinate", "point\n", "coordIndex\n",
-                           "0 1 2 -1\n", "normal Normal", "vector\n", "color Color", "colorPerVertex FALSE",
-                           "colorIndex\n", "# DEF Left_Thigh Shape", "0.0024036 0.309619 -0.0272996"})
+  for (const char* part :
+       {"DEF Left_Thigh Shape\n{", "appearance Appearance { material Material { } }", "geometry IndexedFaceSet",
+        "coord Coordinate", "point\n", "coordIndex\n", "0 1 2 -1\n", "normal Normal", "vector\n", "color Color",
+        "colorPerVertex FALSE", "colorIndex\n", "# DEF Left_Thigh Shape", "0.0024036 0.309619 -0.0272996"})
     EXPECT_NE(text.find(part), std::string::npos) << part;
 }
 
@@ -507,9 +522,11 @@ TEST(VrmlErrors, CoordIndexOutOfRange) {
   EXPECT_PARSE_ERROR(parse("Shape { geometry IndexedFaceSet {\n coord Coordinate { point [ 0 0 0, 1 0 0, 0 1 0 ] }\n"
                            " coordIndex [ 0 1 2 -1\n 0 2 3 -1 ] } }",
                            "bad.wrl"),
-                     "bad.wrl", 5, "expected a point index below 3 (the Coordinate has 3 points) in coordIndex, found 3");
-  EXPECT_PARSE_ERROR(parse("Shape { geometry IndexedFaceSet { coord Coordinate { point [ 0 0 0 ] }\n coordIndex [ 0 -2 ] } }"),
-                     "t.wrl", 3, "expected a point index or -1 in coordIndex, found -2");
+                     "bad.wrl", 5,
+                     "expected a point index below 3 (the Coordinate has 3 points) in coordIndex, found 3");
+  EXPECT_PARSE_ERROR(
+      parse("Shape { geometry IndexedFaceSet { coord Coordinate { point [ 0 0 0 ] }\n coordIndex [ 0 -2 ] } }"),
+      "t.wrl", 3, "expected a point index or -1 in coordIndex, found -2");
 }
 
 TEST(VrmlErrors, ColorIndexOutOfRange) {
@@ -526,13 +543,14 @@ TEST(VrmlErrors, ColorIndexOutOfRange) {
 }
 
 TEST(VrmlErrors, TooFewPerFaceValues) {
-  EXPECT_PARSE_ERROR(parse("Shape { geometry IndexedFaceSet { coord Coordinate { point [ 0 0 0, 1 0 0, 0 1 0 ] }\n"
-                           " coordIndex [ 0 1 2 -1 2 1 0 -1 ] colorPerVertex FALSE\n color Color { color [ 1 0 0 ] } } }"),
-                     "t.wrl", 4, "expected at least 2 colours (one per face), found 1");
+  EXPECT_PARSE_ERROR(
+      parse("Shape { geometry IndexedFaceSet { coord Coordinate { point [ 0 0 0, 1 0 0, 0 1 0 ] }\n"
+            " coordIndex [ 0 1 2 -1 2 1 0 -1 ] colorPerVertex FALSE\n color Color { color [ 1 0 0 ] } } }"),
+      "t.wrl", 4, "expected at least 2 colours (one per face), found 1");
   EXPECT_PARSE_ERROR(parse(triangle_shape("\nnormal Normal { vector [ 0 0 1 ] } normalIndex [ 0 0 ]")), "t.wrl", 3,
                      "expected at least 4 entries in normalIndex");
-  EXPECT_PARSE_ERROR(parse(triangle_shape("normal Normal { vector [ 0 0 1 ] }\n normalIndex [ 0 0 1 -1 ]")), "t.wrl",
-                     3, "expected an index below 1 in normalIndex, found 1");
+  EXPECT_PARSE_ERROR(parse(triangle_shape("normal Normal { vector [ 0 0 1 ] }\n normalIndex [ 0 0 1 -1 ]")), "t.wrl", 3,
+                     "expected an index below 1 in normalIndex, found 1");
 }
 
 TEST(VrmlErrors, NonFiniteAndOutOfRangeNumbers) {
@@ -544,8 +562,8 @@ TEST(VrmlErrors, NonFiniteAndOutOfRangeNumbers) {
   EXPECT_PARSE_ERROR(parse("Transform {\n translation NaN 0 0 }"), "t.wrl", 3, "found 'NaN'");
   EXPECT_PARSE_ERROR(parse("Shape { geometry IndexedFaceSet { coord Coordinate {\n point [ 0 1e39 0 ] } } }"), "t.wrl",
                      3, "expected a number within range in field 'point', found '1e39'");
-  EXPECT_PARSE_ERROR(parse("Shape { geometry IndexedFaceSet { coord Coordinate {\n point [ 0 1x 0 ] } } }"), "t.wrl",
-                     3, "expected a number in field 'point', found '1x'");
+  EXPECT_PARSE_ERROR(parse("Shape { geometry IndexedFaceSet { coord Coordinate {\n point [ 0 1x 0 ] } } }"), "t.wrl", 3,
+                     "expected a number in field 'point', found '1x'");
   EXPECT_PARSE_ERROR(parse(triangle_shape("\ncoordIndex [ 0 1.5 2 ]")), "t.wrl", 3,
                      "expected an integer in field 'coordIndex', found '1.5'");
   // Huge but finite scale overflowing the float range after transforming.
@@ -560,8 +578,8 @@ TEST(VrmlErrors, WrongValueCountsAndKinds) {
   EXPECT_PARSE_ERROR(parse("Transform {\n rotation 0 0 1 }"), "t.wrl", 3, "expected 4 numbers for field 'rotation'");
   EXPECT_PARSE_ERROR(parse("Shape { geometry IndexedFaceSet { coord Coordinate {\n point [ 0 0 0 1 ] } } }"), "t.wrl",
                      3, "expected x y z triples (a multiple of 3 numbers) in field 'point'");
-  EXPECT_PARSE_ERROR(parse("Shape { appearance Appearance { material Material {\n diffuseColor TRUE } } }"), "t.wrl",
-                     3, "expected 3 numbers for field 'diffuseColor' of Material, found TRUE/FALSE");
+  EXPECT_PARSE_ERROR(parse("Shape { appearance Appearance { material Material {\n diffuseColor TRUE } } }"), "t.wrl", 3,
+                     "expected 3 numbers for field 'diffuseColor' of Material, found TRUE/FALSE");
   EXPECT_PARSE_ERROR(parse(triangle_shape("\nccw 1")), "t.wrl", 3, "expected TRUE or FALSE for field 'ccw'");
   EXPECT_PARSE_ERROR(parse("Group {\n children 5 }"), "t.wrl", 3, "expected nodes for field 'children' of Group");
   EXPECT_PARSE_ERROR(parse("WorldInfo {\n title [ 1 2 ] }"), "t.wrl", 3, "expected a string for field 'title'");
@@ -574,7 +592,8 @@ TEST(VrmlErrors, SyntaxErrors) {
                      "expected ']' to close the list of field 'children' opened at line 2, found end of file");
   EXPECT_PARSE_ERROR(parse("Shape { geometry IndexedFaceSet { coord Coordinate { point [ 1 2 \"x\" ] } } }"), "t.wrl",
                      2, "expected a number or ']' in field 'point', found '\"x\"'");
-  EXPECT_PARSE_ERROR(parse("\n\nGroup\n children [ ] }"), "t.wrl", 5, "expected '{' after node type 'Group', found 'children'");
+  EXPECT_PARSE_ERROR(parse("\n\nGroup\n children [ ] }"), "t.wrl", 5,
+                     "expected '{' after node type 'Group', found 'children'");
   EXPECT_PARSE_ERROR(parse("Group { 12 }"), "t.wrl", 2, "expected a field name or '}' in the Group node, found '12'");
   EXPECT_PARSE_ERROR(parse("Group { children }"), "t.wrl", 2, "expected a value for field 'children', found '}'");
   EXPECT_PARSE_ERROR(parse("\n]"), "t.wrl", 3, "expected a node, PROTO, EXTERNPROTO or ROUTE statement, found ']'");

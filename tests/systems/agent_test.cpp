@@ -16,8 +16,8 @@
 #include "io/joint_file.hpp"
 #include "io/posture_file.hpp"
 #include "systems/actions.hpp"
-#include "systems/reach.hpp"
 #include "systems/physics.hpp"
+#include "systems/reach.hpp"
 #include "systems/skeleton.hpp"
 #include "systems/spawn.hpp"
 #include "systems/walk.hpp"
@@ -105,9 +105,7 @@ TEST_F(AgentTest, TheNearestChasesAFreeBallTheOtherStaysIdle) {
 
 TEST_F(AgentTest, ChasesAndBendsToPickUpABallOnTheFloor) {
   play({0.5, 0.11, -0.2});  // 1.5 m ahead, off to his left (nearer him than her)
-  const double t = run_until(15, [&] {
-    return stats().pickups > 0;
-  });
+  const double t = run_until(15, [&] { return stats().pickups > 0; });
   ASSERT_GT(t, 0) << "never picked it up; task " << agent_task_name(agent(him).task);
   EXPECT_EQ(w.get<BallPlay>(ball).holder, him);
   EXPECT_TRUE(w.has<Grasped>(ball));
@@ -148,7 +146,8 @@ TEST_F(AgentTest, HoldingTheBallTurnsToThePartnerThrowsAndWalksHome) {
   const double t = run_until(10, [&] {
     turned = turned || w.get<Walker>(him).turns > 0;
     const BallPlay& bp = w.get<BallPlay>(ball);
-    if (bp.in_flight) closest = std::min(closest, double(glm::length(glm::vec3(w.get<BallState>(ball).position) - bp.aim)));
+    if (bp.in_flight)
+      closest = std::min(closest, double(glm::length(glm::vec3(w.get<BallState>(ball).position) - bp.aim)));
     return stats().throws > 0 && !bp.in_flight;
   });
   ASSERT_GT(t, 0) << "no throw; task " << agent_task_name(agent(him).task);
@@ -172,7 +171,8 @@ TEST_F(AgentTest, AThrowWithoutACatcherLandsWhereAimed) {
   double closest = 1e9;
   run_until(8, [&] {
     const BallPlay& bp = w.get<BallPlay>(ball);
-    if (bp.in_flight) closest = std::min(closest, double(glm::length(glm::vec3(w.get<BallState>(ball).position) - bp.aim)));
+    if (bp.in_flight)
+      closest = std::min(closest, double(glm::length(glm::vec3(w.get<BallState>(ball).position) - bp.aim)));
     return stats().drops > 0;
   });
   EXPECT_EQ(stats().throws, 1u);
@@ -205,7 +205,7 @@ TEST_F(AgentTest, ABallBehindIsNotSeen) {
 }
 
 TEST_F(AgentTest, ShortGameMeetsTheCatchTarget) {
-  play({0.35, 1.1, 0});  // the shipped scene's ball, between them
+  play({0.35, 1.1, 0});                                           // the shipped scene's ball, between them
   for (ecs::Entity e : {him, her}) agent(e).throw_spread = 0.3f;  // imperfect throws: they have to move
   agent(her).rng = 12345;
   float outmost = 0;
@@ -236,8 +236,6 @@ TEST(Agent, BadInputIsRefused) {
   EXPECT_THROW(systems::attach_agent(w, p, ball, ecs::null_entity, nullptr), ecs::Error);
   EXPECT_THROW(systems::request_kick(w, nobody), ecs::Error);
 }
-
-
 
 TEST_F(AgentTest, LookAtTurnsNeckAndHeadWithinTheirLimits) {
   const auto joint = [&](const char* n) -> Joint& { return w.get<Joint>(systems::find_joint(w, him, n)); };

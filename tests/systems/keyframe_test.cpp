@@ -433,8 +433,8 @@ TEST_P(KeyframeSystem, LoopingWrapsFromTheLastKeyToTheFirst) {
   EXPECT_LT(pl.time, 2.0f);
   EXPECT_EQ(pl.key, 1u);
   for (std::size_t j = 0; j < n; ++j) {
-    const glm::quat mid =
-        glm::slerp(systems::joint_rotation(w1.angles[j]), systems::joint_rotation(w2.angles[j]), 0.5f);
+    const glm::quat mid = glm::slerp(systems::joint_rotation(w1.angles[j]), systems::joint_rotation(w2.angles[j]),
+                                     0.5f);
     EXPECT_LT(angle_between(systems::joint_rotation(s.angles(p, j)), mid), 2e-3f) << man()->model.joints[j].name;
   }
 }

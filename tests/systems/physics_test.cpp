@@ -24,9 +24,7 @@ RigidBall bouncy(double e) {
 }
 
 // A limb: a bare entity with a cylinder and a joint matrix (no person needed).
-Entity add_limb(World& w, BoundingCylinder c, const glm::mat4& m) {
-  return w.create(c, JointTransform{m});
-}
+Entity add_limb(World& w, BoundingCylinder c, const glm::mat4& m) { return w.create(c, JointTransform{m}); }
 
 double energy(const BallState& s, double mass) {
   return mass * (0.5 * glm::dot(s.velocity, s.velocity) + 9.81 * s.position.y);

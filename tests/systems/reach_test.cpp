@@ -59,8 +59,8 @@ glm::vec3 ankle(const SkeletonLayout& l, const SkeletonPose& p, std::size_t foot
   for (std::size_t j = 0; j < l.size(); ++j)
     for (int d = 0; d < 3; ++d)
       if (!(angles[j][d] >= l.min[j][d] && angles[j][d] <= l.max[j][d]))
-        return ::testing::AssertionFailure() << "joint " << j << " axis " << d << " at " << angles[j][d]
-                                             << " outside [" << l.min[j][d] << ", " << l.max[j][d] << "]";
+        return ::testing::AssertionFailure() << "joint " << j << " axis " << d << " at " << angles[j][d] << " outside ["
+                                             << l.min[j][d] << ", " << l.max[j][d] << "]";
   for (const ChainLink& k : chain.links)
     if (k.mirror >= 0 && angles[k.joint] != angles[std::size_t(k.mirror)])
       return ::testing::AssertionFailure() << "joint " << k.joint << " and its mirror differ";
@@ -76,7 +76,8 @@ glm::vec3 random_target(const SkeletonLayout& l, const ReachChain& chain, const 
   for (const ChainLink& k : chain.links)
     for (int d = 0; d < 3; ++d) {
       float lo = l.min[k.joint][d], hi = l.max[k.joint][d];
-      if (k.mirror >= 0) lo = std::max(lo, l.min[std::size_t(k.mirror)][d]), hi = std::min(hi, l.max[std::size_t(k.mirror)][d]);
+      if (k.mirror >= 0)
+        lo = std::max(lo, l.min[std::size_t(k.mirror)][d]), hi = std::min(hi, l.max[std::size_t(k.mirror)][d]);
       const float a = std::uniform_real_distribution<float>(lo, hi)(rng);
       p.angles[k.joint][d] = a;
       if (k.mirror >= 0) p.angles[std::size_t(k.mirror)][d] = a;
@@ -221,7 +222,8 @@ namespace {
     mid += 0.5f * ankle(l, start, f);
   }
   glm::vec3 com(0.0f);
-  for (std::size_t j = 0; j < l.size(); ++j) com += chain.masses[j].w * point(pose.world[j], glm::vec3(chain.masses[j]));
+  for (std::size_t j = 0; j < l.size(); ++j)
+    com += chain.masses[j].w * point(pose.world[j], glm::vec3(chain.masses[j]));
   const glm::vec3 rel = glm::transpose(glm::mat3(root)) * (com - mid);
   if (rel.x < chain.support_min.x - 0.01f || rel.x > chain.support_max.x + 0.01f ||
       rel.z < chain.support_min.y - 0.01f || rel.z > chain.support_max.y + 0.01f)
@@ -251,7 +253,8 @@ TEST(ReachSolver, KneeBendingChainReachesLowTargetsStandingBalanced) {
             reached += r.reached;
             ++n;
             EXPECT_NEAR(r.distance, glm::length(systems::effector_position(*layout, pose, chain) - target), 1e-4f);
-            EXPECT_TRUE(standing(*layout, chain, start, pose, kRoot)) << name << " " << systems::reach_solver_name(kind);
+            EXPECT_TRUE(standing(*layout, chain, start, pose, kRoot))
+                << name << " " << systems::reach_solver_name(kind);
           }
       EXPECT_GE(reached, kind == ReachSolverKind::adaptive ? 26 : 20)
           << name << " " << systems::reach_solver_name(kind) << ": " << reached << "/" << n;
@@ -291,8 +294,8 @@ TEST(ReachSolver, UnreachableTargetReportsTheBestGap) {
     std::vector<glm::vec3> a = best;
     const ChainLink& k = chain.links[std::uniform_int_distribution<std::size_t>(0, chain.links.size() - 1)(rng)];
     const int d = std::uniform_int_distribution<int>(0, 2)(rng);
-    a[k.joint][d] = std::clamp(a[k.joint][d] + std::normal_distribution<float>(0, spread)(rng),
-                               layout->min[k.joint][d], layout->max[k.joint][d]);
+    a[k.joint][d] = std::clamp(a[k.joint][d] + std::normal_distribution<float>(0, spread)(rng), layout->min[k.joint][d],
+                               layout->max[k.joint][d]);
     if (const float g = gap(a); g < sampled) sampled = g, best = a;
   }
   ASSERT_LT(sampled, random_best);
@@ -311,7 +314,8 @@ TEST(ReachSolver, UnreachableTargetReportsTheBestGap) {
     EXPECT_FALSE(r.reached) << systems::reach_solver_name(kind);
     EXPECT_NEAR(r.distance, glm::length(systems::effector_position(*layout, pose, chain) - target), 1e-4f);
     EXPECT_GE(r.distance, lower) << systems::reach_solver_name(kind);
-    EXPECT_NEAR(r.distance, sampled, 0.005f) << systems::reach_solver_name(kind);  // 1.945 m: adaptive exact, CCD/FABRIK +2.5 mm
+    EXPECT_NEAR(r.distance, sampled, 0.005f)
+        << systems::reach_solver_name(kind);  // 1.945 m: adaptive exact, CCD/FABRIK +2.5 mm
     EXPECT_TRUE(within_limits(*layout, pose.angles, chain));
   }
 }
@@ -380,10 +384,13 @@ TEST(ReachSystem, FollowsATargetMovingOnACircle) {
     // at 0.5 m/s (one turn in 1.9 s).
     const glm::mat4 m = systems::root_matrix(root);
     const glm::vec3 shoulder = point(m, s.w.get<Joint>(s.w.get<Person>(s.person).joints[chain->links[2].joint]).centre);
-    const glm::vec3 fwd(std::sin(root.heading), 0, std::cos(root.heading)), left(std::cos(root.heading), 0, -std::sin(root.heading));
+    const glm::vec3 fwd(std::sin(root.heading), 0, std::cos(root.heading)),
+        left(std::cos(root.heading), 0, -std::sin(root.heading));
     const glm::vec3 centre = shoulder + 0.35f * fwd - 0.2f * glm::vec3(0, 1, 0);
     const float r = 0.15f, omega = 0.5f / r;
-    auto target_at = [&](float t) { return centre + r * (std::cos(omega * t) * left + std::sin(omega * t) * glm::vec3(0, 1, 0)); };
+    auto target_at = [&](float t) {
+      return centre + r * (std::cos(omega * t) * left + std::sin(omega * t) * glm::vec3(0, 1, 0));
+    };
     systems::start_reach(s.w, s.person, target_at(0), chain);
     float worst = 0, mean = 0;
     int n = 0;
@@ -431,7 +438,8 @@ TEST(ReachSystem, BendsTheKneesToReachNearTheFloorWithTheFeetKeptInPlace) {
     // 0.15 m above the floor, 0.3 m in front of the ankles (10 cm beyond the
     // toes), on the right-hand side.
     const RootTransform& r0 = s.w.get<RootTransform>(s.person);
-    const glm::vec3 fwd(std::sin(r0.heading), 0, std::cos(r0.heading)), left(std::cos(r0.heading), 0, -std::sin(r0.heading));
+    const glm::vec3 fwd(std::sin(r0.heading), 0, std::cos(r0.heading)),
+        left(std::cos(r0.heading), 0, -std::sin(r0.heading));
     const glm::vec3 target = r0.translation + 0.3f * fwd - 0.12f * left + glm::vec3(0, 0.15f, 0);
     const float root_y = r0.translation.y;
     systems::start_reach(s.w, s.person, target, chain);
@@ -447,7 +455,8 @@ TEST(ReachSystem, BendsTheKneesToReachNearTheFloorWithTheFeetKeptInPlace) {
     EXPECT_LT(s.w.get<RootTransform>(s.person).translation.y, root_y - 0.01f) << name;
     const std::size_t shin = chain->links[6].joint;
     EXPECT_GT(s.w.get<Joint>(p.joints[shin]).angles.x, 0.1f) << name;
-    EXPECT_EQ(s.w.get<Joint>(p.joints[shin]).angles, s.w.get<Joint>(p.joints[std::size_t(chain->links[6].mirror)]).angles);
+    EXPECT_EQ(s.w.get<Joint>(p.joints[shin]).angles,
+              s.w.get<Joint>(p.joints[std::size_t(chain->links[6].mirror)]).angles);
     for (std::size_t f : {chain->feet[0], chain->feet[1]}) {
       const glm::mat3 foot = glm::mat3(s.w.get<JointTransform>(p.joints[f]).world);
       const glm::mat3 rootm = glm::mat3(systems::root_matrix(s.w.get<RootTransform>(s.person)));
@@ -467,11 +476,12 @@ TEST(ReachSolver, KneeBendingChainReachesNearTheFloorWithEverySolver) {
     for (ReachSolverKind kind : kSolvers) {
       SkeletonPose pose = rest_pose(*layout, glm::mat4(1.0f));
       const SkeletonPose start = pose;
-      const ReachResult r =
-          systems::make_reach_solver(kind)->solve(*layout, pose, glm::mat4(1.0f), chain, target, 400, 0.02f);
+      const ReachResult r = systems::make_reach_solver(kind)->solve(*layout, pose, glm::mat4(1.0f), chain, target, 400,
+                                                                    0.02f);
       EXPECT_TRUE(r.reached) << name << " " << systems::reach_solver_name(kind) << ": " << r.distance;
       EXPECT_LT(r.root_offset.y, -0.01f) << name << " " << systems::reach_solver_name(kind);  // the knees bent
-      EXPECT_TRUE(standing(*layout, chain, start, pose, glm::mat4(1.0f))) << name << " " << systems::reach_solver_name(kind);
+      EXPECT_TRUE(standing(*layout, chain, start, pose, glm::mat4(1.0f)))
+          << name << " " << systems::reach_solver_name(kind);
     }
   }
 }

@@ -11,10 +11,10 @@
 #include <random>
 
 #include "../components/test_bodies.hpp"
-#include "tube_body.hpp"
 #include "components/body_asset.hpp"
 #include "ecs/scheduler.hpp"
 #include "systems/spawn.hpp"
+#include "tube_body.hpp"
 
 using namespace simhuman;
 using namespace simhuman::ecs;
@@ -129,7 +129,7 @@ TEST(Skeleton, CombinedAnglesApplyRxThenRyThenRzOnTheRight) {
 }
 
 TEST(Skeleton, ThreeJointChainHandComputed) {
-  Chain ch(3);  // centres (0,1,0), (0,2,0), (0,3,0)
+  Chain ch(3);                      // centres (0,1,0), (0,2,0), (0,3,0)
   ch.angles[0] = {0, 0, kPi / 2};   // the whole chain tips over to +x about (0,1,0)
   ch.angles[1] = {0, 0, -kPi / 2};  // the second link turns back upright about its (moved) centre
   ch.angles[2] = {kPi / 2, 0, 0};   // the third swings its far end backwards
@@ -267,7 +267,8 @@ TEST(Skeleton, EcsUpdateWritesJointTransformsAndClamps) {
   w.get<Joint>(person.joints[1]).angles = {0.2f, 5.0f, 0};  // y beyond the limit of 1
   w.get<Joint>(person.joints[2]).angles = {0, 0, -0.4f};
   systems::update_skeletons(w);
-  const glm::mat4 m1 = systems::root_matrix(root) * systems::joint_local_matrix(body->model.joints[1].centre, {0.2f, 1.0f, 0});
+  const glm::mat4 m1 = systems::root_matrix(root) *
+                       systems::joint_local_matrix(body->model.joints[1].centre, {0.2f, 1.0f, 0});
   const glm::mat4 m2 = m1 * systems::joint_local_matrix(body->model.joints[2].centre, {0, 0, -0.4f});
   expect_mat_near(w.get<JointTransform>(person.joints[1]).world, m1);
   expect_mat_near(w.get<JointTransform>(person.joints[2]).world, m2);
@@ -298,7 +299,8 @@ TEST(Skeleton, SchedulerRunsTheSystemInParallel) {
   World w;
   const auto body = make_body_asset(test_bodies::stacked_body());
   std::vector<Entity> ps;
-  for (int i = 0; i < 100; ++i) ps.push_back(systems::spawn_person(w, body, RootTransform{{float(i), 0, 0}, 0.01f * i}));
+  for (int i = 0; i < 100; ++i)
+    ps.push_back(systems::spawn_person(w, body, RootTransform{{float(i), 0, 0}, 0.01f * i}));
   systems::attach_skeletons(w);
   for (Entity p : ps) w.get<Joint>(w.get<Person>(p).joints[2]).angles = {0.3f, 0.2f, 0.1f};
   Scheduler::Options o;
@@ -308,7 +310,8 @@ TEST(Skeleton, SchedulerRunsTheSystemInParallel) {
   s.run_stage(w, Stage::Update);
   for (Entity p : ps) {
     const RootTransform& r = w.get<RootTransform>(p);
-    const glm::mat4 want = systems::root_matrix(r) * systems::joint_local_matrix(body->model.joints[2].centre, {0.3f, 0.2f, 0.1f});
+    const glm::mat4 want = systems::root_matrix(r) *
+                           systems::joint_local_matrix(body->model.joints[2].centre, {0.3f, 0.2f, 0.1f});
     expect_mat_near(w.get<JointTransform>(w.get<Person>(p).joints[2]).world, want, 1e-5f);
   }
 }

@@ -67,7 +67,9 @@ double mesh_volume(const SkinAsset& skin, const SkinnedMesh& v, std::size_t mesh
 double total_volume(const SkinAsset& skin, const SkinnedMesh& v) {
   double vol = 0;
   for (const auto& tr : skin.triangles)
-    vol += glm::dot(glm::dvec3(v.position(tr[0])), glm::cross(glm::dvec3(v.position(tr[1])), glm::dvec3(v.position(tr[2])))) / 6.0;
+    vol += glm::dot(glm::dvec3(v.position(tr[0])),
+                    glm::cross(glm::dvec3(v.position(tr[1])), glm::dvec3(v.position(tr[2])))) /
+           6.0;
   return vol;
 }
 
@@ -160,8 +162,8 @@ TEST(Skinning, BentElbowLeavesNoCrackAndKeepsVolume) {
     const double v0 = mesh_volume(*skin, a, 1), v1 = mesh_volume(*skin, b, 1);
     const double t0 = total_volume(*skin, a), t1 = total_volume(*skin, b);
     EXPECT_GT(v0, 0);
-    std::printf("%s: forearm volume ratio %.4f, arm %.4f\n", mode == SkinMode::continuous ? "continuous" : "linear blend",
-                v1 / v0, t1 / t0);
+    std::printf("%s: forearm volume ratio %.4f, arm %.4f\n",
+                mode == SkinMode::continuous ? "continuous" : "linear blend", v1 / v0, t1 / t0);
     EXPECT_NEAR(v1 / v0, 1.0, 0.08) << "forearm volume " << v0 << " -> " << v1;
     EXPECT_NEAR(t1 / t0, 1.0, 0.12) << "arm volume " << t0 << " -> " << t1;
     for (std::uint32_t i = 0; i < b.count; ++i) ASSERT_NEAR(glm::length(b.normal(i)), 1.0f, 1e-5f);

@@ -100,7 +100,10 @@ inline BodyModel tube_man(int sides = 20, int rings = 12) {
     const float sx = side == 0 ? 1.0f : -1.0f;
     const std::string p = side == 0 ? "Left_" : "Right_";
     add_tube_chain(b, 2, {p + "Collar", p + "Shoulder", p + "Forearm", p + "Hand"},
-                   {{0.03f * sx, 1.42f, 0}, {0.18f * sx, 1.42f, 0}, {0.2f * sx, 1.12f, 0}, {0.21f * sx, 0.86f, 0},
+                   {{0.03f * sx, 1.42f, 0},
+                    {0.18f * sx, 1.42f, 0},
+                    {0.2f * sx, 1.12f, 0},
+                    {0.21f * sx, 0.86f, 0},
                     {0.21f * sx, 0.68f, 0}},
                    {0.04f, 0.05f, 0.045f, 0.035f, 0.03f}, sides, rings);
   }

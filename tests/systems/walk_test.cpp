@@ -523,7 +523,8 @@ TEST(Walk, SpeedIsStepLengthTimesCadence) {
 
 TEST(Walk, FootSkateStaysUnderOneCentimetre) {
   for (const char* name : {"man", "woman"}) {
-    for (WalkCommand c : {WalkCommand::forward, WalkCommand::backward, WalkCommand::side_left, WalkCommand::side_right}) {
+    for (WalkCommand c :
+         {WalkCommand::forward, WalkCommand::backward, WalkCommand::side_left, WalkCommand::side_right}) {
       SCOPED_TRACE(std::string(name) + " command " + std::to_string(static_cast<int>(c)));
       Sim s(name);
       systems::walk(s.w, s.p, c);

@@ -202,10 +202,12 @@ TEST_F(RenderTest, DebugCameraShowsTheCylinders) {
     return n;
   };
   const float aspect = float(W) / H;
-  const render::Image dbg =
-      r().render(w, stage, render::camera_view(render::CameraMode::debug, front_camera(), w, p, aspect), {}, W, H);
-  const render::Image std_ =
-      r().render(w, stage, render::camera_view(render::CameraMode::standard, front_camera(), w, p, aspect), {}, W, H);
+  const render::Image dbg = r().render(w, stage,
+                                       render::camera_view(render::CameraMode::debug, front_camera(), w, p, aspect), {},
+                                       W, H);
+  const render::Image std_ = r().render(w, stage,
+                                        render::camera_view(render::CameraMode::standard, front_camera(), w, p, aspect),
+                                        {}, W, H);
   EXPECT_GT(yellow(dbg), 300);
   EXPECT_LT(yellow(std_), 20);
 }
@@ -261,14 +263,14 @@ TEST_F(RenderTest, NormalsAndEyeCamera) {
   ASSERT_TRUE(eye);
   EXPECT_GT(eye->position.y, 1.5f);
   EXPECT_NEAR(eye->forward.z, 1.0f, 1e-4f) << "heading 0 looks along +z";
-  const render::Image img =
-      r().render(w, side_lit_stage(), render::camera_view(render::CameraMode::eye, front_camera(), w, p, 4.0f / 3), o,
-                 W, H);
+  const render::Image img = r().render(w, side_lit_stage(),
+                                       render::camera_view(render::CameraMode::eye, front_camera(), w, p, 4.0f / 3), o,
+                                       W, H);
   // The other human stands in front: the image centre shows it, not the far wall.
   const glm::vec3 c = mean_around(img, {W / 2.0f, H / 2.0f + 10}, 2);
   const render::Image none = r().render(ecs::World{}, side_lit_stage(),
-                                        render::camera_view(render::CameraMode::eye, front_camera(), w, p, 4.0f / 3),
-                                        o, W, H);
+                                        render::camera_view(render::CameraMode::eye, front_camera(), w, p, 4.0f / 3), o,
+                                        W, H);
   EXPECT_GT(glm::length(c - mean_around(none, {W / 2.0f, H / 2.0f + 10}, 2)), 0.05f);
 }
 
@@ -285,13 +287,15 @@ TEST_F(RenderTest, ShippedSceneRenders) {
   rb.radius = scene.balls[0].radius;
   systems::spawn_ball(w, rb, scene.balls[0].position);
   render::Stage stage;
-  stage.half_x = float(scene.room.half_x), stage.half_z = float(scene.room.half_z), stage.height = float(scene.room.height);
+  stage.half_x = float(scene.room.half_x), stage.half_z = float(scene.room.half_z),
+  stage.height = float(scene.room.height);
   stage.lights.clear();
   for (const io::SceneLight& l : scene.lights) stage.lights.push_back({l.position, l.color, l.intensity});
   render::OrbitCamera cam;
   cam.target = scene.camera.target, cam.distance = scene.camera.distance, cam.yaw = scene.camera.yaw;
   cam.pitch = scene.camera.pitch, cam.fov = scene.camera.fov;
-  const render::View v = render::camera_view(*render::parse_camera_mode(scene.camera.mode), cam, w, humans[0], float(W) / H);
+  const render::View v = render::camera_view(*render::parse_camera_mode(scene.camera.mode), cam, w, humans[0],
+                                             float(W) / H);
   render::FrameOptions o;
   o.shadows = false;
   const render::Image a = r().render(w, stage, v, o, W, H), b = r().render(empty, stage, v, o, W, H);
