@@ -105,7 +105,7 @@ namespace SIMHUMAN_CAT(skeleton_set_, SIMHUMAN_KERNEL_SET) {
     delete[] heap;
   }
 
-}  // namespace )
+}  // namespace SIMHUMAN_CAT(skeleton_set_, SIMHUMAN_KERNEL_SET)
 
 SkeletonKernels SIMHUMAN_CAT(SIMHUMAN_CAT(skeleton_, SIMHUMAN_KERNEL_SET), _kernels)() {
   return SkeletonKernels{&SIMHUMAN_CAT(skeleton_set_, SIMHUMAN_KERNEL_SET)::sincos,

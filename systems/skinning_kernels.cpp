@@ -117,7 +117,7 @@ namespace SIMHUMAN_CAT(set_, SIMHUMAN_KERNEL_SET) {
       normalize3(out + 3 * stride + begin, out + 4 * stride + begin, out + 5 * stride + begin, end - begin);
   }
 
-}  // namespace )
+}  // namespace SIMHUMAN_CAT(set_, SIMHUMAN_KERNEL_SET)
 
 SkinKernels SIMHUMAN_CAT(SIMHUMAN_KERNEL_SET, _kernels)() {
   return SkinKernels{&SIMHUMAN_CAT(set_, SIMHUMAN_KERNEL_SET)::rigid, &SIMHUMAN_CAT(set_, SIMHUMAN_KERNEL_SET)::blend};
