@@ -39,7 +39,7 @@ class CommandBuffer {
   /// Records the creation of an entity; returns a placeholder handle usable in
   /// later commands of this buffer.
   Entity spawn();
-  /// Records the destruction of e (its children become roots).
+  /// Records the destruction of e and its descendants (World::destroy).
   void destroy(Entity e);
   /// Records the destruction of e and all its descendants.
   void destroy_recursive(Entity e);
