@@ -595,7 +595,12 @@ void Scheduler::run_stage(World& w, Stage st) {
           if (failed) run.poisoned[s].store(1);
           if (run.left[s].fetch_sub(1) == 1) start(s);
         }
-        if (run.done.fetch_add(1) + 1 == n) pool_->notify();
+        // The last count lets the caller return and destroy `run` and this very
+        // closure: after it, touch only locals (and the pool, which outlives both).
+        ThreadPool* const pool = pool_.get();
+        std::atomic<std::size_t>& done = run.done;
+        const std::size_t total = n;
+        if (done.fetch_add(1) + 1 == total) pool->notify();
       }
     };
     for (std::size_t k = 0; k < n; ++k)
