@@ -162,9 +162,10 @@ void finish(Game& g, Report& r) {
 }
 
 void print(const Report& r, bool json) {
-  const double exchange = r.play.throws > 1 ? (r.play.last_throw_time - r.play.first_throw_time) / (r.play.throws - 1)
+  const double exchange = r.play.throws > 1 ? (r.play.last_throw_time - r.play.first_throw_time) /
+                                                  static_cast<double>(r.play.throws - 1)
                                             : 0.0;
-  const double rate = r.play.throws ? static_cast<double>(r.play.catches) / r.play.throws : 0.0;
+  const double rate = r.play.throws ? static_cast<double>(r.play.catches) / static_cast<double>(r.play.throws) : 0.0;
   if (json) {
     nlohmann::json j;
     j["seconds"] = r.seconds;

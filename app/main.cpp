@@ -46,7 +46,7 @@ const CLI::App* innermost(const CLI::App& app) {
 std::string command_path(const CLI::App* app) {
   std::string path;
   for (const CLI::App* a = app; a; a = a->get_parent())
-    path = path.empty() ? a->get_name() : a->get_name() + " " + path;
+    path = path.empty() ? a->get_name() : std::string(a->get_name()).append(" ").append(path);
   return path;
 }
 

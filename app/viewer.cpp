@@ -114,7 +114,7 @@ ecs::Entity ball_holder(const Viewer& v, ecs::Entity ball) {
 /// Takes a human's agent out of the world, undoing what it was doing to the body
 /// (a reach, a clip, arms left to other systems) and to the ball's game.
 Agent remove_agent(Viewer& v, int i) {
-  const Agent a = v.scene.world->get<Agent>(v.scene.humans[i]);
+  Agent a = v.scene.world->get<Agent>(v.scene.humans[i]);
   systems::detach_agent(*v.scene.world, v.scene.humans[i]);
   v.kick_only[i] = false;
   return a;

@@ -17,7 +17,7 @@ namespace simhuman::ecs {
 
 namespace memory {
 /// Blocks at least this large are cached.
-inline constexpr std::size_t kMinCachedBlock = 16 * 1024;
+inline constexpr std::size_t kMinCachedBlock = std::size_t{16} * 1024;
 void* allocate_block(std::size_t bytes);
 void deallocate_block(void* p, std::size_t bytes) noexcept;
 /// Bytes currently held in the cache (not in use by any storage).

@@ -108,7 +108,7 @@ struct SystemStats {
   std::uint64_t total_ns = 0;
   std::uint64_t last_ns = 0;
   std::uint64_t max_ns = 0;
-  double mean_us() const { return calls ? static_cast<double>(total_ns) / calls / 1000.0 : 0.0; }
+  double mean_us() const { return calls ? static_cast<double>(total_ns) / static_cast<double>(calls) / 1000.0 : 0.0; }
 };
 
 /// Two systems that conflict with no order between them.

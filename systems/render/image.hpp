@@ -13,7 +13,8 @@ struct Image {
   std::vector<std::uint8_t> rgba;  ///< row-major, top row first, 4 bytes per pixel
   glm::vec3 pixel(int x, int y) const {
     const std::size_t i = 4 * (static_cast<std::size_t>(y) * width + x);
-    return {rgba[i] / 255.0f, rgba[i + 1] / 255.0f, rgba[i + 2] / 255.0f};
+    return {static_cast<float>(rgba[i]) / 255.0f, static_cast<float>(rgba[i + 1]) / 255.0f,
+            static_cast<float>(rgba[i + 2]) / 255.0f};
   }
 };
 
