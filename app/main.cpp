@@ -126,4 +126,12 @@ RegisterCommand::RegisterCommand(const char* name, CommandSetup setup) { registr
 
 }  // namespace simhuman::app
 
-int main(int argc, char** argv) { return simhuman::app::run(argc, argv); }
+int main(int argc, char** argv) {
+  // run() reports every failure itself; this only keeps an exception thrown while
+  // reporting one (a failing stream) from escaping main.
+  try {
+    return simhuman::app::run(argc, argv);
+  } catch (...) {
+    return 1;
+  }
+}
