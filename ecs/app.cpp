@@ -68,7 +68,7 @@ App& App::replace_plugin(const std::string& name, std::shared_ptr<Plugin> plugin
   for (const std::string& s : old.systems) scheduler_.remove(s);
   plugins_.erase(it);
   try {
-    add_plugin(plugin);
+    add_plugin(std::move(plugin));
   } catch (...) {
     // Put the old one back as it was.
     old.plugin->build(*this);

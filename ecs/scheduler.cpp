@@ -198,7 +198,7 @@ std::size_t Scheduler::set_index(const std::string& name) {
   return sets_.size() - 1;
 }
 
-SetBuilder Scheduler::configure_set(std::string name) { return SetBuilder(*this, set_index(name)); }
+SetBuilder Scheduler::configure_set(const std::string& name) { return SetBuilder(*this, set_index(name)); }
 
 SystemBuilder Scheduler::system(const std::string& name) {
   const std::size_t i = find_system(name);

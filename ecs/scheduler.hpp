@@ -236,7 +236,7 @@ class Scheduler {
   }
 
   /// Declares (or refines) a set. Idempotent: constraints add up.
-  SetBuilder configure_set(std::string name);
+  SetBuilder configure_set(const std::string& name);
   /// Refines an already registered system (a plugin's, say); throws if unknown.
   SystemBuilder system(const std::string& name);
   /// Removes a system; false if there was none of that name. Constraints other

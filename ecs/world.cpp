@@ -101,8 +101,8 @@ void World::add_hook(std::vector<std::vector<Hook>>& table, TypeId id, Hook hook
 
 void World::run_hooks(const std::vector<std::vector<Hook>>& table, TypeId id, Entity e) {
   if (id >= table.size() || table[id].empty()) return;
-  // Copied: a hook may add another hook of the same type.
-  const std::vector<Hook> hooks = table[id];
+  // Copied on purpose: a hook may add another hook of the same type.
+  const std::vector<Hook> hooks = table[id];  // NOLINT(performance-unnecessary-copy-initialization)
   for (const Hook& h : hooks)
     if (alive(e)) h(*this, e);
 }
