@@ -135,16 +135,7 @@ glm::vec3 shoulder_of(const Ctx& c, Side side) {
   const auto s = static_cast<std::size_t>(side);
   return joint_point(c, c.act.shoulder[s], c.person.body->model.joints[c.act.shoulder[s]].centre);
 }
-std::optional<float> clearance(const Ctx& c, glm::vec3 p) {
-  std::optional<float> d;
-  c.s.planes.each([&](const PlaneCollider& pl) {
-    const glm::dvec3 n = glm::normalize(pl.normal);
-    if (std::abs(n.y) > 0.5) return;
-    const auto here = static_cast<float>(glm::dot(n, glm::dvec3(p)) - pl.offset);
-    d = d ? std::min(*d, here) : here;
-  });
-  return d;
-}
+std::optional<float> clearance(const Ctx& c, glm::vec3 p) { return wall_clearance(c.s.planes, p); }
 bool partner_alive(const Ctx& c) {
   return c.a.partner != ecs::null_entity && c.s.agents.has<RootTransform>(c.a.partner);
 }
@@ -189,8 +180,7 @@ bool face(Ctx& c, float heading, float tolerance) {
 bool go_to(Ctx& c, glm::vec3 target, float radius) {
   const float dist = flat_distance(c.root.translation, target);
   const float err = wrap_angle(heading_to(c.root.translation, target) - c.root.heading);
-  const bool turning = std::abs(c.walker.turn_request) > kTurnEpsilon || c.walker.state == WalkState::rotate_left_leg ||
-                       c.walker.state == WalkState::rotate_right_leg;
+  const bool turning = is_turning(c.walker);
   if (c.walker.state == WalkState::side_left || c.walker.state == WalkState::side_right ||
       c.walker.command == WalkCommand::side_left || c.walker.command == WalkCommand::side_right) {
     command(c, WalkCommand::stop);  // a side step someone else asked for: finish it first
@@ -706,8 +696,12 @@ const char* agent_task_name(AgentTask t) {
 namespace simhuman::systems {
 
 std::optional<float> wall_clearance(const ecs::World& w, glm::vec3 p) {
+  return wall_clearance(ecs::Query<const PlaneCollider>(w), p);
+}
+
+std::optional<float> wall_clearance(const ecs::Query<const PlaneCollider>& planes, glm::vec3 p) {
   std::optional<float> d;
-  w.each<const PlaneCollider>([&](const PlaneCollider& pl) {
+  planes.each([&](const PlaneCollider& pl) {
     const glm::dvec3 n = glm::normalize(pl.normal);
     if (std::abs(n.y) > 0.5) return;
     const auto here = static_cast<float>(glm::dot(n, glm::dvec3(p)) - pl.offset);

@@ -90,6 +90,8 @@ void update_look_at(ecs::World& w);
 /// The horizontal distance (m) from a floor point to the nearest wall, i.e.
 /// PlaneCollider with a horizontal normal; none when there is no wall.
 std::optional<float> wall_clearance(const ecs::World& w, glm::vec3 p);
+/// The same over a system's query of the planes.
+std::optional<float> wall_clearance(const ecs::Query<const PlaneCollider>& planes, glm::vec3 p);
 
 /// Counts joint angles outside their limits (a resource, added by DiagnosticsPlugin).
 struct LimitStats {

@@ -10,11 +10,6 @@
 namespace simhuman::systems {
 
 namespace {
-bool turning(const Walker& wk) {
-  return std::abs(wk.turn_request) > kTurnEpsilon || wk.state == WalkState::rotate_left_leg ||
-         wk.state == WalkState::rotate_right_leg;
-}
-
 // One person: true when it has arrived (standing, facing as asked).
 bool steer(Walker& wk, const RootTransform& root, Destination& d, const SteeringTuning& t) {
   if (d.step_length <= 0) d.step_length = wk.step_length;
@@ -31,7 +26,7 @@ bool steer(Walker& wk, const RootTransform& root, Destination& d, const Steering
       wk.command = WalkCommand::stop;
       return false;
     }
-    if (std::abs(err) > t.turn_threshold && !turning(wk)) wk.turn_request += err;
+    if (std::abs(err) > t.turn_threshold && !is_turning(wk)) wk.turn_request += err;
     return false;
   }
   if (dist > std::max(d.radius, 0.2f)) {
@@ -39,14 +34,14 @@ bool steer(Walker& wk, const RootTransform& root, Destination& d, const Steering
     wk.step_length = std::clamp(dist - 0.5f * d.radius, t.min_step, d.step_length);
     if (std::abs(err) > t.turn_threshold) {
       wk.command = WalkCommand::stop;
-      if (!turning(wk)) wk.turn_request += err;
+      if (!is_turning(wk)) wk.turn_request += err;
     } else {
       wk.command = WalkCommand::forward;
     }
     return false;
   }
   wk.command = WalkCommand::stop;
-  if (turning(wk)) return false;
+  if (is_turning(wk)) return false;
   if (d.heading) {
     const float herr = wrap_angle(*d.heading - root.heading);
     if (std::abs(herr) > d.heading_tolerance) {

@@ -54,6 +54,7 @@
 //   systems::walk(w, person, WalkCommand::forward);
 //   systems::turn_by(w, person, glm::radians(90.0f));
 #pragma once
+#include <cmath>
 #include <memory>
 #include <string>
 #include <vector>
@@ -113,6 +114,11 @@ void attach_walker(ecs::World& w, ecs::Entity person, std::shared_ptr<const Gait
 /// How far (m) the body still moves forwards if told to stop now: the rest of the
 /// step under way and the half step of stopping (nothing from a turn on the spot).
 float stopping_distance(const Walker& wk);
+/// True while the walker turns: a turn still requested, or a rotate state under way.
+inline bool is_turning(const Walker& wk) {
+  return std::abs(wk.turn_request) > kTurnEpsilon || wk.state == WalkState::rotate_left_leg ||
+         wk.state == WalkState::rotate_right_leg;
+}
 /// Sets the walker's command (taken up at the next footfall, or at once when stationary).
 void walk(ecs::World& w, ecs::Entity person, WalkCommand command);
 /// Adds `radians` to the walker's turn request (+ = to the left).
