@@ -14,6 +14,7 @@ PACKAGES=(
   libbenchmark-dev
   libcli11-dev
   libglm-dev
+  librecast-dev
   nlohmann-json3-dev
   libepoxy-dev
   pkgconf

@@ -11,3 +11,4 @@ endif()
 
 # The renderer: its own library, simhuman::render (needs OpenGL via libepoxy).
 add_subdirectory(render)
+add_subdirectory(crowd)

@@ -6,3 +6,4 @@ endif()
 
 # The renderer's tests (need OpenGL through EGL).
 add_subdirectory(render)
+add_subdirectory(crowd)
