@@ -58,8 +58,8 @@ struct PlanExit {
 struct PlanRegion {
   std::string name;  ///< required, unique among regions
   PlanPolygon polygon;
-  int count = 0;       ///< people to place (exactly one of count and density is given)
-  float density = 0;   ///< people per m² of the polygon's area (rounded to a count)
+  int count = 0;      ///< people to place (exactly one of count and density is given)
+  float density = 0;  ///< people per m² of the polygon's area (rounded to a count)
   /// Facing at the start, radians; none: towards the first step of the way to the goal.
   std::optional<float> heading;
   std::string goal;  ///< a PlanGoal's name; empty: the nearest open exit
@@ -78,8 +78,8 @@ struct PlanGoal {
   std::string name;  ///< required, unique among goals
   std::vector<glm::vec2> waypoints;
   std::string exit;
-  bool stay = false;   ///< stop at the last waypoint instead of leaving
-  float radius = 0.5f; ///< a waypoint counts as reached within this distance, m
+  bool stay = false;    ///< stop at the last waypoint instead of leaving
+  float radius = 0.5f;  ///< a waypoint counts as reached within this distance, m
 };
 /// A measuring area: density (people/m²) and mean speed (m/s) inside it over time.
 struct PlanArea {
@@ -184,7 +184,8 @@ template <class Closed>
 std::vector<PlanPolygon> solid_polygons(const FloorPlan& plan, Closed&& closed, float door_thickness = 0.2f) {
   std::vector<PlanPolygon> out;
   for (const PlanWall& w : plan.walls)
-    for (std::size_t i = 0; i + 1 < w.points.size(); ++i) out.push_back(thick_segment(w.points[i], w.points[i + 1], w.thickness));
+    for (std::size_t i = 0; i + 1 < w.points.size(); ++i)
+      out.push_back(thick_segment(w.points[i], w.points[i + 1], w.thickness));
   for (const PlanObstacle& o : plan.obstacles) {
     PlanPolygon p = o.polygon;
     if (signed_area(p) < 0) p.assign(o.polygon.rbegin(), o.polygon.rend());
@@ -198,9 +199,8 @@ std::vector<PlanPolygon> solid_polygons(const FloorPlan& plan, Closed&& closed, 
 }
 /// solid_polygons with the doors and exits as the plan gives them (open or not).
 inline std::vector<PlanPolygon> solid_polygons(const FloorPlan& plan) {
-  return solid_polygons(plan, [&](int kind, std::size_t i) {
-    return kind == 0 ? !plan.doors[i].open : !plan.exits[i].open;
-  });
+  return solid_polygons(plan,
+                        [&](int kind, std::size_t i) { return kind == 0 ? !plan.doors[i].open : !plan.exits[i].open; });
 }
 
 }  // namespace simhuman

@@ -83,6 +83,10 @@ struct GaitLeg {
   std::vector<glm::vec3> sole;
 };
 
+/// Walk keys already made for a gait, by step length (systems/walk.cpp). Shared by
+/// every walker of the gait: a crowd changing speed asks for the same few lengths.
+struct GaitKeyCache;
+
 /// The walking assets of one body, shared and immutable (systems::make_gait).
 struct GaitAsset {
   std::size_t joint_count = 0;                                      ///< joints of the body
@@ -99,6 +103,9 @@ struct GaitAsset {
   float leg_length = 0;             ///< hip joint centre above the floor (rest), m
   float foot_length = 0;            ///< heel to toe tip, m
   float max_pivot = 0;              ///< most the body turns in one rotate state, radians
+  /// Made by make_gait; the walk system's keys for the step lengths asked so far
+  /// (thread-safe; the asset itself stays immutable).
+  std::shared_ptr<GaitKeyCache> key_cache;
 };
 
 /// The walk keys of one walker, derived from its GaitAsset for its step length

@@ -4,7 +4,10 @@
 #include "systems/walk.hpp"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
+#include <map>
+#include <mutex>
 #include <numbers>
 #include <stdexcept>
 #include <string>
@@ -13,6 +16,15 @@
 
 #include "systems/keyframe.hpp"
 #include "systems/skeleton.hpp"
+
+namespace simhuman {
+/// GaitAsset::key_cache: the keys by the bit pattern of their step length.
+struct GaitKeyCache {
+  static constexpr std::size_t kMaxLengths = 4096;
+  std::mutex mutex;
+  std::map<std::uint32_t, std::shared_ptr<const GaitKeys>> keys;
+};
+}  // namespace simhuman
 
 namespace simhuman::systems {
 namespace {
@@ -389,7 +401,7 @@ bool begin_next(Walker& wk, const RootTransform& root) {
     // keys it began with; the next one starts from the pose it ended in). A length
     // the legs cannot make is refused: the field goes back to the keys' length.
     try {
-      wk.keys = gait_keys(*wk.gait, wk.step_length);
+      wk.keys = cached_gait_keys(*wk.gait, wk.step_length);
     } catch (const std::invalid_argument&) {
       wk.step_length = wk.keys->step_length;
     }
@@ -634,6 +646,7 @@ std::shared_ptr<const GaitAsset> make_gait(const BodyModel& body, const GaitPost
 std::shared_ptr<const GaitAsset> make_gait(const BodyModel& body, const Posture& rest, const Posture& walk1,
                                            const Posture& walk2, const Posture& side1, const Posture& side2) {
   auto g = std::make_shared<GaitAsset>();
+  g->key_cache = std::make_shared<GaitKeyCache>();
   const std::size_t n = body.joints.size();
   g->joint_count = n;
   g->hip = static_cast<std::uint16_t>(require_joint(body, "Hip"));
@@ -753,6 +766,22 @@ std::shared_ptr<const GaitKeys> gait_keys(const GaitAsset& g, float step_length)
   return keys;
 }
 
+std::shared_ptr<const GaitKeys> cached_gait_keys(const GaitAsset& g, float step_length) {
+  if (!g.key_cache) return gait_keys(g, step_length);
+  GaitKeyCache& c = *g.key_cache;
+  const std::uint32_t bits = std::bit_cast<std::uint32_t>(step_length);  // exact: equal lengths, equal keys
+  {
+    const std::lock_guard lock(c.mutex);
+    if (auto it = c.keys.find(bits); it != c.keys.end()) return it->second;
+  }
+  // Made outside the lock (a few hundred microseconds); two walkers asking at once
+  // both make it and the first one stored wins: the same keys either way.
+  auto keys = gait_keys(g, step_length);
+  const std::lock_guard lock(c.mutex);
+  if (c.keys.size() >= GaitKeyCache::kMaxLengths) return keys;
+  return c.keys.try_emplace(bits, std::move(keys)).first->second;
+}
+
 glm::vec3 step_displacement(const GaitAsset& g, const std::vector<glm::vec3>& from, const std::vector<glm::vec3>& to,
                             Foot planted) {
   if (from.size() != g.joint_count || to.size() != g.joint_count)
@@ -769,6 +798,11 @@ glm::vec3 step_displacement(const GaitAsset& g, const std::vector<glm::vec3>& fr
     a = b;
   }
   return total;
+}
+
+GaitSize pace_at(GaitSize natural, float speed) {
+  const float k = std::sqrt(std::max(speed, 0.0f) / (natural.step_length * natural.cadence));
+  return {natural.step_length * k, natural.cadence * k};
 }
 
 GaitSize gait_size(float stature) {
@@ -814,7 +848,7 @@ void attach_walker(ecs::World& w, ecs::Entity person, std::shared_ptr<const Gait
   wk.gait = std::move(gait);
   wk.step_length = size.step_length;
   wk.cadence = size.cadence;
-  wk.keys = gait_keys(*wk.gait, size.step_length);
+  wk.keys = cached_gait_keys(*wk.gait, size.step_length);
   wk.base.resize(p.joints.size());
   for (std::size_t j = 0; j < p.joints.size(); ++j) wk.base[j] = w.get<Joint>(p.joints[j]).angles;
   w.set<Walker>(person, std::move(wk));

@@ -91,6 +91,11 @@ std::shared_ptr<const GaitAsset> make_gait(const BodyModel& body, const GaitPost
 /// back toe touch the floor together. Throws std::invalid_argument for a step
 /// length the body cannot make (not finite, or outside 0.2 .. 1.4 leg lengths).
 std::shared_ptr<const GaitKeys> gait_keys(const GaitAsset& gait, float step_length);
+/// gait_keys through the gait's cache (GaitAsset::key_cache): equal step lengths
+/// share one GaitKeys. The walk system uses it at every change of step length;
+/// callers that vary the length continuously should round it (a crowd: to 1 cm)
+/// so the cache stays small (it stops caching beyond 4,096 lengths per gait).
+std::shared_ptr<const GaitKeys> cached_gait_keys(const GaitAsset& gait, float step_length);
 
 /// How far (m, horizontally, model frame) the body moves while the `planted` foot
 /// rolls from pose `from` to pose `to` (the walk system's root motion, replayed):
@@ -104,6 +109,10 @@ struct GaitSize {
   float cadence = 0;      ///< steps per second
 };
 GaitSize gait_size(float stature);
+/// The step length and cadence for walking at `speed` (m/s) with a natural gait:
+/// people walk faster with both longer and quicker steps, so each is scaled by the
+/// square root of the speed ratio, keeping their ratio to the natural gait's.
+GaitSize pace_at(GaitSize natural, float speed);
 
 /// Gives a person a Walker (and a FootSkate) for the body's gait, sized for its
 /// stature (gait_size). Replaces an existing Walker. Throws std::invalid_argument

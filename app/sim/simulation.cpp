@@ -235,13 +235,10 @@ void Simulation::set_speed(ecs::Entity h, float v) {
   guarded("set_speed", [&] {
     const ActionSet& a = actions(h);
     if (!(v >= 0.4f && v <= 2.2f)) throw ecs::Error("set_speed: expected 0.4 .. 2.2 m/s, got " + std::to_string(v));
-    // People walk faster with both longer and quicker steps; the square root of the
-    // speed ratio on each keeps their ratio to the body's free gait.
-    const systems::GaitSize free = systems::gait_size(a.stature);
-    const float k = std::sqrt(v / (free.step_length * free.cadence));
+    const systems::GaitSize pace = systems::pace_at(systems::gait_size(a.stature), v);
     Walker& wk = world_->get<Walker>(h);
-    wk.step_length = free.step_length * k;
-    wk.cadence = free.cadence * k;
+    wk.step_length = pace.step_length;
+    wk.cadence = pace.cadence;
     if (Agent* ag = world_->try_get<Agent>(h)) ag->step_length = wk.step_length;
     if (Destination* d = world_->try_get<Destination>(h)) d->step_length = wk.step_length;
   });

@@ -1,0 +1,87 @@
+// A person in a crowd: what the crowd systems (systems/crowd/) keep per person,
+// split by who writes it so the systems run in parallel without sharing:
+//
+//   navigation  reads CrowdMotion, writes NavPath and PreferredVelocity
+//   avoidance   reads CrowdMotion and PreferredVelocity (a snapshot), writes RequestedVelocity
+//   locomotion  reads RequestedVelocity: the walk machine realises it with the feet
+//               (systems/crowd/realise.hpp), or a PointMover moves the root directly
+//   sensing     reads RootTransform and the Walker, writes CrowdMotion
+//
+// The crowd requests a velocity; the feet decide where the body goes, and the
+// next tick's avoidance sees where it went. Every field is per person and plain.
+#pragma once
+#include <cstdint>
+#include <limits>
+#include <vector>
+
+#include <glm/vec2.hpp>
+
+namespace simhuman {
+
+/// Where a crowd member is in its evacuation or trip.
+enum class CrowdPhase : std::uint8_t {
+  waiting,  ///< before its pre-movement time is over: stands where it is
+  moving,   ///< on its way
+  arrived,  ///< reached a goal that says stay: stands there
+  left,     ///< crossed an exit (the entity is removed at the end of that tick)
+};
+
+/// One person of a crowd (spawned by systems::crowd::spawn_crowd).
+struct CrowdMember {
+  /// Stable number of this person in the scene (spawn order), the same on every
+  /// run and every thread count: ties between people are broken by it.
+  std::uint32_t id = 0;
+  std::uint16_t region = 0;  ///< the FloorPlan region it was spawned in
+  /// The FloorPlan goal it follows; kNoGoal: the nearest open exit.
+  std::uint16_t goal = kNoGoal;
+  std::uint16_t waypoint = 0;  ///< the goal's next waypoint (== size: on to the exit)
+  CrowdPhase phase = CrowdPhase::waiting;
+  float radius = 0.2f;       ///< m, the body's radius in the floor plane (overlaps are measured with it)
+  float free_speed = 1.34f;  ///< m/s, its preferred speed on a free way (docs/crowds.md)
+  double start_time = 0;     ///< s, when it sets off (after its pre-movement time)
+  double end_time = -1;      ///< s, when it arrived or left (−1: not yet)
+  glm::vec2 start{0.0f};     ///< where it started, floor m (for travel distance)
+  static constexpr std::uint16_t kNoGoal = std::numeric_limits<std::uint16_t>::max();
+};
+
+/// Where a crowd member is and how it moves, in the floor plane (x, z): m and m/s.
+/// Written once per tick from the body (or by the PointMover); read by everyone else.
+struct CrowdMotion {
+  glm::vec2 position{0.0f};
+  glm::vec2 velocity{0.0f};
+};
+
+/// The velocity navigation asks for (towards the next corner of the path, at the
+/// free speed), m/s in the floor plane.
+struct PreferredVelocity {
+  glm::vec2 value{0.0f};
+};
+
+/// The velocity the avoidance chose, m/s in the floor plane: what the locomotion is
+/// asked to realise.
+struct RequestedVelocity {
+  glm::vec2 value{0.0f};
+};
+
+/// The way a crowd member follows: the string-pulled corners of its navigation
+/// path (floor m), the next one to head for, and the navigation mesh version it
+/// was planned on (a door closed or the fire spread: plan again).
+struct NavPath {
+  std::vector<glm::vec2> corners;
+  std::uint32_t next = 0;
+  std::uint32_t mesh_version = 0;
+  glm::vec2 target{0.0f};  ///< where the path ends (the goal's waypoint or the exit's point)
+  bool valid = false;      ///< false: (re)plan before following
+  bool reaches = false;    ///< the path ends at the target (not only as near as the mesh allows)
+  float replan_in = 0;     ///< s until the next periodic check of the path
+};
+
+/// A crowd member moved as a point (the behaviour level of detail, and tests of the
+/// crowd alone): its root follows RequestedVelocity directly, with this acceleration
+/// limit, instead of through a Walker.
+struct PointMover {
+  float max_acceleration = 2.0f;  ///< m/s²
+  glm::vec2 velocity{0.0f};       ///< m/s, the velocity it moves with now
+};
+
+}  // namespace simhuman

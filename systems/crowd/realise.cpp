@@ -1,0 +1,134 @@
+// Locomotion for a crowd (see realise.hpp).
+#include "systems/crowd/realise.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "systems/walk.hpp"
+
+namespace simhuman::systems::crowd {
+
+namespace {
+
+// The heading the walker will have when the rotation under way is done.
+float heading_after_turn(const Walker& wk, const RootTransform& root) {
+  if (wk.state == WalkState::rotate_left_leg || wk.state == WalkState::rotate_right_leg)
+    return wk.step.heading0 + wk.step.pivot;
+  return root.heading;
+}
+
+bool side_stepping(const Walker& wk) {
+  return wk.state == WalkState::side_left || wk.state == WalkState::side_right ||
+         wk.command == WalkCommand::side_left || wk.command == WalkCommand::side_right;
+}
+
+void set_pace(Walker& wk, const VelocityWalker& vw, float speed) {
+  const Pace p = pace_for(vw, wk.gait->leg_length, speed);
+  wk.step_length = p.step_length;
+  wk.cadence = p.cadence;
+}
+
+void realise(Walker& wk, const RootTransform& root, glm::vec2 v, const VelocityWalker& vw) {
+  const float speed = std::hypot(v.x, v.y);
+  const float target = speed > 1e-6f ? std::atan2(v.x, v.y) : heading_after_turn(wk, root);
+  const float err = wrap_angle(target - heading_after_turn(wk, root));
+  if (side_stepping(wk)) {  // a side step finishes first
+    wk.command = WalkCommand::stop;
+    return;
+  }
+  if (wk.state == WalkState::stationary) {
+    if (speed < vw.start_speed) {
+      wk.command = WalkCommand::stop;
+      wk.turn_request = 0;
+      return;
+    }
+    set_pace(wk, vw, speed);
+    if (std::abs(err) > vw.turn_on_spot) {
+      wk.command = WalkCommand::stop;  // turn on the spot first, then set off
+      wk.turn_request = err;
+      return;
+    }
+    wk.command = WalkCommand::forward;
+    wk.turn_request = 0;  // small errors are corrected at the first footfalls
+    return;
+  }
+  const bool on_the_spot = wk.step.kind == WalkStep::Kind::pivot;
+  if (on_the_spot) {  // turning on the spot: keep turning to the target, then go or stay
+    wk.turn_request = std::abs(err) > vw.heading_tolerance ? err : 0.0f;
+    wk.command = speed >= vw.start_speed && std::abs(err) <= vw.turn_on_spot ? WalkCommand::forward : WalkCommand::stop;
+    if (wk.command == WalkCommand::forward) set_pace(wk, vw, speed);
+    return;
+  }
+  if (speed < vw.stop_speed || std::abs(err) > vw.stop_to_turn) {
+    wk.command = WalkCommand::stop;
+    wk.turn_request = 0;
+    return;
+  }
+  wk.command = WalkCommand::forward;
+  wk.turn_request = std::abs(err) > vw.heading_tolerance ? err : 0.0f;
+  set_pace(wk, vw, speed);
+}
+
+}  // namespace
+
+Pace pace_for(const VelocityWalker& vw, float leg_length, float speed) {
+  const GaitSize pace = pace_at({vw.step0, vw.cadence0}, speed);
+  // The legs make 0.2 .. 1.4 leg lengths (gait_keys); keep a margin inside both.
+  const float lo = std::max(0.25f, 0.22f * leg_length), hi = std::min(1.25f * vw.step0, 1.3f * leg_length);
+  float l = std::clamp(pace.step_length, lo, hi);
+  l = std::round(l * 100.0f) / 100.0f;  // 1 cm: the walk keys are cached per length
+  const float f = std::clamp(speed / l, 0.6f, 2.6f);
+  return {l, f};
+}
+
+void realise_velocity_system(
+    ecs::Query<Walker, const RootTransform, const RequestedVelocity, const VelocityWalker, const CrowdMember> people) {
+  people.par_each(
+      [](Walker& wk, const RootTransform& root, const RequestedVelocity& rv, const VelocityWalker& vw,
+         const CrowdMember& m) {
+        if (!wk.gait) return;
+        const glm::vec2 v = m.phase == CrowdPhase::moving ? rv.value : glm::vec2(0.0f);
+        realise(wk, root, v, vw);
+      },
+      128);
+}
+
+void point_mover_system(ecs::Query<RootTransform, PointMover, const RequestedVelocity> people,
+                        ecs::Res<const ecs::Time> time) {
+  const float dt = static_cast<float>(time->dt);
+  people.par_each(
+      [dt](RootTransform& root, PointMover& pm, const RequestedVelocity& rv) {
+        glm::vec2 dv = rv.value - pm.velocity;
+        const float most = pm.max_acceleration * dt, len = std::hypot(dv.x, dv.y);
+        if (len > most) dv *= most / len;
+        pm.velocity += dv;
+        root.translation.x += pm.velocity.x * dt;
+        root.translation.z += pm.velocity.y * dt;
+        if (std::hypot(pm.velocity.x, pm.velocity.y) > 0.05f) root.heading = std::atan2(pm.velocity.x, pm.velocity.y);
+      },
+      1024);
+}
+
+void crowd_sense_system(ecs::Query<CrowdMotion, const RootTransform, ecs::Opt<const PointMover>> people,
+                        ecs::Res<const ecs::Time> time) {
+  const float dt = static_cast<float>(time->dt);
+  if (dt <= 0) return;
+  // A walker's root moves in surges within a step (about 0.5 s); smoothing over an
+  // eighth of a second keeps the avoidance from reading those surges as intent
+  // while following a change of pace within a step.
+  const float alpha = std::min(1.0f, dt / 0.125f);
+  people.par_each(
+      [dt, alpha](CrowdMotion& m, const RootTransform& root, const PointMover* pm) {
+        const glm::vec2 p(root.translation.x, root.translation.z);
+        if (pm) {
+          m.velocity = pm->velocity;
+        } else {
+          const glm::vec2 measured = (p - m.position) / dt;
+          m.velocity += alpha * (measured - m.velocity);
+        }
+        m.position = p;
+      },
+      1024);
+}
+
+}  // namespace simhuman::systems::crowd

@@ -1,0 +1,130 @@
+// The walk machine realising a crowd's requested velocity (systems/crowd/realise.hpp)
+// on the shipped man: speed, heading, stopping, slow walking, and feet that stay
+// planted while it does.
+#include "systems/crowd/realise.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+
+#include "app/sim/simulation.hpp"
+#include "systems/sets.hpp"
+#include "systems/walk.hpp"
+
+using namespace simhuman;
+using namespace simhuman::systems::crowd;
+
+namespace {
+
+const std::filesystem::path kData = std::filesystem::path(SIMHUMAN_SOURCE_DIR) / "data";
+
+struct Walking {
+  Simulation sim;
+  ecs::Entity man;
+  explicit Walking(SimulationOptions o = {})
+      : sim([&] {
+          o.room_half_x = o.room_half_z = 40;
+          return o;
+        }()) {
+    man = sim.add_human(kData / "man.dat", {0, 0, -30});
+    ecs::World& w = sim.world();
+    const Walker& wk = w.get<Walker>(man);
+    w.set(man, CrowdMember{.phase = CrowdPhase::moving});
+    w.set(man, VelocityWalker{.step0 = wk.step_length, .cadence0 = wk.cadence});
+    w.set(man, RequestedVelocity{});
+    w.set(man, CrowdMotion{.position = {0.0f, -30.0f}});
+    auto& s = sim.scheduler();
+    s.add("crowd.realise", ecs::Stage::FixedUpdate, realise_velocity_system).in_set(systems::sets::steer);
+    s.add("crowd.sense", ecs::Stage::FixedUpdate, crowd_sense_system).in_set(systems::sets::measure);
+  }
+  void ask(glm::vec2 v) { sim.world().get<RequestedVelocity>(man).value = v; }
+  const CrowdMotion& motion() { return sim.world().get<CrowdMotion>(man); }
+  float heading() { return sim.world().get<RootTransform>(man).heading; }
+  float skate() { return sim.world().get<FootSkate>(man).max; }
+};
+
+float len(glm::vec2 v) { return std::hypot(v.x, v.y); }
+
+}  // namespace
+
+TEST(RealiseVelocity, WalksAtTheRequestedSpeedAndDirection) {
+  Walking t;
+  t.ask({0.0f, 1.3f});
+  t.sim.step(2.0);
+  const glm::vec2 p0 = t.motion().position;
+  t.sim.step(4.0);
+  const glm::vec2 p1 = t.motion().position;
+  EXPECT_NEAR((p1.y - p0.y) / 4.0f, 1.3f, 0.08f);  // mean speed over whole steps
+  EXPECT_NEAR(p1.x - p0.x, 0.0f, 0.1f);
+  EXPECT_NEAR(t.motion().velocity.y, 1.3f, 0.35f);
+  EXPECT_LT(t.skate(), 0.02f);
+}
+
+TEST(RealiseVelocity, FollowsATurnOfTheRequestOnThePlantedFoot) {
+  Walking t;
+  t.ask({0.0f, 1.2f});
+  t.sim.step(3.0);
+  const std::uint32_t turns = t.sim.world().get<Walker>(t.man).turns;
+  t.ask({1.2f, 0.0f});  // to +X: heading π/2, a quarter turn to the left
+  t.sim.step(3.0);
+  EXPECT_NEAR(wrap_angle(t.heading() - 1.5707963f), 0.0f, 0.06f);
+  EXPECT_GT(t.sim.world().get<Walker>(t.man).turns, turns);
+  const glm::vec2 p0 = t.motion().position;
+  t.sim.step(2.0);
+  const glm::vec2 d = t.motion().position - p0;
+  EXPECT_GT(d.x, 2.0f);
+  EXPECT_NEAR(d.y, 0.0f, 0.15f);
+  EXPECT_LT(t.skate(), 0.02f);
+}
+
+TEST(RealiseVelocity, StopsWhenAskedToStandAndSetsOffAgain) {
+  Walking t;
+  t.ask({0.0f, 1.3f});
+  t.sim.step(3.0);
+  t.ask({0.0f, 0.0f});
+  t.sim.step(2.0);
+  EXPECT_EQ(systems::walk_state(t.sim.world(), t.man), WalkState::stationary);
+  const glm::vec2 p = t.motion().position;
+  t.sim.step(1.0);
+  EXPECT_LT(len(t.motion().position - p), 1e-4f);
+  EXPECT_LT(len(t.motion().velocity), 0.05f);
+  t.ask({0.0f, -1.0f});  // behind it: turns on the spot, then walks
+  t.sim.step(5.0);
+  EXPECT_NEAR(wrap_angle(t.heading() - 3.1415927f), 0.0f, 0.06f);
+  EXPECT_LT(t.motion().position.y, p.y - 1.5f);
+  EXPECT_LT(t.skate(), 0.02f);
+}
+
+TEST(RealiseVelocity, WalksSlowlyWithShortSlowSteps) {
+  Walking t;
+  t.ask({0.0f, 0.5f});
+  t.sim.step(3.0);
+  const glm::vec2 p0 = t.motion().position;
+  t.sim.step(6.0);
+  EXPECT_NEAR((t.motion().position.y - p0.y) / 6.0f, 0.5f, 0.06f);
+  const Walker& wk = t.sim.world().get<Walker>(t.man);
+  const VelocityWalker& vw = t.sim.world().get<VelocityWalker>(t.man);
+  EXPECT_LT(wk.step_length, vw.step0 * 0.8f);
+  EXPECT_LT(wk.cadence, vw.cadence0 * 0.8f);
+  EXPECT_LT(t.skate(), 0.02f);
+}
+
+TEST(RealiseVelocity, PaceKeepsTheRatioOfStepToCadenceAndRoundsToACentimetre) {
+  const VelocityWalker vw{.step0 = 0.7f, .cadence0 = 1.9f};
+  for (float v : {0.4f, 0.8f, 1.33f, 1.6f}) {
+    const Pace p = pace_for(vw, 0.9f, v);
+    EXPECT_NEAR(p.step_length * p.cadence, v, 1e-4f) << v;
+    EXPECT_NEAR(std::round(p.step_length * 100) / 100, p.step_length, 1e-6f) << v;
+    EXPECT_NEAR(p.step_length / p.cadence, 0.7f / 1.9f, 0.02f) << v;
+  }
+  EXPECT_GE(pace_for(vw, 0.9f, 0.05f).step_length, 0.25f);  // never shorter than the legs allow
+}
+
+TEST(RealiseVelocity, WaitingPeopleStand) {
+  Walking t;
+  t.sim.world().get<CrowdMember>(t.man).phase = CrowdPhase::waiting;
+  t.ask({0.0f, 1.3f});
+  t.sim.step(2.0);
+  EXPECT_EQ(systems::walk_state(t.sim.world(), t.man), WalkState::stationary);
+}
