@@ -137,6 +137,14 @@ inline float signed_area(std::span<const glm::vec2> p) {
 }
 inline float area(std::span<const glm::vec2> p) { return std::abs(signed_area(p)); }
 
+/// The people a region places: its count, or (when it gives a density) the density
+/// times the polygon's area, rounded to the nearest whole number.
+inline int region_people(const PlanRegion& r) {
+  if (r.density <= 0) return r.count;
+  const double n = std::round(static_cast<double>(r.density) * area(r.polygon));
+  return n >= 2147483647.0 ? 2147483647 : static_cast<int>(n);
+}
+
 /// Whether `q` is inside the polygon (even-odd rule; a point on an edge may go either way).
 inline bool contains(std::span<const glm::vec2> p, glm::vec2 q) {
   bool in = false;

@@ -1,115 +1,25 @@
 // Scene files (see scene.hpp): nlohmann-json parses the syntax; a small scanner
-// maps every value's JSON pointer to its line and column so semantic errors can
-// point at the offending value.
+// (io/scene_detail.hpp) maps every value's JSON pointer to its line and column so
+// semantic errors can point at the offending value. The crowd's "plan" and "crowd"
+// objects are read in io/scene_plan.cpp.
 #include "io/scene.hpp"
 
-#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
-#include <map>
-#include <set>
 #include <sstream>
 #include <stdexcept>
 
-#include <nlohmann/json.hpp>
-
+#include "io/scene_detail.hpp"
 #include "io/text_scanner.hpp"
 
 namespace simhuman::io {
 
 namespace {
 
-using json = nlohmann::json;
-
-struct Pos {
-  int line = 1, column = 1;
-};
-
-// JSON pointer -> position of its value. The text is already known to be valid JSON.
-class Locator {
- public:
-  explicit Locator(std::string_view t) : t_(t) { value(""); }
-  Pos at(const std::string& pointer) const {
-    auto it = pos_.find(pointer);
-    return it == pos_.end() ? Pos{} : it->second;
-  }
-
- private:
-  void ws() {
-    while (i_ < t_.size() && (t_[i_] == ' ' || t_[i_] == '\t' || t_[i_] == '\n' || t_[i_] == '\r')) adv();
-  }
-  void adv() {
-    if (t_[i_] == '\n') {
-      ++line_;
-      col_ = 1;
-    } else if ((static_cast<unsigned char>(t_[i_]) & 0xC0) != 0x80) {
-      ++col_;
-    }
-    ++i_;
-  }
-  std::string str() {  // at the opening quote; returns the raw contents (escapes kept)
-    std::string s;
-    adv();
-    while (i_ < t_.size() && t_[i_] != '"') {
-      if (t_[i_] == '\\') {
-        s += t_[i_];
-        adv();
-      }
-      if (i_ < t_.size()) {
-        s += t_[i_];
-        adv();
-      }
-    }
-    if (i_ < t_.size()) adv();
-    return s;
-  }
-  static std::string escape(const std::string& key) {  // RFC 6901
-    std::string r;
-    for (char c : key) r += c == '~' ? "~0" : c == '/' ? "~1" : std::string(1, c);
-    return r;
-  }
-  void value(const std::string& ptr) {
-    ws();
-    if (i_ >= t_.size()) return;
-    pos_[ptr] = Pos{line_, col_};
-    const char c = t_[i_];
-    if (c == '{') {
-      adv();
-      ws();
-      while (i_ < t_.size() && t_[i_] != '}') {
-        const std::string key = str();
-        ws();
-        if (i_ < t_.size()) adv();  // ':'
-        value(ptr + "/" + escape(key));
-        ws();
-        if (i_ < t_.size() && t_[i_] == ',') adv();
-        ws();
-      }
-      if (i_ < t_.size()) adv();
-    } else if (c == '[') {
-      adv();
-      ws();
-      for (int k = 0; i_ < t_.size() && t_[i_] != ']'; ++k) {
-        value(ptr + "/" + std::to_string(k));
-        ws();
-        if (i_ < t_.size() && t_[i_] == ',') adv();
-        ws();
-      }
-      if (i_ < t_.size()) adv();
-    } else if (c == '"') {
-      str();
-    } else {
-      while (i_ < t_.size() && t_[i_] != ',' && t_[i_] != '}' && t_[i_] != ']' && t_[i_] != ' ' && t_[i_] != '\n' &&
-             t_[i_] != '\r' && t_[i_] != '\t')
-        adv();
-    }
-  }
-  std::string_view t_;
-  std::size_t i_ = 0;
-  int line_ = 1, col_ = 1;
-  std::map<std::string, Pos> pos_;
-};
+using scene_detail::json;
+using scene_detail::Pos;
+using scene_detail::Reader;
 
 // Line and column of a byte offset.
 Pos pos_of(std::string_view t, std::size_t offset) {
@@ -148,113 +58,6 @@ Pos first_overflowing_number(std::string_view t) {
   return Pos{};
 }
 
-class Reader {
- public:
-  Reader(std::string_view text, std::string_view file, std::filesystem::path base)
-      : file_(file), loc_(text), base_(std::move(base)) {}
-
-  [[noreturn]] void fail(const std::string& ptr, const std::string& what) const {
-    const Pos p = loc_.at(ptr);
-    throw ParseError(file_, p.line, p.column, field_name(ptr) + ": " + what);
-  }
-  SceneField field(const std::string& ptr) const {
-    const Pos p = loc_.at(ptr);
-    return SceneField{file_, p.line, p.column, field_name(ptr)};
-  }
-  /// A JSON pointer as a field name: "/humans/0/model" -> "humans[0].model",
-  /// "" -> "scene".
-  static std::string field_name(const std::string& ptr) {
-    if (ptr.empty()) return "scene";
-    std::string out;
-    std::size_t i = 1;
-    while (i <= ptr.size()) {
-      const std::size_t j = std::min(ptr.find('/', i), ptr.size());
-      std::string seg;  // RFC 6901 unescape: ~1 is '/', ~0 is '~'
-      for (std::size_t k = i; k < j; ++k) {
-        if (ptr[k] == '~' && k + 1 < j) {
-          seg += ptr[k + 1] == '1' ? '/' : '~';
-          ++k;
-        } else {
-          seg += ptr[k];
-        }
-      }
-      const bool index = !seg.empty() && seg.find_first_not_of("0123456789") == std::string::npos && !out.empty();
-      out += index ? "[" + seg + "]" : (out.empty() ? "" : ".") + seg;
-      i = j + 1;
-    }
-    return out;
-  }
-  static std::string kind(const json& v) {
-    return v.is_null()      ? "null"
-           : v.is_boolean() ? "a boolean"
-           : v.is_number()  ? "a number"
-           : v.is_string()  ? "a string"
-           : v.is_array()   ? "an array"
-                            : "an object";
-  }
-  void keys(const json& obj, const std::string& ptr, std::initializer_list<const char*> allowed) const {
-    if (!obj.is_object()) fail(ptr, "expected an object, found " + kind(obj));
-    const std::set<std::string> ok(allowed.begin(), allowed.end());
-    for (auto it = obj.begin(); it != obj.end(); ++it)
-      if (!ok.count(it.key())) {
-        std::string list;
-        for (const char* a : allowed) list += std::string(list.empty() ? "" : ", ") + a;
-        fail(ptr + "/" + it.key(), "unknown key '" + it.key() + "' (expected one of: " + list + ")");
-      }
-  }
-  double number(const json& obj, const std::string& ptr, const char* key, double fallback, double lo, double hi) const {
-    if (!obj.contains(key)) return fallback;
-    const json& v = obj[key];
-    const std::string p = ptr + "/" + key;
-    if (!v.is_number()) fail(p, std::string("expected a number, found ") + kind(v));
-    const double d = v.get<double>();
-    if (!std::isfinite(d) || d < lo || d > hi) {
-      std::ostringstream os;
-      os << "expected a number in [" << lo << ", " << hi << "], found " << d;
-      fail(p, os.str());
-    }
-    return d;
-  }
-  glm::dvec3 vec3(const json& obj, const std::string& ptr, const char* key, glm::dvec3 fallback,
-                  double limit = 1e6) const {
-    if (!obj.contains(key)) return fallback;
-    const json& v = obj[key];
-    const std::string p = ptr + "/" + key;
-    if (!v.is_array() || v.size() != 3) fail(p, "expected an array of three numbers, found " + kind(v));
-    glm::dvec3 r;
-    for (int i = 0; i < 3; ++i) {
-      const json& e = v[static_cast<std::size_t>(i)];
-      if (!e.is_number() || !std::isfinite(e.get<double>()) || std::abs(e.get<double>()) > limit)
-        fail(p + "/" + std::to_string(i), "expected a finite number");
-      r[i] = e.get<double>();
-    }
-    return r;
-  }
-  std::string string(const json& obj, const std::string& ptr, const char* key, std::string fallback) const {
-    if (!obj.contains(key)) return fallback;
-    const json& v = obj[key];
-    if (!v.is_string()) fail(ptr + "/" + key, std::string("expected a string, found ") + kind(v));
-    return v.get<std::string>();
-  }
-  std::filesystem::path path(const json& obj, const std::string& ptr, const char* key) const {
-    const std::string s = string(obj, ptr, key, "");
-    if (s.empty()) return {};
-    const std::filesystem::path p(s);
-    return p.is_absolute() ? p : base_ / p;
-  }
-  const json& array(const json& root, const char* key) const {
-    static const json empty = json::array();
-    if (!root.contains(key)) return empty;
-    const json& v = root[key];
-    if (!v.is_array()) fail(std::string("/") + key, std::string("expected an array, found ") + kind(v));
-    return v;
-  }
-
-  std::string file_;
-  Locator loc_;
-  std::filesystem::path base_;
-};
-
 }  // namespace
 
 Scene parse_scene(std::string_view text, std::string_view file_name, const std::filesystem::path& base_dir) {
@@ -273,8 +76,9 @@ Scene parse_scene(std::string_view text, std::string_view file_name, const std::
     throw ParseError(std::string(file_name), p.line, p.column, std::string("invalid JSON value: ") + e.what());
   }
   const Reader r(text, file_name, base_dir);
-  r.keys(root, "", {"room", "physics", "humans", "balls", "lights", "camera"});
+  r.keys(root, "", {"description", "room", "physics", "humans", "balls", "lights", "camera", "plan", "crowd"});
   Scene s;
+  s.description = r.string(root, "", "description", "");
   if (root.contains("room")) {
     const json& o = root["room"];
     r.keys(o, "/room", {"half_x", "half_z", "height", "restitution", "friction"});
@@ -352,6 +156,7 @@ Scene parse_scene(std::string_view text, std::string_view file_name, const std::
     s.camera.pitch = static_cast<float>(r.number(o, "/camera", "pitch", s.camera.pitch, -1.55, 1.55));
     s.camera.fov = static_cast<float>(r.number(o, "/camera", "fov", s.camera.fov, 0.05, 3.0));
   }
+  scene_detail::read_plan_and_crowd(r, root, s);
   return s;
 }
 

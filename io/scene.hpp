@@ -15,8 +15,17 @@
 //                    "restitution": 0.8, "sliding_friction": 0.4, "rolling_friction": 0.02 } ],
 //     "lights":  [ { "position": [0, 2.8, 0], "color": [1, 1, 1], "intensity": 1 } ],
 //     "camera":  { "mode": "standard", "target": [0, 1, 0], "distance": 7, "yaw": 0.6,
-//                  "pitch": 0.35, "fov": 0.8 }                    // mode: standard|trace|eye|debug
+//                  "pitch": 0.35, "fov": 0.8 },                   // mode: standard|trace|eye|debug
+//     "description": "what the scene is for",
+//     "plan":    { ... },                                          // a crowd's floor plan
+//     "crowd":   { ... }                                           // the crowd's settings
 //   }
+//
+// A crowd scene's "plan" (floor, walls, obstacles, doors, exits, spawn regions,
+// goals, measuring areas and lines, timed events) fills Scene::plan, a FloorPlan
+// (components/floor_plan.hpp), and "crowd" fills Scene::crowd; both are described
+// key by key, with examples, in docs/crowds.md. Plan points are [x, z] pairs in
+// metres on the floor: the world point (x, 0, z).
 //
 // Errors are io::ParseError naming the file, line and column of the offending value,
 // the field (e.g. "humans[0].position") and what was expected. A file the scene names
@@ -24,12 +33,16 @@
 // should go through rethrow_in_scene(), which prefixes the scene file and the field:
 // "scenes/x.json:4:16: humans[0].model: cannot open 'scenes/nope.dat' for reading".
 #pragma once
+#include <cstdint>
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
 
 #include <glm/vec3.hpp>
+
+#include "components/floor_plan.hpp"
 
 namespace simhuman::io {
 
@@ -76,14 +89,40 @@ struct SceneCamera {
   float distance = 7, yaw = 0.6f, pitch = 0.35f, fov = 0.8f;
 };
 
+/// A crowd's settings (the "crowd" object; docs/crowds.md §1 gives the sources of
+/// the defaults).
+struct SceneCrowd {
+  enum class Locomotion : std::uint8_t {
+    walker,     ///< full humans on the walk machine (skinned bodies, feet on the floor)
+    kinematic,  ///< points that move at the requested velocity (no bodies)
+  };
+  std::uint64_t seed = 1;              ///< for every random draw of the crowd (placement, speeds, bodies)
+  int body_templates = 16;             ///< distinct generated bodies the people share, 1..64
+  float agent_radius = 0.25f;          ///< m, the disc a person takes on the floor
+  float neighbour_distance = 3.0f;     ///< m, how far avoidance looks for other people
+  int max_neighbours = 10;             ///< the most neighbours avoidance considers, 0..128
+  float time_horizon = 2.0f;           ///< s, avoidance of other people looks this far ahead
+  float obstacle_time_horizon = 0.5f;  ///< s, avoidance of walls and obstacles looks this far ahead
+  Locomotion locomotion = Locomotion::walker;
+  /// The person the trace camera follows (people are numbered region by region in
+  /// the plan's order, 0 first); none: the camera does not follow anyone.
+  std::optional<int> camera_follow;
+};
+
 struct Scene {
   std::filesystem::path file;  ///< where it was read from (empty for parsed text)
+  std::string description;     ///< free text: what the scene is for
   SceneRoom room;
   ScenePhysics physics;
   std::vector<SceneHuman> humans;
   std::vector<SceneBall> balls;
   std::vector<SceneLight> lights;
   SceneCamera camera;
+  /// The crowd's floor plan. A scene without "plan" leaves it empty; with one, its
+  /// floor is never empty (the room's rectangle when the plan gives none).
+  FloorPlan plan;
+  SceneCrowd crowd;
+  bool has_plan() const { return !plan.floor.empty(); }
 };
 
 /// Parses scene JSON; relative paths resolve against `base_dir`.
