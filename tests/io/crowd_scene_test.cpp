@@ -537,3 +537,70 @@ TEST(CrowdSceneErrors, LargePolygonsStayFastAndAreBounded) {
   expect_error(room_plan("\"areas\": [{\"name\": \"disc\",\n\"polygon\": [" + ring + ", [5, 5]]}]"), 5,
                "plan.areas[0].polygon", "at most 4096 points, found 4097");
 }
+// ---- The shipped scenes ----
+
+TEST(CrowdScene, EveryShippedSceneParses) {
+  namespace fs = std::filesystem;
+  const fs::path root = fs::path(SIMHUMAN_SOURCE_DIR) / "data" / "scenes";
+  std::map<std::string, Scene> scenes;
+  for (const fs::directory_entry& e : fs::recursive_directory_iterator(root)) {
+    if (!e.is_regular_file() || e.path().extension() != ".json") continue;
+    const std::string name = fs::relative(e.path(), root).generic_string();
+    try {
+      scenes.emplace(name, read_scene(e.path()));
+    } catch (const std::exception& x) {
+      ADD_FAILURE() << name << ": " << x.what();
+    }
+  }
+  const auto people = [&](const std::string& name) {
+    long long n = 0;
+    const auto it = scenes.find(name);
+    if (it == scenes.end()) {
+      ADD_FAILURE() << name << " is not shipped";
+      return n;
+    }
+    for (const PlanRegion& r : it->second.plan.regions) n += region_people(r);
+    return n;
+  };
+  EXPECT_TRUE(scenes.count("room.json"));
+  EXPECT_EQ(people("crowd/rimea1_corridor.json"), 1);
+  EXPECT_GT(people("crowd/rimea4_fundamental.json"), 0);
+  EXPECT_EQ(people("crowd/rimea6_corner.json"), 20);
+  EXPECT_EQ(people("crowd/rimea9_room_4exits.json"), 1000);
+  EXPECT_EQ(people("crowd/rimea9_room_2exits.json"), 1000);
+  EXPECT_EQ(people("crowd/rimea12_rooms.json"), 150);
+  EXPECT_EQ(people("crowd/rimea15_long.json"), 500);
+  EXPECT_EQ(people("crowd/rimea15_short.json"), 500);
+  EXPECT_EQ(people("crowd/rimea15_corner.json"), 500);
+  EXPECT_EQ(people("crowd/head_on.json"), 2);
+  EXPECT_GT(people("crowd/crossing_90.json"), 0);
+  EXPECT_EQ(people("crowd/circle_100.json"), 100);
+  EXPECT_EQ(people("crowd/hallway_200.json"), 200);
+  const long long evacuees = people("evacuation.json");
+  EXPECT_GE(evacuees, 250);
+  EXPECT_LE(evacuees, 350);
+  for (const auto& [name, s] : scenes) {
+    if (!s.has_plan()) continue;
+    EXPECT_FALSE(s.description.empty()) << name << " says what it is for";
+  }
+  // RiMEA 9: the same room, two of its four exits closed in the second file.
+  const auto open_exits = [&](const std::string& name) {
+    const auto& exits = scenes["crowd/" + name].plan.exits;
+    return std::count_if(exits.begin(), exits.end(), [](const PlanExit& x) { return x.open; });
+  };
+  EXPECT_EQ(open_exits("rimea9_room_4exits.json"), 4);
+  EXPECT_EQ(open_exits("rimea9_room_2exits.json"), 2);
+  // The evacuation: realistic exit widths, a fire, measuring areas and lines.
+  const FloorPlan& evac = scenes["evacuation.json"].plan;
+  EXPECT_GE(evac.exits.size(), 2u);
+  for (const PlanExit& x : evac.exits) {
+    EXPECT_GE(x.width(), 0.9f - 1e-4f) << x.name;
+    EXPECT_LE(x.width(), 1.8f + 1e-4f) << x.name;
+  }
+  EXPECT_TRUE(std::any_of(evac.events.begin(), evac.events.end(), [](const PlanEvent& e) {
+    return e.kind == PlanEvent::Kind::fire && e.time == 20.0 && e.spread > 0;
+  }));
+  EXPECT_GE(evac.doors.size(), 4u);
+  EXPECT_FALSE(evac.areas.empty());
+  EXPECT_GE(evac.lines.size(), evac.exits.size());
+}
