@@ -68,7 +68,7 @@ struct PlanRegion {
   float premovement_min = 0, premovement_max = 0;
   float female_share = 0.5f;  ///< 0..1, the fraction given a female body
   /// A free walking speed for everyone here, m/s (a test's fixed speed); none:
-  /// drawn per person from the documented distribution (docs/crowds.md).
+  /// drawn per person from the documented distribution (docs/crowds.md §3.1).
   std::optional<float> speed;
 };
 /// Where people go: through `waypoints` in order, then out by `exit` (an exit's

@@ -89,8 +89,8 @@ struct SceneCamera {
   float distance = 7, yaw = 0.6f, pitch = 0.35f, fov = 0.8f;
 };
 
-/// A crowd's settings (the "crowd" object; docs/crowds.md §1 gives the sources of
-/// the defaults).
+/// A crowd's settings (the "crowd" object, docs/crowds.md §2; the sources of the
+/// defaults are in §3).
 struct SceneCrowd {
   enum class Locomotion : std::uint8_t {
     walker,     ///< full humans on the walk machine (skinned bodies, feet on the floor)

@@ -1,4 +1,4 @@
-// The crowd part of a scene file (docs/crowds.md §2): the "plan" object, read into a
+// The crowd part of a scene file (docs/crowds.md §1, §2): the "plan" object, read into a
 // FloorPlan and checked (every polygon simple and of some area, names unique, every
 // name a field gives defined, regions and exits on the floor, no region fuller than
 // 6 people per m² of free floor), and the "crowd" settings. Like the rest of the

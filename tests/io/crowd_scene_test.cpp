@@ -1,4 +1,4 @@
-// Tests for the crowd part of io/scene.hpp (docs/crowds.md §2): the "plan" object
+// Tests for the crowd part of io/scene.hpp (docs/crowds.md §1, §2): the "plan" object
 // read into a FloorPlan, the "crowd" settings, every check with an error that names
 // the file, the line and the field, and every shipped scene under data/scenes.
 #include <gtest/gtest.h>
