@@ -250,6 +250,21 @@ bool has_name(const std::vector<T>& items, const std::string& name) {
 
 // ---- The plan's parts ----
 
+/// Reads each item of the array o[key] (none when absent) with read(item, pointer)
+/// into `out`; each name read goes into `names` (when given), which refuses a
+/// duplicate.
+template <class T, class Read>
+void read_list(const Reader& r, const json& o, const std::string& p, const char* key, std::vector<T>& out, Names* names,
+               Read&& read) {
+  const json& list = r.array(o, p, key);
+  for (std::size_t i = 0; i < list.size(); ++i) {
+    const std::string ip = p + "/" + key + "/" + idx(i);
+    out.push_back(read(list[i], ip));
+    if constexpr (requires { out.back().name; })
+      if (names && !out.back().name.empty()) names->add(r, out.back().name, ip);
+  }
+}
+
 PlanWall read_wall(const Reader& r, const json& o, const std::string& p) {
   r.keys(o, p, {"name", "points", "thickness"});
   PlanWall w;
@@ -261,6 +276,28 @@ PlanWall read_wall(const Reader& r, const json& o, const std::string& p) {
   w.thickness = static_cast<float>(
       number_in(r, o, p, "thickness", w.thickness, 0, 10, "a thickness > 0 and <= 10 m", true));
   return w;
+}
+
+/// An obstacle or an area: a name (optional for obstacles) and a polygon.
+template <class T>
+T read_shaped(const Reader& r, const json& o, const std::string& p, const std::string& owner, bool name_required) {
+  r.keys(o, p, {"name", "polygon", "rect"});
+  T t;
+  t.name = name_required ? required_name(r, o, p, owner) : r.string(o, p, "name", "");
+  t.polygon = shape(r, o, p, owner);
+  return t;
+}
+
+PlanLine read_line(const Reader& r, const json& o, const std::string& p) {
+  r.keys(o, p, {"name", "a", "b"});
+  PlanLine l;
+  l.name = required_name(r, o, p, "a line");
+  l.a = required_point(r, o, p, "a", "a line");
+  l.b = required_point(r, o, p, "b", "a line");
+  if (glm::distance(l.a, l.b) < kMinWidth)
+    r.fail(p + "/b",
+           "a line of zero length: a and b are " + fmt(glm::distance(l.a, l.b)) + " m apart (at least 0.01 m)");
+  return l;
 }
 
 template <class T>  // PlanDoor or PlanExit
@@ -540,80 +577,29 @@ void read_plan(const Reader& r, const json& o, Scene& s) {
     plan.floor.push_back({{-hx, -hz}, {hx, -hz}, {hx, hz}, {-hx, hz}});
   }
   Names walls, obstacles, passages, regions, goals, areas, lines;
-  const json& wall_list = r.array(o, p, "walls");
-  for (std::size_t i = 0; i < wall_list.size(); ++i) {
-    const std::string ip = p + "/walls/" + idx(i);
-    plan.walls.push_back(read_wall(r, wall_list[i], ip));
-    if (!plan.walls.back().name.empty()) walls.add(r, plan.walls.back().name, ip);
-  }
-  const json& obstacle_list = r.array(o, p, "obstacles");
-  for (std::size_t i = 0; i < obstacle_list.size(); ++i) {
-    const std::string ip = p + "/obstacles/" + idx(i);
-    const json& v = obstacle_list[i];
-    r.keys(v, ip, {"name", "polygon", "rect"});
-    PlanObstacle ob;
-    ob.name = r.string(v, ip, "name", "");
-    ob.polygon = shape(r, v, ip, "an obstacle");
-    if (!ob.name.empty()) obstacles.add(r, ob.name, ip);
-    plan.obstacles.push_back(std::move(ob));
-  }
-  const json& door_list = r.array(o, p, "doors");
-  for (std::size_t i = 0; i < door_list.size(); ++i) {
-    const std::string ip = p + "/doors/" + idx(i);
-    plan.doors.push_back(read_passage<PlanDoor>(r, door_list[i], ip, "a door"));
-    passages.add(r, plan.doors.back().name, ip);
-  }
-  const json& exit_list = r.array(o, p, "exits");
-  for (std::size_t i = 0; i < exit_list.size(); ++i) {
-    const std::string ip = p + "/exits/" + idx(i);
-    plan.exits.push_back(read_passage<PlanExit>(r, exit_list[i], ip, "an exit"));
-    passages.add(r, plan.exits.back().name, ip);
-  }
+  read_list(r, o, p, "walls", plan.walls, &walls,
+            [&](const json& v, const std::string& ip) { return read_wall(r, v, ip); });
+  read_list(r, o, p, "obstacles", plan.obstacles, &obstacles, [&](const json& v, const std::string& ip) {
+    return read_shaped<PlanObstacle>(r, v, ip, "an obstacle", false);
+  });
+  read_list(r, o, p, "doors", plan.doors, &passages,
+            [&](const json& v, const std::string& ip) { return read_passage<PlanDoor>(r, v, ip, "a door"); });
+  read_list(r, o, p, "exits", plan.exits, &passages,
+            [&](const json& v, const std::string& ip) { return read_passage<PlanExit>(r, v, ip, "an exit"); });
   std::vector<ShapeAt> region_at;
   std::vector<bool> region_counted;
-  const json& region_list = r.array(o, p, "regions");
-  for (std::size_t i = 0; i < region_list.size(); ++i) {
-    const std::string ip = p + "/regions/" + idx(i);
-    region_at.emplace_back();
-    plan.regions.push_back(read_region(r, region_list[i], ip, region_at.back()));
-    region_counted.push_back(region_list[i].contains("count"));
-    regions.add(r, plan.regions.back().name, ip);
-  }
-  const json& goal_list = r.array(o, p, "goals");
-  for (std::size_t i = 0; i < goal_list.size(); ++i) {
-    const std::string ip = p + "/goals/" + idx(i);
-    plan.goals.push_back(read_goal(r, goal_list[i], ip));
-    goals.add(r, plan.goals.back().name, ip);
-  }
-  const json& area_list = r.array(o, p, "areas");
-  for (std::size_t i = 0; i < area_list.size(); ++i) {
-    const std::string ip = p + "/areas/" + idx(i);
-    const json& v = area_list[i];
-    r.keys(v, ip, {"name", "polygon", "rect"});
-    PlanArea a;
-    a.name = required_name(r, v, ip, "an area");
-    a.polygon = shape(r, v, ip, "an area");
-    areas.add(r, a.name, ip);
-    plan.areas.push_back(std::move(a));
-  }
-  const json& line_list = r.array(o, p, "lines");
-  for (std::size_t i = 0; i < line_list.size(); ++i) {
-    const std::string ip = p + "/lines/" + idx(i);
-    const json& v = line_list[i];
-    r.keys(v, ip, {"name", "a", "b"});
-    PlanLine l;
-    l.name = required_name(r, v, ip, "a line");
-    l.a = required_point(r, v, ip, "a", "a line");
-    l.b = required_point(r, v, ip, "b", "a line");
-    if (glm::distance(l.a, l.b) < kMinWidth)
-      r.fail(ip + "/b",
-             "a line of zero length: a and b are " + fmt(glm::distance(l.a, l.b)) + " m apart (at least 0.01 m)");
-    lines.add(r, l.name, ip);
-    plan.lines.push_back(std::move(l));
-  }
-  const json& event_list = r.array(o, p, "events");
-  for (std::size_t i = 0; i < event_list.size(); ++i)
-    plan.events.push_back(read_event(r, event_list[i], p + "/events/" + idx(i)));
+  read_list(r, o, p, "regions", plan.regions, &regions, [&](const json& v, const std::string& ip) {
+    region_counted.push_back(v.contains("count"));
+    return read_region(r, v, ip, region_at.emplace_back());
+  });
+  read_list(r, o, p, "goals", plan.goals, &goals,
+            [&](const json& v, const std::string& ip) { return read_goal(r, v, ip); });
+  read_list(r, o, p, "areas", plan.areas, &areas,
+            [&](const json& v, const std::string& ip) { return read_shaped<PlanArea>(r, v, ip, "an area", true); });
+  read_list(r, o, p, "lines", plan.lines, &lines,
+            [&](const json& v, const std::string& ip) { return read_line(r, v, ip); });
+  read_list(r, o, p, "events", plan.events, nullptr,
+            [&](const json& v, const std::string& ip) { return read_event(r, v, ip); });
   check_plan(r, plan, region_at, region_counted);
 }
 
