@@ -68,7 +68,7 @@ struct PlanRegion {
   float premovement_min = 0, premovement_max = 0;
   float female_share = 0.5f;  ///< 0..1, the fraction given a female body
   /// A free walking speed for everyone here, m/s (a test's fixed speed); none:
-  /// drawn per person from the documented distribution (docs/crowds.md).
+  /// drawn per person from the documented distribution (docs/crowds.md §3.1).
   std::optional<float> speed;
 };
 /// Where people go: through `waypoints` in order, then out by `exit` (an exit's
@@ -136,6 +136,14 @@ inline float signed_area(std::span<const glm::vec2> p) {
   return static_cast<float>(0.5 * a);
 }
 inline float area(std::span<const glm::vec2> p) { return std::abs(signed_area(p)); }
+
+/// The people a region places: its count, or (when it gives a density) the density
+/// times the polygon's area, rounded to the nearest whole number.
+inline int region_people(const PlanRegion& r) {
+  if (r.density <= 0) return r.count;
+  const double n = std::round(static_cast<double>(r.density) * area(r.polygon));
+  return n >= 2147483647.0 ? 2147483647 : static_cast<int>(n);
+}
 
 /// Whether `q` is inside the polygon (even-odd rule; a point on an edge may go either way).
 inline bool contains(std::span<const glm::vec2> p, glm::vec2 q) {
