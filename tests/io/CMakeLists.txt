@@ -2,6 +2,8 @@
 file(GLOB SIMHUMAN_IO_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
 if(SIMHUMAN_IO_TESTS)
   simhuman_test(NAME simhuman_io_tests SOURCES ${SIMHUMAN_IO_TESTS} DEPS simhuman::io)
+  # plot_test.cpp reads the PNGs back with stb_image (libstb-dev; io/ found the folder).
+  target_include_directories(simhuman_io_tests PRIVATE ${SIMHUMAN_STB_INCLUDE})
 endif()
 
 # `simhuman info` (app/cmd_info.cpp) shows what the io readers produce; this test runs
