@@ -361,23 +361,25 @@ void check_limit(const std::optional<double>& v, const char* what) {
 // The range an axis shows: set limits as given, the others from the data.
 std::pair<double, double> axis_range(double data_lo, double data_hi, const std::optional<double>& set_lo,
                                      const std::optional<double>& set_hi, const char* what) {
-  if (set_lo && set_hi) {
-    if (!(*set_lo < *set_hi))
-      invalid(std::string(what) + " range [" + std::to_string(*set_lo) + ", " + std::to_string(*set_hi) +
-              "] is empty: the minimum must be less than the maximum");
-    return {*set_lo, *set_hi};
-  }
-  auto [lo, hi] = widen(data_lo, data_hi);
+  double lo = 0, hi = 1;
+  std::tie(lo, hi) = widen(data_lo, data_hi);
   if (set_lo) lo = *set_lo;
   if (set_hi) hi = *set_hi;
-  if (!(lo < hi)) {  // one limit set beyond all the data
+  const auto shown = [&] { return " [" + std::to_string(lo) + ", " + std::to_string(hi) + "]"; };
+  if (set_lo && set_hi && !(lo < hi))
+    invalid(std::string(what) + " range" + shown() + " is empty: the minimum must be less than the maximum");
+  // Beyond this, spans and tick steps could overflow.
+  if (!(std::max(std::abs(lo), std::abs(hi)) <= 1e300))
+    invalid(std::string(what) + " range reaches beyond +-1e300: too wide to draw");
+  if (!(hi - lo > 1e-12 * std::max({1.0, std::abs(lo), std::abs(hi)}))) {
+    if (set_lo && set_hi) invalid(std::string(what) + " range" + shown() + " is too narrow for the size of its values");
+    // One limit set at or beyond all the data: the other end a little way off.
     const double d = std::max(1.0, std::abs(set_lo ? lo : hi) * 0.1);
     if (set_lo)
       hi = lo + d;
     else
       lo = hi - d;
   }
-  if (!std::isfinite(hi - lo)) invalid(std::string(what) + " range is too wide to draw");
   return {lo, hi};
 }
 
@@ -395,6 +397,11 @@ struct Metrics {
 Metrics metrics(int width, int height) {
   const double s = std::max(1.0, std::round(std::min(width, height) / 350.0));
   return {s, s + 1, 8 * s, 3 * s, 3 * s};
+}
+
+// A title too wide for the image at its size is drawn at the labels' size.
+double title_scale(std::string_view title, int width, const Metrics& m) {
+  return text_size(title, m.title_s).x <= width - 2 * m.pad ? m.title_s : m.s;
 }
 
 double widest(const std::vector<std::string>& labels, double scale) {
@@ -795,7 +802,8 @@ Canvas Chart::draw(int width, int height) const {
   }
   draw_axes(c, l.frame, 2, l.xa, l.ya, {x_label, y_label, m.pad}, m);
   if (!title.empty())
-    c.text({width / 2.0, 2 * m.pad}, title, style(colours::black, m.title_s, Align::centre, Align::start));
+    c.text({width / 2.0, 2 * m.pad}, title,
+           style(colours::black, title_scale(title, width, m), Align::centre, Align::start));
 
   // Data: clipped to the plot, grown by the widest stroke so that a line along an
   // axis or a marker on it is drawn whole, over the frame.
@@ -839,41 +847,56 @@ void Chart::place_legend(Canvas& c, const Layout& l) const {
   const LegendBox box = legend_box(entries, l.m);
   const PixelRect& plot = l.frame.plot;
   const double inset = 2 * l.m.pad;
-  const auto corner = [&](LegendPlace p) -> PixelPoint {
-    const bool left = p == LegendPlace::top_left || p == LegendPlace::bottom_left;
-    const bool top = p == LegendPlace::top_left || p == LegendPlace::top_right;
-    return {left ? plot.x0 + inset : plot.x1 - inset - box.width, top ? plot.y0 + inset : plot.y1 - inset - box.height};
+  // Top-left corners of the box: left, centred or right (0, 1, 2), top or bottom.
+  const auto at = [&](int across, bool top) -> PixelPoint {
+    const double x = across == 0   ? plot.x0 + inset
+                     : across == 2 ? plot.x1 - inset - box.width
+                                   : std::round((plot.x0 + plot.x1 - box.width) / 2);
+    return {x, top ? plot.y0 + inset : plot.y1 - inset - box.height};
   };
-  LegendPlace place = legend;
-  if (place == LegendPlace::best) {
-    // The corner whose box would hide the fewest markers and line pixels (lines
-    // are sampled every 3 px).
-    std::vector<std::vector<PixelPoint>> px;
-    for (const Series& s : series_) px.push_back(pixels(s, l.frame));
-    std::size_t fewest = SIZE_MAX;
-    for (LegendPlace p :
-         {LegendPlace::top_right, LegendPlace::top_left, LegendPlace::bottom_right, LegendPlace::bottom_left}) {
-      const PixelPoint o = corner(p);
-      const PixelRect r{o.x - 4, o.y - 4, o.x + box.width + 4, o.y + box.height + 4};
-      const auto inside = [&](PixelPoint q) { return q.x >= r.x0 && q.x < r.x1 && q.y >= r.y0 && q.y < r.y1; };
-      std::size_t hits = 0;
-      for (std::size_t k = 0; k < px.size(); ++k) {
-        const std::vector<PixelPoint>& v = px[k];
-        for (std::size_t i = 0; i < v.size(); ++i) {
-          hits += inside(v[i]);
-          if (series_[k].kind == Kind::points || i + 1 == v.size()) continue;
-          const PixelPoint a = v[i], b = v[i + 1];
-          const int n = static_cast<int>(std::min(2000.0, std::hypot(b.x - a.x, b.y - a.y) / 3));
-          for (int j = 1; j < n; ++j) hits += inside({a.x + (b.x - a.x) * j / n, a.y + (b.y - a.y) * j / n});
+  PixelPoint place;
+  switch (legend) {
+    case LegendPlace::top_left:
+      place = at(0, true);
+      break;
+    case LegendPlace::top_right:
+      place = at(2, true);
+      break;
+    case LegendPlace::bottom_left:
+      place = at(0, false);
+      break;
+    case LegendPlace::bottom_right:
+      place = at(2, false);
+      break;
+    default: {
+      // Of the corners and the middles of the top and bottom edges, the place whose
+      // box would hide the fewest markers and line pixels (lines sampled every 3 px);
+      // on a tie, the first in this order.
+      std::vector<std::vector<PixelPoint>> px;
+      for (const Series& s : series_) px.push_back(pixels(s, l.frame));
+      std::size_t fewest = SIZE_MAX;
+      for (const PixelPoint o : {at(2, true), at(0, true), at(1, true), at(2, false), at(0, false), at(1, false)}) {
+        const PixelRect r{o.x - 4, o.y - 4, o.x + box.width + 4, o.y + box.height + 4};
+        const auto inside = [&](PixelPoint q) { return q.x >= r.x0 && q.x < r.x1 && q.y >= r.y0 && q.y < r.y1; };
+        std::size_t hits = 0;
+        for (std::size_t k = 0; k < px.size(); ++k) {
+          const std::vector<PixelPoint>& v = px[k];
+          for (std::size_t i = 0; i < v.size(); ++i) {
+            hits += inside(v[i]);
+            if (series_[k].kind == Kind::points || i + 1 == v.size()) continue;
+            const PixelPoint a = v[i], b = v[i + 1];
+            const int n = static_cast<int>(std::min(2000.0, std::hypot(b.x - a.x, b.y - a.y) / 3));
+            for (int j = 1; j < n; ++j) hits += inside({a.x + (b.x - a.x) * j / n, a.y + (b.y - a.y) * j / n});
+          }
         }
-      }
-      if (hits < fewest) {
-        fewest = hits;
-        place = p;
+        if (hits < fewest) {
+          fewest = hits;
+          place = o;
+        }
       }
     }
   }
-  draw_legend(c, entries, corner(place), l.m);
+  draw_legend(c, entries, place, l.m);
 }
 
 void Chart::write_png(const std::filesystem::path& path, int width, int height) const {
@@ -887,9 +910,10 @@ HeatMap::HeatMap(int columns, int rows, double cell_size, glm::vec2 origin)
   if (columns < 1 || rows < 1 || columns > 10000 || rows > 10000 || static_cast<long long>(columns) * rows > 16'000'000)
     invalid("HeatMap: " + std::to_string(columns) + " x " + std::to_string(rows) +
             " cells (each side 1..10000, at most 16 million cells)");
-  if (!(cell_size > 0) || !std::isfinite(cell_size))
-    invalid("HeatMap: cell size " + std::to_string(cell_size) + " m is not positive and finite");
-  if (!std::isfinite(origin.x) || !std::isfinite(origin.y)) invalid("HeatMap: the origin is not finite");
+  // Sizes of plans, with room to spare: beyond them the axes would lose precision.
+  if (!(cell_size >= 1e-6 && cell_size <= 1e6))
+    invalid("HeatMap: cell size " + std::to_string(cell_size) + " m is outside 1e-6 .. 1e6 m");
+  if (!(std::abs(origin.x) <= 1e9f && std::abs(origin.y) <= 1e9f)) invalid("HeatMap: the origin is not within +-1e9 m");
   values_.assign(static_cast<std::size_t>(columns) * static_cast<std::size_t>(rows), 0.0);
 }
 
@@ -1040,7 +1064,8 @@ Canvas HeatMap::draw(int width, int height) const {
   draw_axes(c, axes, 1, l.xa, l.za, {x_label, z_label, z_left}, m);
   if (!title.empty())
     // Just above the map, which is centred in the space left: the title stays with it.
-    c.text({width / 2.0, map.y0 - 1.5 * m.pad}, title, style(colours::black, m.title_s, Align::centre, Align::end));
+    c.text({width / 2.0, map.y0 - 1.5 * m.pad}, title,
+           style(colours::black, title_scale(title, width, m), Align::centre, Align::end));
 
   // The colour bar: one ramp colour a pixel row, low values at the bottom.
   const double bar_h = bar.y1 - bar.y0;

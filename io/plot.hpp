@@ -151,7 +151,8 @@ class Chart {
   /// Axis limits; a limit left empty follows the data, rounded out to a tick (or,
   /// where the data reach that tick, 2.5% of the range beyond them).
   std::optional<double> x_min, x_max, y_min, y_max;
-  /// Where the legend goes (best: the corner that hides the fewest data); series
+  /// Where the legend goes (best: of the corners and the middles of the top and
+  /// bottom edges, the place that hides the fewest data); series
   /// without a label are not listed; no labelled series, no legend.
   LegendPlace legend = LegendPlace::best;
   bool grid = true;
@@ -168,8 +169,9 @@ class Chart {
   Chart& points(std::vector<double> xs, std::vector<double> ys, Colour colour, std::string label = {}, double size = 7);
 
   /// Renders the chart. Throws std::invalid_argument if there is nothing to plot (no
-  /// series and no limits), a limit is not finite or min >= max, or the image is
-  /// smaller than 240 x 180 (or larger than 8192 a side).
+  /// series and not all limits set), a limit is not finite, min >= max, a range is
+  /// too narrow for its values (1e-12 of them) or reaches beyond +-1e300, or the
+  /// image is smaller than 240 x 180 (or larger than 8192 a side).
   Canvas draw(int width = 1000, int height = 700) const;
   /// draw() and Canvas::write_png().
   void write_png(const std::filesystem::path& path, int width = 1000, int height = 700) const;
@@ -214,8 +216,8 @@ class HeatMap {
   /// columns x rows cells, each cell_size metres square; cell (c, r) covers
   /// x in [origin.x + c * cell_size, + cell_size), z likewise from origin.y with r.
   /// Values start at 0. Throws std::invalid_argument for a count outside 1..10000,
-  /// more than 16 million cells, or a cell size or origin that is not finite (or
-  /// a size not positive).
+  /// more than 16 million cells, a cell size outside 1e-6 .. 1e6 m or an origin
+  /// beyond +-1e9 m (or NaN).
   HeatMap(int columns, int rows, double cell_size, glm::vec2 origin = glm::vec2(0.0f));
 
   std::string title;

@@ -5,7 +5,9 @@
 // to judge them: build/plot-samples/*.png.
 #include "io/plot.hpp"
 
+#include <array>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <limits>
 #include <random>
@@ -71,7 +73,10 @@ bool is_dark(Colour c) { return luma(c) < 110; }
 bool is_red(Colour c) { return c.r > 170 && c.g < 90 && c.b < 90; }
 
 std::string show(Colour c) {
-  return "(" + std::to_string(c.r) + ", " + std::to_string(c.g) + ", " + std::to_string(c.b) + ")";
+  // snprintf, not "(" + ...: GCC 12 at -O3 warns falsely (-Wrestrict) on such chains.
+  std::array<char, 32> buf{};
+  std::snprintf(buf.data(), buf.size(), "(%d, %d, %d)", c.r, c.g, c.b);
+  return buf.data();
 }
 
 /// Dark pixels in [x0, x1) x [y0, y1).
@@ -255,8 +260,14 @@ TEST(Plot, BadChartInputGivesClearErrors) {
   chart.x_min = 2;
   chart.x_max = 2;
   expect_error<invalid_argument>([&] { (void)chart.draw(); }, "minimum must be less than the maximum");
+  chart.x_max = 2 + 1e-14;
+  expect_error<invalid_argument>([&] { (void)chart.draw(); }, "too narrow");
   chart.x_max = nan;
   expect_error<invalid_argument>([&] { (void)chart.draw(); }, "x_max is not finite");
+  chart.x_min.reset();
+  chart.x_max.reset();
+  chart.line({0, 1}, {-1e308, 1e308}, colours::red);
+  expect_error<invalid_argument>([&] { (void)chart.draw(); }, "beyond +-1e300");
   expect_error<invalid_argument>([] { Canvas c(0, 10); }, "image size 0 x 10");
 }
 
@@ -400,6 +411,8 @@ TEST(Plot, BadHeatMapInputGivesClearErrors) {
   expect_error<invalid_argument>([] { HeatMap m(0, 5, 1.0); }, "0 x 5 cells");
   expect_error<invalid_argument>([] { HeatMap m(5, 5, -1.0); }, "cell size");
   expect_error<invalid_argument>([] { HeatMap m(5, 5, nan); }, "cell size");
+  expect_error<invalid_argument>([] { HeatMap m(5, 5, 1e300); }, "cell size");
+  expect_error<invalid_argument>([] { HeatMap m(5, 5, 1.0, {std::nanf(""), 0.0f}); }, "origin");
   expect_error<invalid_argument>([] { HeatMap m(100000, 100000, 1.0); }, "cells");
   HeatMap map(3, 2, 0.5);
   EXPECT_THROW(map.at(3, 0), std::out_of_range);
