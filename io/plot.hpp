@@ -110,6 +110,7 @@ class Canvas {
   /// A filled disc.
   void disc(PixelPoint centre, double radius, Colour c);
   /// Draws text anchored at `at` as the style aligns it. Newlines start new lines.
+  /// Throws std::invalid_argument for a scale not in (0, 100].
   void text(PixelPoint at, std::string_view text, const TextStyle& style);
 
   /// Mixes `c` into pixel (x, y) by alpha in [0, 1], if it lies inside the clip.
@@ -157,8 +158,9 @@ class Chart {
   LegendPlace legend = LegendPlace::best;
   bool grid = true;
 
-  /// A polyline through (xs[i], ys[i]) in order. Throws std::invalid_argument if the
-  /// series is empty, xs and ys differ in length, a value is not finite, or width <= 0.
+  /// A polyline through (xs[i], ys[i]) in order, `width` px wide. Throws
+  /// std::invalid_argument if the series is empty, xs and ys differ in length, a
+  /// value is not finite, or the width is not in (0, 100] px.
   Chart& line(std::vector<double> xs, std::vector<double> ys, Colour colour, std::string label = {},
               double width = 2.5);
   /// A step line: ys[i] holds from xs[i] until xs[i + 1] (a count that changes at
@@ -241,15 +243,17 @@ class HeatMap {
   std::span<const double> values() const noexcept { return values_; }
 
   /// A polyline over the map in plan coordinates (closed: a polygon's outline).
-  /// Labelled ones are listed in a legend. Throws std::invalid_argument for fewer
-  /// than 2 points, a non-finite coordinate or width <= 0.
+  /// Labelled ones are listed in a legend (one entry per label and colour). Throws
+  /// std::invalid_argument for fewer than 2 points, a non-finite coordinate or a
+  /// width not in (0, 100] px.
   HeatMap& overlay(std::span<const glm::vec2> points, Colour colour, std::string label = {}, double width = 3,
                    bool closed = false);
   /// Text centred at a plan point, on a white box.
   HeatMap& label(glm::vec2 at, std::string text, Colour colour = colours::black);
 
   /// Renders the map. Throws std::invalid_argument for an infinite value, no finite
-  /// value and no limits, value_min >= value_max, or an image smaller than 240 x 180.
+  /// value and no limits, a value range as Chart::draw() rejects one, or an image
+  /// smaller than 240 x 180 (or larger than 8192 a side).
   Canvas draw(int width = 1000, int height = 700) const;
   void write_png(const std::filesystem::path& path, int width = 1000, int height = 700) const;
   /// The map and colour bar draw() would use. Same errors as draw().

@@ -335,6 +335,8 @@ TEST(Plot, ColourRampGetsLighterAndYellower) {
   EXPECT_EQ(colour_ramp(nan), colour_ramp(0));
   EXPECT_EQ(colour_ramp(-3), colour_ramp(0));
   EXPECT_EQ(colour_ramp(7), colour_ramp(1));
+  EXPECT_NE(plot_palette(0), plot_palette(1));
+  EXPECT_EQ(plot_palette(6), plot_palette(0));
   const Colour hot = colour_ramp(1);
   EXPECT_GT(hot.r, 200);
   EXPECT_GT(hot.g, 200);
