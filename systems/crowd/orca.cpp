@@ -243,8 +243,8 @@ std::size_t orca_lines(std::size_t i, std::span<const OrcaAgent> agents, const S
     const float inv_tau = 1.0f / settings.obstacle_time_horizon;
     obstacles.edges_near(self.position, range, scratch.edges);
     const std::span<const ObstacleSet::Edge> edges = obstacles.edges();
-    for (const std::uint32_t k : scratch.edges) {
-      const ObstacleSet::Edge& e = edges[k];
+    for (const std::uint32_t edge : scratch.edges) {
+      const ObstacleSet::Edge& e = edges[edge];
       const glm::vec2 rel = self.position - e.a;
       // Behind the edge (on its solid side): the edges facing the agent bound the
       // same solid, nearer.

@@ -39,58 +39,92 @@ bool segment_meets_box(glm::vec2 a, glm::vec2 b, glm::vec2 lo, glm::vec2 hi) {
 
 }  // namespace
 
-std::size_t SpatialGrid::nearest(glm::vec2 p, float radius, std::size_t k, std::size_t exclude,
-                                 std::span<GridNeighbour> out) const {
-  k = std::min(k, out.size());
-  if (k == 0 || index_.empty() || !(radius > 0)) return 0;
-  // The k best so far, sorted, as keys; `out` holds them at the end. k is small
-  // (ORCA's 10), so insertion into a sorted array beats any heap.
-  constexpr std::size_t max_k = 64;
-  std::uint64_t local[max_k];
-  std::vector<std::uint64_t> big;
-  std::uint64_t* best = local;
-  if (k > max_k) {
-    big.resize(k);  // unusual sizes pay an allocation; ORCA's never do
-    best = big.data();
-  }
+std::size_t SpatialGrid::search(glm::vec2 p, float bound2, std::size_t k, std::size_t exclude,
+                                std::uint64_t* best) const {
+  // Everything is a local here (not a lambda's reference capture), so the count
+  // and the bound stay in registers across the stores into `best`.
   std::size_t m = 0;
-  const float r2 = radius * radius;
-  float limit2 = r2;  // a point at or beyond this squared distance cannot enter
+  float limit2 = bound2;  // a point beyond this squared distance cannot enter
   // Points sit in the cell their rounded coordinates give, so a row's nominal band
   // is widened by a hair before it is judged too far.
   const float slack = 1e-4f * cell_ + 1e-6f;
-
-  auto scan_row = [&](int y) {
-    const float band_lo = origin_.y + static_cast<float>(y) * cell_, band_hi = band_lo + cell_;
-    const float dy = std::max(0.0f, std::max(band_lo - p.y, p.y - band_hi) - slack);
-    if (dy * dy > limit2) return false;
-    const float half = std::sqrt(limit2 - dy * dy) + slack;
-    const std::size_t row = static_cast<std::size_t>(y) * static_cast<std::size_t>(nx_);
-    const std::uint32_t e = start_[row + static_cast<std::size_t>(cell_x(p.x + half)) + 1];
-    for (std::uint32_t s = start_[row + static_cast<std::size_t>(cell_x(p.x - half))]; s < e; ++s) {
-      const glm::vec2 d = position_[s] - p;
-      const float d2 = d.x * d.x + d.y * d.y;
-      if (!(d2 < limit2) && !(d2 == limit2 && m == k)) continue;
-      const std::uint32_t idx = index_[s];
-      if (idx == exclude || !(d2 < r2)) continue;
-      const std::uint64_t key = key_of(d2, idx);
-      if (m == k && key >= best[k - 1]) continue;
-      std::size_t j = m < k ? m++ : k - 1;
-      for (; j > 0 && best[j - 1] > key; --j) best[j] = best[j - 1];
-      best[j] = key;
-      if (m == k) limit2 = std::bit_cast<float>(static_cast<std::uint32_t>(best[k - 1] >> 32));
+  const float reach = std::sqrt(bound2);
+  const int cy = cell_y(p.y), y0 = cell_y(p.y - reach), y1 = cell_y(p.y + reach);
+  const glm::vec2* const pos = position_.data();
+  const std::uint32_t* const idx = index_.data();
+  bool down = true, up = true;
+  // Rows outwards from p's own: cy, cy − 1, cy + 1, cy − 2, ...; a side stops at
+  // the first row wholly beyond the current bound.
+  for (int o = 0; down || up; ++o) {
+    for (int side = 0; side < 2; ++side) {
+      if (side == 1 && o == 0) continue;
+      bool& alive = side == 0 ? down : up;
+      const int y = side == 0 ? cy - o : cy + o;
+      if (!alive) continue;
+      if (y < y0 || y > y1) {
+        alive = false;
+        continue;
+      }
+      const float band_lo = origin_.y + static_cast<float>(y) * cell_, band_hi = band_lo + cell_;
+      const float dy = std::max(0.0f, std::max(band_lo - p.y, p.y - band_hi) - slack);
+      if (dy * dy > limit2) {
+        alive = false;
+        continue;
+      }
+      const float half = std::sqrt(limit2 - dy * dy) + slack;
+      const std::size_t row = static_cast<std::size_t>(y) * static_cast<std::size_t>(nx_);
+      const std::uint32_t e = start_[row + static_cast<std::size_t>(cell_x(p.x + half)) + 1];
+      for (std::uint32_t s = start_[row + static_cast<std::size_t>(cell_x(p.x - half))]; s < e; ++s) {
+        const glm::vec2 d = pos[s] - p;
+        const float d2 = d.x * d.x + d.y * d.y;
+        if (d2 > limit2) continue;
+        // Not full: strictly within the bound; full: not beyond the k-th (a tie
+        // may still win on its index).
+        if (m < k && d2 == limit2) continue;
+        if (idx[s] == exclude) continue;
+        const std::uint64_t key = key_of(d2, idx[s]);
+        if (m == k && key >= best[k - 1]) continue;
+        std::size_t j = m < k ? m++ : k - 1;
+        for (; j > 0 && best[j - 1] > key; --j) best[j] = best[j - 1];
+        best[j] = key;
+        if (m == k) limit2 = std::bit_cast<float>(static_cast<std::uint32_t>(best[k - 1] >> 32));
+      }
     }
-    return true;
-  };
-
-  const int cy = cell_y(p.y);
-  const int y0 = cell_y(p.y - radius), y1 = cell_y(p.y + radius);
-  scan_row(cy);
-  bool down = cy > y0, up = cy < y1;
-  for (int o = 1; down || up; ++o) {
-    if (down) down = scan_row(cy - o) && cy - o > y0;
-    if (up) up = scan_row(cy + o) && cy + o < y1;
   }
+  return m;
+}
+
+std::size_t SpatialGrid::nearest(glm::vec2 p, float radius, std::size_t k, std::size_t exclude,
+                                 std::span<GridNeighbour> out) const {
+  k = std::min({k, out.size(), max_nearest});
+  if (k == 0 || index_.empty() || !(radius > 0)) return 0;
+  // The k best so far, sorted, as keys. k is small (ORCA's 10), so insertion into
+  // a sorted array beats any heap.
+  std::uint64_t best[max_nearest];
+  std::size_t m = 0;
+  // Searching the whole radius first scans far more than the k nearest need in a
+  // dense crowd (before k are found nothing narrows it). So guess the k-th
+  // distance from the density of the 3 × 3 cells around p and search that far:
+  // when k are found within it they are the k nearest overall; when not (a sparse
+  // spot), search the whole radius.
+  const float r2 = radius * radius;
+  {
+    const int cx = cell_x(p.x), cy = cell_y(p.y);
+    const int xa = std::max(cx - 1, 0), xb = std::min(cx + 1, nx_ - 1);
+    const int ya = std::max(cy - 1, 0), yb = std::min(cy + 1, ny_ - 1);
+    std::uint32_t count = 0;
+    for (int y = ya; y <= yb; ++y) {
+      const std::size_t row = static_cast<std::size_t>(y) * static_cast<std::size_t>(nx_);
+      count += start_[row + static_cast<std::size_t>(xb) + 1] - start_[row + static_cast<std::size_t>(xa)];
+    }
+    if (count > 0) {
+      const float area = static_cast<float>((xb - xa + 1) * (yb - ya + 1)) * cell_ * cell_;
+      // The disc that holds about 1.7·k points at that density.
+      const float guess2 = 1.7f * static_cast<float>(k) * area / (3.14159265f * static_cast<float>(count));
+      if (guess2 < r2) m = search(p, guess2, k, exclude, best);
+    }
+  }
+  if (m < k) m = search(p, r2, k, exclude, best);
   for (std::size_t j = 0; j < m; ++j)
     out[j] = {std::bit_cast<float>(static_cast<std::uint32_t>(best[j] >> 32)), static_cast<std::uint32_t>(best[j])};
   return m;

@@ -58,14 +58,19 @@ class SpatialGrid {
   template <class F>
   void for_each_near(glm::vec2 p, float radius, F&& f) const;
 
+  /// The most `nearest` returns.
+  static constexpr std::size_t max_nearest = 64;
+
   /// The k points nearest to p strictly within `radius` m, excluding the point with
   /// index `exclude` (pass size() or more to exclude none), written to out[0..m)
-  /// sorted by distance, ties by ascending index; returns m ≤ min(k, out.size()).
-  /// The result is a property of the point set alone, not of the grid's layout.
+  /// sorted by distance, ties by ascending index; returns m ≤ min(k, out.size(),
+  /// max_nearest). The result is a property of the point set alone, not of the
+  /// grid's layout.
   std::size_t nearest(glm::vec2 p, float radius, std::size_t k, std::size_t exclude,
                       std::span<GridNeighbour> out) const;
 
  private:
+  std::size_t search(glm::vec2 p, float bound2, std::size_t k, std::size_t exclude, std::uint64_t* best) const;
   int cell_x(float x) const;
   int cell_y(float y) const;
 
