@@ -180,16 +180,13 @@ void ObstacleSet::build(std::span<const PlanPolygon> polygons, float cell_size) 
 
   // Each edge goes into every cell its segment crosses (cells widened by a hair, so
   // an edge along a cell border is in both); two passes: count, then fill.
-  auto clamp_cell = [](float f, int n) {
-    return f > 0 ? (f < static_cast<float>(n - 1) ? static_cast<int>(f) : n - 1) : 0;
-  };
   const float pad = 1e-4f * cell_;
   auto for_each_cell = [&](const Edge& e, auto&& f) {
     const glm::vec2 elo = glm::min(e.a, e.b), ehi = glm::max(e.a, e.b);
-    const int x0 = clamp_cell((elo.x - pad - origin_.x) * inv_cell_, nx_);
-    const int x1 = clamp_cell((ehi.x + pad - origin_.x) * inv_cell_, nx_);
-    const int y0 = clamp_cell((elo.y - pad - origin_.y) * inv_cell_, ny_);
-    const int y1 = clamp_cell((ehi.y + pad - origin_.y) * inv_cell_, ny_);
+    const int x0 = detail::grid_cell((elo.x - pad - origin_.x) * inv_cell_, nx_);
+    const int x1 = detail::grid_cell((ehi.x + pad - origin_.x) * inv_cell_, nx_);
+    const int y0 = detail::grid_cell((elo.y - pad - origin_.y) * inv_cell_, ny_);
+    const int y1 = detail::grid_cell((ehi.y + pad - origin_.y) * inv_cell_, ny_);
     for (int y = y0; y <= y1; ++y)
       for (int x = x0; x <= x1; ++x) {
         const glm::vec2 clo = origin_ + cell_ * glm::vec2(static_cast<float>(x), static_cast<float>(y));
@@ -212,11 +209,8 @@ void ObstacleSet::edges_near(glm::vec2 p, float radius, std::vector<std::uint32_
   const glm::vec2 lo = (p - radius - origin_) * inv_cell_, hi = (p + radius - origin_) * inv_cell_;
   // Entirely off the grid: no edge is that near.
   if (hi.x < 0 || hi.y < 0 || lo.x >= static_cast<float>(nx_) || lo.y >= static_cast<float>(ny_)) return;
-  auto clamp_cell = [](float f, int n) {
-    return f > 0 ? (f < static_cast<float>(n - 1) ? static_cast<int>(f) : n - 1) : 0;
-  };
-  const int x0 = clamp_cell(lo.x, nx_), x1 = clamp_cell(hi.x, nx_);
-  const int y0 = clamp_cell(lo.y, ny_), y1 = clamp_cell(hi.y, ny_);
+  const int x0 = detail::grid_cell(lo.x, nx_), x1 = detail::grid_cell(hi.x, nx_);
+  const int y0 = detail::grid_cell(lo.y, ny_), y1 = detail::grid_cell(hi.y, ny_);
   for (int y = y0; y <= y1; ++y) {
     const std::size_t row = static_cast<std::size_t>(y) * static_cast<std::size_t>(nx_);
     const std::uint32_t* first = cell_edges_.data() + start_[row + static_cast<std::size_t>(x0)];

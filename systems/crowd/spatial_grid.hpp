@@ -19,6 +19,14 @@
 
 namespace simhuman::crowd {
 
+namespace detail {
+/// The cell of coordinate f (in cells from a grid's origin) among n, clamped to
+/// the grid (NaN: cell 0).
+inline int grid_cell(float f, int n) {
+  return f > 0 ? (f < static_cast<float>(n - 1) ? static_cast<int>(f) : n - 1) : 0;
+}
+}  // namespace detail
+
 /// One neighbour found by SpatialGrid::nearest: its index and squared distance (m²).
 struct GridNeighbour {
   float distance_sq = 0;
@@ -182,14 +190,8 @@ void SpatialGrid::build(std::size_t n, PositionOf&& position, float cell_size) {
   start_[0] = 0;
 }
 
-inline int SpatialGrid::cell_x(float x) const {
-  const float f = (x - origin_.x) * inv_cell_;
-  return f > 0 ? (f < static_cast<float>(nx_ - 1) ? static_cast<int>(f) : nx_ - 1) : 0;
-}
-inline int SpatialGrid::cell_y(float y) const {
-  const float f = (y - origin_.y) * inv_cell_;
-  return f > 0 ? (f < static_cast<float>(ny_ - 1) ? static_cast<int>(f) : ny_ - 1) : 0;
-}
+inline int SpatialGrid::cell_x(float x) const { return detail::grid_cell((x - origin_.x) * inv_cell_, nx_); }
+inline int SpatialGrid::cell_y(float y) const { return detail::grid_cell((y - origin_.y) * inv_cell_, ny_); }
 
 template <class F>
 void SpatialGrid::for_each_near(glm::vec2 p, float radius, F&& f) const {
