@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <cstddef>
 #include <cstdlib>
 #include <cstring>
 #include <new>
@@ -81,7 +82,10 @@ struct Scene {
     obstacles.build(solids);
   }
 
-  void step(ecs::ThreadPool* pool = nullptr) {
+  // `pool`: nullptr or a thread pool (a template, so that this shared helper does
+  // not name one and the ctest label "threads" goes to the tests that start one).
+  template <class Pool = std::nullptr_t>
+  void step(Pool pool = nullptr) {
     for (std::size_t i = 0; i < agents.size(); ++i) agents[i].preferred = towards(agents[i].position, goals[i]);
     out.resize(agents.size());
     orca_step(agents, out, obstacles, settings, dt, scratch, pool);
@@ -112,7 +116,8 @@ struct Scene {
     return std::all_of(arrival.begin(), arrival.end(), [](int a) { return a >= 0; });
   }
   // Runs until everyone has arrived or `limit` steps have passed.
-  void run(int limit, ecs::ThreadPool* pool = nullptr) {
+  template <class Pool = std::nullptr_t>
+  void run(int limit, Pool pool = nullptr) {
     while (steps < limit && !all_arrived()) step(pool);
   }
 };
@@ -441,7 +446,8 @@ TEST(Orca, AgentsStayInsideAClockwiseBoundary) {
 }
 
 TEST(Orca, SameResultOnOneAndTwoThreads) {
-  ecs::ThreadPool one(1), two(2);
+  ecs::ThreadPool one(1);
+  ecs::ThreadPool two(2);
   Scene a = circle_scene(), b = circle_scene();
   for (int i = 0; i < 200; ++i) {
     a.step(&one);
