@@ -303,10 +303,11 @@ glm::vec2 orca_velocity(std::size_t i, std::span<const OrcaAgent> agents, const 
     return preferred;
   glm::vec2 result;
   const std::size_t failed = orca_linear_program2(lines, self.max_speed, keep_right(preferred, i), false, result);
-  // Stuck (well under the preferred speed although the program is feasible: the
-  // agent is wedged, typically where two flows meet): aim somewhere else instead.
+  // Stuck (well under the preferred speed although the program is feasible) among
+  // others: wedged, typically where two flows meet, so aim somewhere else instead.
+  // (Alone against a wall there is nothing to shuffle.)
   const float preferred2 = glm::dot(preferred, preferred);
-  if (failed == lines.size() && preferred2 > stuck_walk * stuck_walk &&
+  if (failed == lines.size() && scratch.neighbour_count > 0 && preferred2 > stuck_walk * stuck_walk &&
       glm::dot(result, result) < stuck_fraction * stuck_fraction * preferred2) {
     glm::vec2 other;
     const glm::vec2 turn = unstick_turn(i, self.position), t = keep_right(preferred, i);

@@ -29,11 +29,11 @@
 //   and a shared side is what lets counter-flows form lanes instead of jamming.
 // - Getting unstuck. Hard contacts can wedge agents (two flows meeting head-on in
 //   a corridor): the program is feasible but its answer is nearly standing still.
-//   An agent that wants to walk (over 0.5 m/s) but gets under a quarter of that
-//   aims instead at its
-//   preferred velocity turned by an angle that is a hash of its index and position
-//   (deterministic, and new as soon as it has moved), which shuffles a jam loose
-//   far more often than waiting does. Dense counter-flows can still lock up.
+//   An agent among others (any neighbour) that wants to walk (over 0.5 m/s) but
+//   gets under a quarter of that aims instead at its preferred velocity turned by an
+//   angle that is a hash of its index and position (deterministic, and new as soon
+//   as it has moved), which shuffles a jam loose far more often than waiting does.
+//   Dense counter-flows can still lock up.
 //
 // A pure kernel: it reads a snapshot of all agents and returns one agent's new
 // velocity, so a caller computes every agent's in parallel, over any chunking, and

@@ -105,7 +105,7 @@ struct Scene {
       for (const PlanPolygon& s : solids) {
         // A clockwise outline is solid outside: being inside it is fine.
         const bool solid_inside = signed_area(s) > 0;
-        if (contains(s, agents[i].position) == solid_inside) inside_solid = true;
+        if (s.size() >= 3 && contains(s, agents[i].position) == solid_inside) inside_solid = true;
         for (std::size_t k = 0; k < s.size(); ++k)
           worst_wall = std::max(worst_wall, agents[i].radius -
                                                 distance_to_segment(s[k], s[(k + 1) % s.size()], agents[i].position));
@@ -397,6 +397,17 @@ TEST(Orca, WallIsNeverPenetrated) {
     EXPECT_FALSE(s.inside_solid);
     EXPECT_LE(s.worst_wall, tolerance);
     EXPECT_GT(s.agents[0].position.x, 4.5f);  // it did reach the wall
+  }
+  // A wall of no thickness (a polygon of two vertices, solid on both sides), from
+  // either side.
+  for (const float side : {-1.0f, 1.0f}) {
+    Scene s;
+    s.set_solids({{{5, -8}, {5, 8}}});
+    s.add({5 + 5 * side, 0.3f}, {5 - 5 * side, 0});
+    for (int i = 0; i < 400; ++i) s.step();
+    EXPECT_LE(s.worst_wall, tolerance);
+    EXPECT_EQ(s.agents[0].position.x > 5, side > 0);          // still on its own side
+    EXPECT_LT(std::fabs(s.agents[0].position.x - 5), 0.35f);  // against the wall
   }
 }
 
