@@ -1,9 +1,10 @@
 // The navigation mesh (navmesh.hpp): Recast rasterises the plan's floor once into a
 // compact heightfield (cells outside the floor and under walls and obstacles marked
 // unwalkable); every (re)build restores those cells, marks the closed doors and
-// exits and the blocked circles unwalkable and the open doorways with an area id of
-// their own, shrinks the walkable cells by the agent radius and runs Recast's
-// regions, contours and polygon meshes into one Detour tile. Queries use Detour.
+// exits and the blocked circles unwalkable, shrinks the walkable cells by the agent
+// radius and runs Recast's regions, contours and polygon mesh into one Detour tile.
+// Paths: the exact shortest path over those polygons (any_angle.hpp); snapping to
+// the mesh and straight-line tests: Detour.
 #include "systems/crowd/navmesh.hpp"
 
 #include <algorithm>
@@ -20,6 +21,8 @@
 
 #include <glm/geometric.hpp>
 #include <glm/vec2.hpp>
+
+#include "systems/crowd/any_angle.hpp"
 
 #include "DetourNavMesh.h"
 #include "DetourNavMeshBuilder.h"
@@ -38,10 +41,9 @@ constexpr float kHeadroom = 2.0f;  // m, Recast's walkable height (nothing hangs
 constexpr float kClimb = 0.2f;     // m, a step; unused on a flat floor but Detour wants one
 constexpr int kPadCells = 2;       // unwalkable cells around the floor's bounds
 constexpr unsigned short kWalkFlag = 1;
-// Area ids: the floor is RC_WALKABLE_AREA (63); doorway k (doors, then exits) is
-// 1 + k % kDoorwayAreas, so a doorway becomes polygons of its own (Recast never
-// merges areas) and adjacent doorways differ unless 62 indices apart.
-constexpr int kDoorwayAreas = 62;
+// The most nodes one shortest-path search may make (about 60 bytes each) before it
+// gives up for Detour's A*; a 30 m × 20 m office needs a few hundred.
+constexpr std::size_t kMaxSearchNodes = 1u << 18;
 
 template <class T, void (*F)(T*)>
 struct Freer {
@@ -51,7 +53,6 @@ using HeightfieldPtr = std::unique_ptr<rcHeightfield, Freer<rcHeightfield, rcFre
 using CompactPtr = std::unique_ptr<rcCompactHeightfield, Freer<rcCompactHeightfield, rcFreeCompactHeightfield>>;
 using ContoursPtr = std::unique_ptr<rcContourSet, Freer<rcContourSet, rcFreeContourSet>>;
 using PolyMeshPtr = std::unique_ptr<rcPolyMesh, Freer<rcPolyMesh, rcFreePolyMesh>>;
-using DetailPtr = std::unique_ptr<rcPolyMeshDetail, Freer<rcPolyMeshDetail, rcFreePolyMeshDetail>>;
 using DetourPtr = std::unique_ptr<dtNavMesh, Freer<dtNavMesh, dtFreeNavMesh>>;
 using QueryPtr = std::unique_ptr<dtNavMeshQuery, Freer<dtNavMeshQuery, dtFreeNavMeshQuery>>;
 
@@ -252,6 +253,17 @@ void keep_floor_cells(rcCompactHeightfield& chf, const std::vector<PlanPolygon>&
   }
 }
 
+// Where segment a..b meets segment c..d, as a fraction of a..b; none if apart.
+std::optional<double> crossing(glm::vec2 a, glm::vec2 b, glm::vec2 c, glm::vec2 d) {
+  const glm::dvec2 p(a), r = glm::dvec2(b) - p, q(c), s = glm::dvec2(d) - q;
+  const double den = r.x * s.y - r.y * s.x;
+  if (std::abs(den) < 1e-12) return std::nullopt;  // parallel: walking along a doorway is not through it
+  const glm::dvec2 w = q - p;
+  const double t = (w.x * s.y - w.y * s.x) / den, u = (w.x * r.y - w.y * r.x) / den;
+  if (t < 0 || t > 1 || u < 0 || u > 1) return std::nullopt;
+  return t;
+}
+
 }  // namespace
 
 namespace detail {
@@ -259,10 +271,8 @@ namespace detail {
 // One built mesh, immutable once published: queries on any thread read it.
 struct NavSnapshot {
   std::uint64_t version = 0;
-  DetourPtr mesh;  // null: nothing is walkable
-  // Per polygon (Detour's index in the one tile): the doorway it lies in, −1 none;
-  // k < doors: door k, else exit k − doors.
-  std::vector<std::int32_t> poly_doorway;
+  DetourPtr mesh;     // null: nothing is walkable
+  SearchMesh search;  // the same polygons, in Detour's order
   std::vector<bool> exits_open;
   int polygons = 0, vertices = 0;
 };
@@ -292,6 +302,7 @@ struct NavShared {
 
 using detail::NavShared;
 using detail::NavSnapshot;
+using detail::SearchMesh;
 
 struct NavMesh::Impl {
   std::shared_ptr<NavShared> shared;
@@ -400,7 +411,7 @@ void NavMesh::Impl::rasterise(const FloorPlan& plan, BuildContext& ctx) {
 }
 
 // The parts of a build that change: closed doorways and blocked circles become
-// unwalkable, open doorways get their area ids.
+// unwalkable.
 void NavMesh::Impl::mark_state(BuildContext& ctx, const NavState& s) {
   const NavMeshSettings& set = shared->settings;
   const std::size_t nd = shared->doors.size(), ne = shared->exits.size();
@@ -415,9 +426,6 @@ void NavMesh::Impl::mark_state(BuildContext& ctx, const NavState& s) {
   for (const BlockedCircle& c : s.blocked)
     if (c.radius > 0 && std::isfinite(c.radius + c.centre.x + c.centre.y))
       mark_disc(*chf, c.centre, c.radius, RC_NULL_AREA);
-  // The doorway's id only labels the polygons there, so the cells by their centre.
-  for (std::size_t k = 0; k < nd + ne; ++k)
-    if (open(k)) mark_centres(ctx, *chf, block(k), static_cast<unsigned char>(1 + k % kDoorwayAreas));
 }
 
 void NavMesh::Impl::make_detour(BuildContext& ctx, rcPolyMesh& pmesh, NavSnapshot& out) const {
@@ -451,30 +459,24 @@ void NavMesh::Impl::make_detour(BuildContext& ctx, rcPolyMesh& pmesh, NavSnapsho
     fail(ctx, "Detour could not load its mesh");
   }
 
-  // Which doorway each polygon lies in: its area id names the doorway up to
-  // multiples of kDoorwayAreas; its centre picks among those.
-  const std::size_t nd = shared->doors.size(), nk = nd + shared->exits.size();
-  out.poly_doorway.assign(static_cast<std::size_t>(pmesh.npolys), -1);
+  // The search's copy, in world coordinates.
+  SearchMesh& m = out.search;
+  for (int v = 0; v < pmesh.nverts; ++v)
+    m.verts.emplace_back(static_cast<double>(pmesh.bmin[0]) + pmesh.verts[v * 3] * static_cast<double>(pmesh.cs),
+                         static_cast<double>(pmesh.bmin[2]) + pmesh.verts[v * 3 + 2] * static_cast<double>(pmesh.cs));
+  std::vector<std::int32_t> vs, ns;
   for (int i = 0; i < pmesh.npolys; ++i) {
-    const unsigned char a = pmesh.areas[i];
-    if (a == RC_WALKABLE_AREA || a == RC_NULL_AREA) continue;
-    glm::vec2 c(0.0f);
-    int n = 0;
-    for (int j = 0; j < pmesh.nvp; ++j) {
-      const unsigned short v = pmesh.polys[i * 2 * pmesh.nvp + j];
-      if (v == RC_MESH_NULL_IDX) break;
-      c += glm::vec2(pmesh.bmin[0] + pmesh.verts[v * 3] * pmesh.cs, pmesh.bmin[2] + pmesh.verts[v * 3 + 2] * pmesh.cs);
-      ++n;
+    const unsigned short* poly = &pmesh.polys[i * 2 * pmesh.nvp];
+    vs.clear();
+    ns.clear();
+    for (int j = 0; j < pmesh.nvp && poly[j] != RC_MESH_NULL_IDX; ++j) {
+      vs.push_back(poly[j]);
+      const unsigned short nei = poly[pmesh.nvp + j];
+      ns.push_back(nei == RC_MESH_NULL_IDX || (nei & 0x8000) ? -1 : nei);  // 0x8000: a tile border (none here)
     }
-    c /= static_cast<float>(std::max(n, 1));
-    float best = FLT_MAX;
-    for (std::size_t k = static_cast<std::size_t>(a - 1); k < nk; k += kDoorwayAreas) {
-      const auto [da, db] = k < nd ? std::pair(shared->doors[k].a, shared->doors[k].b)
-                                   : std::pair(shared->exits[k - nd].a, shared->exits[k - nd].b);
-      const float d = distance_to_segment(da, db, c);
-      if (d < best) best = d, out.poly_doorway[static_cast<std::size_t>(i)] = static_cast<std::int32_t>(k);
-    }
+    m.add_polygon(vs, ns);
   }
+  m.finish();
 }
 
 std::shared_ptr<NavSnapshot> NavMesh::Impl::build(const NavState& s, std::uint64_t version) {
@@ -483,8 +485,10 @@ std::shared_ptr<NavSnapshot> NavMesh::Impl::build(const NavState& s, std::uint64
   std::copy(base_areas.begin(), base_areas.end(), chf->areas);
   mark_state(ctx, s);
   if (!rcErodeWalkableArea(&ctx, erode_cells, *chf)) fail(ctx, "could not shrink the walkable area by the radius");
-  if (!rcBuildDistanceField(&ctx, *chf)) fail(ctx, "could not build the distance field");
-  if (!rcBuildRegions(&ctx, *chf, 0, min_region, merge_region)) fail(ctx, "could not build the regions");
+  // Monotone regions, not watershed: a third of the rebuild time (no distance
+  // field), and their long thin polygons cost the paths nothing: the search is
+  // exact over whatever polygons it gets (Detour's A* is not, either way).
+  if (!rcBuildRegionsMonotone(&ctx, *chf, 0, min_region, merge_region)) fail(ctx, "could not build the regions");
   ContoursPtr cset(rcAllocContourSet());
   if (!cset || !rcBuildContours(&ctx, *chf, max_error_cells, max_edge_cells, *cset, RC_CONTOUR_TESS_WALL_EDGES))
     fail(ctx, "could not build the contours");
@@ -494,6 +498,10 @@ std::shared_ptr<NavSnapshot> NavMesh::Impl::build(const NavState& s, std::uint64
   auto out = std::make_shared<NavSnapshot>();
   out->version = version;
   out->exits_open = s.exits_open;
+  // No detail mesh: the floor is flat, and without one Detour triangulates each
+  // polygon itself, which is all a detail mesh without height samples would be
+  // (Recast 1.5.1's detail builder never returned with sample distance 0 here, and
+  // with samples it took up to 9 ms for nothing).
   if (pmesh->npolys > 0) {
     make_detour(ctx, *pmesh, *out);
     out->polygons = pmesh->npolys;
@@ -560,6 +568,15 @@ const PlanExit& NavMesh::exit(std::size_t i) const {
   return impl_->shared->exits[i];
 }
 
+std::vector<PlanPolygon> NavMesh::polygons() const {
+  const std::shared_ptr<const NavSnapshot> snap = impl_->shared->get();
+  const SearchMesh& m = snap->search;
+  std::vector<PlanPolygon> out(static_cast<std::size_t>(m.polygons()));
+  for (int p = 0; p < m.polygons(); ++p)
+    for (int k = m.first[p]; k < m.first[p + 1]; ++k) out[static_cast<std::size_t>(p)].emplace_back(m.verts[m.vert[k]]);
+  return out;
+}
+
 bool NavMesh::set_door_open(std::size_t door, bool open) {
   if (door >= door_count())
     throw NavMeshError("NavMesh::set_door_open: door " + std::to_string(door) + " out of range (" +
@@ -600,6 +617,7 @@ struct NavQuery::Impl {
   std::shared_ptr<const NavSnapshot> snap;
   QueryPtr query{dtAllocNavMeshQuery()};
   dtQueryFilter filter;
+  detail::PathSearch search;
   std::vector<dtPolyRef> corridor;
   std::vector<float> straight;
 
@@ -624,7 +642,41 @@ struct NavQuery::Impl {
     return out;
   }
 
-  std::optional<Path> route(const MeshPoint& from, MeshPoint to) {
+  int poly_index(dtPolyRef ref) const {
+    unsigned salt = 0, tile = 0, poly = 0;
+    snap->mesh->decodePolyId(ref, salt, tile, poly);
+    return static_cast<int>(poly);
+  }
+
+  // The shortest path; to the reachable point nearest the goal when the goal's
+  // polygon is cut off from the start's.
+  std::optional<Path> route(const MeshPoint& from, const MeshPoint& to) {
+    if (!shared->settings.exact_paths) return detour_route(from, to);
+    const SearchMesh& m = snap->search;
+    const int sp = poly_index(from.ref);
+    int gp = poly_index(to.ref);
+    const glm::dvec2 start(from.floor()), wanted(to.floor());
+    glm::dvec2 goal = wanted;
+    const bool reached = m.component[sp] == m.component[gp];
+    if (!reached) {
+      double best = DBL_MAX;
+      for (int p = 0; p < m.polygons(); ++p) {
+        if (m.component[p] != m.component[sp]) continue;
+        const glm::dvec2 c = m.closest_point(p, wanted);
+        if (glm::distance(c, wanted) < best) best = glm::distance(c, wanted), gp = p, goal = c;
+      }
+    }
+    const auto corners = search.run(m, sp, start, gp, goal, kMaxSearchNodes);
+    if (!corners) return detour_route(from, to);
+    Path path;
+    path.reached = reached;
+    for (const glm::dvec2 c : *corners) path.corners.emplace_back(c);
+    finish(path);
+    return path;
+  }
+
+  // Detour's A* and string pulling: when asked for, or when the search above gives up.
+  std::optional<Path> detour_route(const MeshPoint& from, MeshPoint to) {
     const auto cap = static_cast<std::size_t>(shared->settings.max_search_nodes);
     corridor.resize(cap);
     int n = 0;
@@ -648,19 +700,24 @@ struct NavQuery::Impl {
         m == 0)
       return std::nullopt;
     for (int i = 0; i < m; ++i) path.corners.emplace_back(straight[3 * i], straight[3 * i + 2]);
-    if (path.corners.size() == 1) path.corners.push_back(path.corners.front());
-    for (std::size_t i = 1; i < path.corners.size(); ++i)
-      path.length += glm::distance(path.corners[i - 1], path.corners[i]);
-    const std::size_t nd = shared->doors.size();
-    for (int i = 0; i < n; ++i) {
-      unsigned salt = 0, tile = 0, poly = 0;
-      snap->mesh->decodePolyId(corridor[static_cast<std::size_t>(i)], salt, tile, poly);
-      const std::int32_t k = poly < snap->poly_doorway.size() ? snap->poly_doorway[poly] : -1;
-      if (k >= 0 && static_cast<std::size_t>(k) < nd &&
-          (path.doors.empty() || path.doors.back() != static_cast<std::size_t>(k)))
-        path.doors.push_back(static_cast<std::size_t>(k));
-    }
+    finish(path);
     return path;
+  }
+
+  // Length and doors of a path whose corners are set.
+  void finish(Path& path) const {
+    if (path.corners.size() == 1) path.corners.push_back(path.corners.front());
+    std::vector<std::pair<double, std::size_t>> crossings;  // (where along the corners, door)
+    for (std::size_t i = 1; i < path.corners.size(); ++i) {
+      const glm::vec2 a = path.corners[i - 1], b = path.corners[i];
+      path.length += glm::distance(a, b);
+      for (std::size_t k = 0; k < shared->doors.size(); ++k)
+        if (const auto t = crossing(a, b, shared->doors[k].a, shared->doors[k].b))
+          crossings.emplace_back(static_cast<double>(i - 1) + *t, k);
+    }
+    std::sort(crossings.begin(), crossings.end());
+    for (const auto& [at, k] : crossings)
+      if (path.doors.empty() || path.doors.back() != k) path.doors.push_back(k);
   }
 };
 

@@ -71,8 +71,13 @@ struct NavMeshSettings {
   /// (a person the avoidance pushed into the clearance band, a goal drawn against
   /// a wall). Farther: the point is off the mesh.
   float search_distance = 1.0f;
-  /// A* nodes per NavQuery (Detour's limit 65535): the most polygons one search may
-  /// visit; a search that runs out returns the best partial path.
+  /// Paths are the exact shortest over the mesh's polygons (Polyanya, see
+  /// systems/crowd/any_angle.hpp). False: Detour's A* with its string pulling,
+  /// which costs polygons by their edges' midpoints and so may go round the far
+  /// side of a table (up to about 10 % longer; kept to compare against).
+  bool exact_paths = true;
+  /// Nodes of Detour's A* per NavQuery (its limit 65535): the most polygons one of
+  /// its searches may visit; one that runs out returns its best partial path.
   int max_search_nodes = 8192;
 };
 
@@ -125,6 +130,9 @@ class NavMesh {
   std::size_t exit_count() const;
   /// The plan's exit `i` (for its segment and name).
   const PlanExit& exit(std::size_t i) const;
+  /// The current mesh's convex polygons, counter-clockwise, floor (x, z) in m (for
+  /// drawing it, and for tests).
+  std::vector<PlanPolygon> polygons() const;
 
   /// Opens or closes a door (a plan door's index) or exit; a closed one blocks
   /// like a wall. Rebuilds the mesh (and bumps version()) only when it changes
@@ -178,7 +186,8 @@ class NavQuery {
 
   /// The shortest path from `from` to `to`. Both are first moved onto the mesh
   /// (within search_distance); none: either is off the mesh (or nothing is
-  /// walkable). An unreachable goal gives a path with reached = false.
+  /// walkable). An unreachable goal gives a path with reached = false to the
+  /// reachable point nearest it.
   std::optional<Path> find_path(glm::vec2 from, glm::vec2 to);
   /// The walkable point nearest to `p` within search_distance; none: off the mesh.
   std::optional<glm::vec2> nearest(glm::vec2 p);

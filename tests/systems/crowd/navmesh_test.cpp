@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <iostream>
 #include <optional>
@@ -301,6 +302,57 @@ TEST(NavMesh, EveryPathPointKeepsTheRadiusFromSolids) {
   std::cout << "least clearance over the paths: " << least << " m\n";
 }
 
+// The exact search against Detour's A* on the same mesh, many random pairs: never
+// longer, and every point of its paths on the mesh.
+TEST(NavMesh, PathsAreShortestAndOnTheMesh) {
+  FloorPlan plan = two_rooms(true);
+  plan.obstacles = {PlanObstacle{"table", rect(1.5f, 2, 3.5f, 3)}, PlanObstacle{"desk", rect(6.5f, 1.5f, 7, 4)},
+                    PlanObstacle{"bin", {{8.5f, 3.5f}, {9, 3.8f}, {8.6f, 4.2f}}}};
+  NavMeshSettings detour;
+  detour.exact_paths = false;
+  NavMesh exact_mesh(plan), detour_mesh(plan, detour);
+  NavQuery exact(exact_mesh), other(detour_mesh);
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<float> ux(0, 10), uz(0, 5);
+  int shorter = 0, pairs = 0;
+  for (int i = 0; i < 300; ++i) {
+    const auto a = exact.nearest({ux(rng), uz(rng)}), b = exact.nearest({ux(rng), uz(rng)});
+    if (!a || !b) continue;
+    const auto p = exact.find_path(*a, *b), d = other.find_path(*a, *b);
+    ASSERT_TRUE(p && d);
+    ASSERT_TRUE(p->reached && d->reached);
+    ++pairs;
+    EXPECT_LE(p->length, d->length + 1e-3f) << "pair " << i;
+    shorter += p->length < d->length - 0.01f;
+    for (const glm::vec2 q : samples(*p)) {
+      const auto on = exact.nearest(q);
+      ASSERT_TRUE(on);
+      EXPECT_LT(glm::distance(*on, q), 1e-3f) << "pair " << i << " leaves the mesh at " << q.x << ", " << q.y;
+    }
+  }
+  EXPECT_GT(pairs, 250);
+  std::cout << shorter << " of " << pairs << " paths over 1 cm shorter than Detour's\n";
+}
+
+// Just below a table's left end, for the door above: round the near (left) end.
+TEST(NavMesh, TableIsPassedOnTheNearSide) {
+  FloorPlan plan;
+  plan.floor = {rect(0, 0, 5, 11.5f)};
+  plan.walls = {PlanWall{"", {{0.1f, 8.5f}, {1.9f, 8.5f}}, 0.2f}, PlanWall{"", {{3.1f, 8.5f}, {4.9f, 8.5f}}, 0.2f}};
+  plan.doors = {PlanDoor{"door", {2, 8.5f}, {3, 8.5f}, true}};
+  plan.obstacles = {PlanObstacle{"table", rect(1.5f, 3, 3.5f, 4)}};
+  NavMesh mesh(plan);
+  NavQuery q(mesh);
+  const auto p = q.find_path({1.8f, 2.75f}, {2.5f, 10});
+  ASSERT_TRUE(p && p->reached);
+  EXPECT_EQ(p->doors, std::vector<std::size_t>{0});
+  for (const glm::vec2 c : p->corners)
+    if (c.y > 2.8f && c.y < 4.2f) {
+      EXPECT_LT(c.x, 2.5f) << "a turn right of the table's middle";
+    }
+  EXPECT_GE(clearance(plan, *p), kRadius - kCell);
+}
+
 TEST(NavMesh, UnreachableAndOffMeshAreResults) {
   FloorPlan plan;
   plan.floor = {rect(0, 0, 10, 5)};
@@ -424,4 +476,27 @@ TEST(NavMesh, TwoQueriesOnTwoThreads) {
     EXPECT_EQ(r1[i]->corners, expected[i]->corners);
     EXPECT_EQ(r2[i]->corners, expected[i]->corners);
   }
+}
+
+// One thread opens and closes a door while another plans through the two doors:
+// every answer is whole, from one mesh or the next (door 0 open: through it; closed:
+// through door 1).
+TEST(NavMesh, QueriesWhileTheDoorTogglesOnAnotherThread) {
+  NavMesh mesh(two_rooms(true));
+  std::atomic<bool> done{false};
+  std::atomic<int> answers{0};
+  std::thread planner([&] {
+    NavQuery q(mesh);
+    while (!done.load()) {
+      const auto p = q.find_path({2, 1.5f}, {8, 1.5f});
+      ASSERT_TRUE(p && p->reached);
+      ASSERT_EQ(p->doors.size(), 1u);
+      ++answers;
+    }
+  });
+  for (int i = 0; i < 20; ++i) mesh.set_door_open(0, i % 2 == 1);
+  done = true;
+  planner.join();
+  EXPECT_GT(answers.load(), 0);
+  EXPECT_EQ(mesh.version(), 21u);
 }
