@@ -10,7 +10,7 @@ simhuman_library(NAME simulation SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/sim/simulat
                  DEPS simhuman::systems simhuman::io)
 file(GLOB SIMHUMAN_APP_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_executable(simhuman ${SIMHUMAN_APP_SOURCES})
-target_link_libraries(simhuman PRIVATE simhuman::simulation simhuman::systems simhuman::io simhuman::render CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_link_libraries(simhuman PRIVATE simhuman::simulation simhuman::crowd simhuman::systems simhuman::io simhuman::render CLI11::CLI11 nlohmann_json::nlohmann_json)
 # `simhuman view`: a GLFW window with Dear ImGui (Debian libglfw3-dev, libimgui-dev
 # 1.86 with its GLFW and OpenGL3 back ends built in, which needs libstb).
 find_package(glfw3 REQUIRED)

@@ -1,9 +1,11 @@
-// `simhuman crowd`: the ECS on a crowd-sized scene (a scaling and determinism check,
-// ahead of crowds of full humans): people (points walking at gait speed with
-// a wandering heading) and balls falling and bouncing in the dissertation's room,
-// scheduled over a thread pool with a fixed simulation step. It prints what the
-// scene did, a top-down map of the room, per-system timings, and proves the run is
-// deterministic by replaying it on one thread and comparing world hashes.
+// `simhuman crowd SCENE`: a crowd scene (data/scenes/crowd/*.json, the evacuation)
+// run headless: full humans spawned from the plan's regions walk to their goals on
+// the navigation mesh, avoid each other and leave by the exits. Prints progress on
+// the terminal, then what the crowd did — evacuation time, people and flow per
+// exit, travel times, overlaps, walls entered, foot skate, the measuring areas —
+// and the per-system cost of a tick; --json prints the same as JSON, --verify
+// replays the run on one thread and compares the world hashes.
+#include <unistd.h>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -11,216 +13,211 @@
 #include <memory>
 #include <string>
 
+#include <nlohmann/json.hpp>
+
 #include "app/command.hpp"
-#include "components/motion.hpp"
-#include "ecs/scheduler.hpp"
-#include "systems/integrate.hpp"
+#include "io/scene.hpp"
+#include "systems/crowd/run.hpp"
 
 namespace {
 
 using namespace simhuman;
-using namespace simhuman::ecs;
+using nlohmann::json;
 
-struct DemoOptions {
-  int people = 2000;
-  int balls = 200;
-  double seconds = 10;
+struct CrowdOptions {
+  std::string scene;
+  double seconds = 600;
   unsigned threads = 0;
-  std::uint64_t seed = 1;
-  bool verify = true;
-  bool timings = true;
+  long long seed = -1;
+  bool json = false;
+  bool verify = false;
+  bool points = false;
 };
 
-/// A walking person reduced to a point: heading (radians about +Y, 0 = +Z) and
-/// speed (m/s). The heading drifts by a per-person random walk.
-struct Wander {
-  float heading = 0;
-  float speed = 1.4f;     ///< preferred walking speed, m/s (adult figure, docs/anthropometry.md §5)
-  std::uint32_t rng = 1;  ///< per-person xorshift state, so people turn independently in parallel
-};
-/// A ball: radius (m) and coefficient of restitution.
-struct Ball {
-  float radius = 0.11f;
-  float restitution = 0.75f;
-};
-/// The room (metres): floor at y = 0, walls at x = ±half_x and z = ±half_z.
-struct Room {
-  float half_x = 10, half_z = 10, height = 3;
-};
-/// Counted from the RoomHit events.
-struct DemoStats {
-  std::uint64_t wall_hits = 0;
-  std::uint64_t floor_bounces = 0;
-};
-/// Sent when a walker or a ball meets a wall, or a ball bounces off the floor.
-struct RoomHit {
-  Entity who;
-  bool floor = false;  ///< a ball's floor bounce (else a wall)
-};
-
-float next_unit(std::uint32_t& s) {  // xorshift32 -> [-1, 1)
-  s ^= s << 13;
-  s ^= s >> 17;
-  s ^= s << 5;
-  return static_cast<float>(s >> 8) * (2.0f / 16777216.0f) - 1.0f;
-}
-
-void build_schedule(Scheduler& s, World& w) {
-  s.add_event<RoomHit>(w);
-  // People turn a little each step and walk along their heading.
-  s.add("wander", Stage::FixedUpdate, [](Query<Velocity, Wander> q, Res<const Time> t) {
-    const float dt = static_cast<float>(t->dt);
-    q.par_each([dt](Velocity& v, Wander& w) {
-      w.heading += 1.5f * dt * next_unit(w.rng) * 4.0f;
-      v.x = w.speed * std::sin(w.heading);
-      v.z = w.speed * std::cos(w.heading);
-      v.y = 0;
-    });
-  });
-  s.add("gravity", Stage::FixedUpdate, [](Query<Velocity, const Ball> q, Res<const Time> t) {
-     const float dt = static_cast<float>(t->dt);
-     q.par_each([dt](Velocity& v, const Ball&) { v.y -= 9.81f * dt; });
-   }).after("wander");
-  s.add("integrate", Stage::FixedUpdate, systems::integrate_positions_system).after("gravity");
-  // Walls turn people around and reflect balls; the floor bounces balls.
-  s.add("collide_room", Stage::FixedUpdate,
-        [](Query<Position, Velocity, Opt<const Ball>> q, Res<const Room> room, EventWriter<RoomHit> hits) {
-          q.each([&](Entity e, Position& p, Velocity& v, const Ball* ball) {
-            const float r = ball ? ball->radius : 0.25f;
-            auto wall = [&](float& x, float& vx, float half) {
-              if (x > half - r && vx > 0) {
-                x = half - r;
-                vx = -vx;
-                hits.send({e, false});
-              } else if (x < -half + r && vx < 0) {
-                x = -half + r;
-                vx = -vx;
-                hits.send({e, false});
-              }
-            };
-            wall(p.x, v.x, room->half_x);
-            wall(p.z, v.z, room->half_z);
-            if (ball && p.y < ball->radius && v.y < 0) {
-              p.y = ball->radius;
-              // Count real bounces, not the resting contact of a ball that has settled.
-              if (v.y < -0.5f) hits.send({e, true});
-              v.y = -v.y * ball->restitution;
-            }
-          });
-        })
-      .after("integrate");
-  s.add("count_hits", Stage::FixedUpdate, [](EventReader<RoomHit> hits, Res<DemoStats> stats) {
-     hits.each([&](const RoomHit& h) { ++(h.floor ? stats->floor_bounces : stats->wall_hits); });
-   }).after("collide_room");
-  // Keep walkers facing where the walls sent them.
-  s.add("face_velocity", Stage::FixedUpdate, [](Query<Wander, const Velocity> q) {
-     q.par_each([](Wander& w, const Velocity& v) {
-       if (v.x * v.x + v.z * v.z > 1e-6f) w.heading = std::atan2(v.x, v.z);
-     });
-   }).after("collide_room");
-}
-
-void populate(World& w, const DemoOptions& o) {
-  w.emplace_resource<Room>();
-  w.emplace_resource<DemoStats>();
-  Rng& rng = w.emplace_resource<Rng>(o.seed);
-  const Room& room = w.resource<Room>();
-  w.group<Position, Velocity>();
-  for (int i = 0; i < o.people; ++i) {
-    const Entity e = w.create(Position{float(rng.uniform(-room.half_x + 0.5, room.half_x - 0.5)), 0.f,
-                                       float(rng.uniform(-room.half_z + 0.5, room.half_z - 0.5))},
-                              Velocity{});
-    // Walking speed: mean 1.4 m/s, sd 0.2 m/s, clamped to a plausible range.
-    const float speed = static_cast<float>(std::clamp(rng.normal(1.4, 0.2), 0.8, 2.0));
-    w.add<Wander>(e, float(rng.uniform(0, 6.2831853)), speed, rng.next_u32() | 1u);
-  }
-  for (int i = 0; i < o.balls; ++i) {
-    w.create(Position{float(rng.uniform(-5, 5)), float(rng.uniform(1, room.height)), float(rng.uniform(-5, 5))},
-             Velocity{float(rng.normal(0, 2)), float(rng.uniform(0, 3)), float(rng.normal(0, 2))}, Ball{});
-  }
-}
-
-struct RunResult {
+struct Outcome {
+  json report;
   std::uint64_t hash = 0;
-  double wall_seconds = 0;
-  std::uint64_t steps = 0;
 };
 
-RunResult run(const DemoOptions& o, unsigned threads, bool print) {
-  Scheduler sched({.threads = threads, .fixed_dt = 1.0 / 60});
-  World w;
-  build_schedule(sched, w);
-  populate(w, o);
-  sched.build();
-  const auto t0 = std::chrono::steady_clock::now();
-  // A fixed 1/30 s frame: two simulation steps a frame, as a 30 Hz display would drive it.
-  const int frames = static_cast<int>(std::lround(o.seconds * 30));
-  for (int f = 0; f < frames; ++f) sched.frame(w, 1.0 / 30);
-  RunResult r;
-  r.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  r.steps = w.resource<Time>().fixed_tick;
-  r.hash = w.hash<Position, Velocity, Wander>();
-  if (!print) return r;
+double mean(const std::vector<double>& v) {
+  double s = 0;
+  for (double x : v) s += x;
+  return v.empty() ? 0.0 : s / static_cast<double>(v.size());
+}
 
-  const Room& room = w.resource<Room>();
-  const DemoStats& st = w.resource<DemoStats>();
-  std::printf("simulated %.1f s (%llu steps of 1/60 s) of %d people and %d balls in a %.0f x %.0f m room\n",
-              w.resource<Time>().sim_time, static_cast<unsigned long long>(r.steps), o.people, o.balls, 2 * room.half_x,
-              2 * room.half_z);
-  std::printf("wall contacts: %llu, ball bounces on the floor (impact > 0.5 m/s): %llu\n",
-              static_cast<unsigned long long>(st.wall_hits), static_cast<unsigned long long>(st.floor_bounces));
-  std::printf("wall-clock %.3f s on %u thread(s): %.1f x real time\n", r.wall_seconds, sched.pool().size(),
-              w.resource<Time>().sim_time / std::max(r.wall_seconds, 1e-9));
-  // Top-down map: people density ('.', ':', '*', '#'), balls 'o'.
-  constexpr int W = 40, H = 20;
-  int people[H][W] = {}, balls[H][W] = {};
-  w.each<const Position>([&](Entity e, const Position& p) {
-    const int cx = std::clamp(int((p.x + room.half_x) / (2 * room.half_x) * W), 0, W - 1);
-    const int cz = std::clamp(int((p.z + room.half_z) / (2 * room.half_z) * H), 0, H - 1);
-    (w.has<Ball>(e) ? balls : people)[cz][cx]++;
+json area_report(const FloorPlan& plan, const crowd::CrowdStats& st) {
+  json out = json::array();
+  for (std::size_t a = 0; a < plan.areas.size(); ++a) {
+    double density = 0, speed = 0;
+    std::size_t n = 0, occupied = 0;
+    if (a < st.areas.size())
+      for (const crowd::AreaSample& s : st.areas[a]) {
+        ++n;
+        density += s.density;
+        if (s.people) {
+          ++occupied;
+          speed += s.speed;
+        }
+      }
+    out.push_back({{"name", plan.areas[a].name},
+                   {"density_per_m2", n ? density / static_cast<double>(n) : 0.0},
+                   {"speed_m_s", occupied ? speed / static_cast<double>(occupied) : 0.0},
+                   {"samples", n}});
+  }
+  return out;
+}
+
+Outcome run(const io::Scene& scene, const CrowdOptions& o, unsigned threads, bool show_progress) {
+  crowd::CrowdRunOptions ro;
+  ro.threads = threads;
+  if (o.seed >= 0) ro.seed = static_cast<std::uint64_t>(o.seed);
+  if (o.points) ro.walkers = false;
+  const auto t0 = std::chrono::steady_clock::now();
+  crowd::CrowdRun r(scene, ro);
+  const double build_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (show_progress)
+    for (const std::string& w : r.warnings()) std::fprintf(stderr, "simhuman crowd: warning: %s\n", w.c_str());
+  const bool tty = isatty(STDERR_FILENO) != 0;
+  const std::size_t people = r.people().size();
+  const auto t1 = std::chrono::steady_clock::now();
+  r.run_for(o.seconds, [&](double t, std::size_t inside) {
+    if (!show_progress) return;
+    std::fprintf(stderr, "%scrowd: t = %6.1f s, %zu of %zu people still inside%s", tty ? "\r" : "", t, inside, people,
+                 tty ? "" : "\n");
   });
-  std::printf("+%s+\n", std::string(W, '-').c_str());
-  for (int z = 0; z < H; ++z) {
-    std::string line;
-    for (int x = 0; x < W; ++x) {
-      const int n = people[z][x];
-      line += balls[z][x] ? 'o' : n == 0 ? ' ' : n < 3 ? '.' : n < 6 ? ':' : n < 10 ? '*' : '#';
-    }
-    std::printf("|%s|\n", line.c_str());
+  const double run_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
+  if (show_progress && tty) std::fprintf(stderr, "\n");
+
+  const crowd::CrowdStats& st = r.stats();
+  const FloorPlan& plan = *r.scene().plan;
+  json exits = json::array();
+  double evacuation = 0;
+  for (std::size_t k = 0; k < plan.exits.size(); ++k) {
+    const crowd::ExitCount c = k < st.exits.size() ? st.exits[k] : crowd::ExitCount{};
+    const double span = c.count > 1 ? c.last - c.first : 0.0;
+    const double flow = span > 0 ? static_cast<double>(c.count - 1) / span : 0.0;
+    const double width = plan.exits[k].width();
+    exits.push_back({{"name", plan.exits[k].name},
+                     {"count", c.count},
+                     {"width_m", width},
+                     {"first_s", c.first},
+                     {"last_s", c.last},
+                     {"flow_per_s", flow},
+                     {"flow_per_m_s", width > 0 ? flow / width : 0.0}});
+    evacuation = std::max(evacuation, c.last);
   }
-  std::printf("+%s+\n", std::string(W, '-').c_str());
-  for (const Ambiguity& a : sched.ambiguities())
-    std::printf("schedule note: '%s' and '%s' conflict without an order; run in registration order\n", a.first.c_str(),
-                a.second.c_str());
-  if (o.timings) {
-    std::printf("per-system timings (%zu ordering ambiguities):\n", sched.ambiguities().size());
-    sched.print_timings(std::cout);
+  double travel_max = 0;
+  for (double t : st.travel_times) travel_max = std::max(travel_max, t);
+  float skate = st.max_foot_skate;
+  r.world().each<const FootSkate>([&](const FootSkate& f) { skate = std::max(skate, f.max); });
+  json ms = json::object();
+  double total_us = 0;
+  for (const std::string& name : r.app().scheduler().systems()) {
+    const double us = r.app().scheduler().stats(name).mean_us();
+    if (us <= 0) continue;
+    ms[name] = us / 1000.0;
+    total_us += us;
   }
-  std::printf("world hash: %016llx\n", static_cast<unsigned long long>(r.hash));
-  return r;
+  ms["total"] = total_us / 1000.0;
+  Outcome out;
+  out.hash = r.world_hash();
+  char hash[17];
+  std::snprintf(hash, sizeof hash, "%016llx", static_cast<unsigned long long>(out.hash));
+  out.report = {{"scene", scene.file.string()},
+                {"humans", people},
+                {"locomotion",
+                 o.points ? "points"
+                          : (scene.crowd.locomotion == io::SceneCrowd::Locomotion::walker ? "walker" : "kinematic")},
+                {"threads", r.app().scheduler().pool().size()},
+                {"seconds", r.time()},
+                {"left", st.left},
+                {"arrived", st.arrived + st.left},
+                {"stayed", st.arrived},
+                {"still_inside", r.remaining()},
+                {"evacuation_time_s", st.left ? evacuation : 0.0},
+                {"travel_time_s", {{"mean", mean(st.travel_times)}, {"max", travel_max}}},
+                {"exits", exits},
+                {"lines", json::array()},
+                {"overlaps", {{"deeper_than_1cm", st.overlaps_deeper_than_1cm}, {"max_depth_m", st.max_overlap}}},
+                {"inside_walls", st.inside_walls},
+                {"max_wall_depth_m", st.max_wall_depth},
+                {"max_foot_skate_m", skate},
+                {"areas", area_report(plan, st)},
+                {"world_hash", hash},
+                {"ms_per_tick", ms},
+                {"build_s", build_s},
+                {"run_s", run_s},
+                {"warnings", r.warnings()}};
+  for (std::size_t l = 0; l < plan.lines.size(); ++l)
+    out.report["lines"].push_back(
+        {{"name", plan.lines[l].name}, {"crossings", l < st.line_crossings.size() ? st.line_crossings[l] : 0u}});
+  return out;
+}
+
+void print_text(const json& j) {
+  std::printf("%s: %s humans (%s), %.1f s simulated on %s threads in %.1f s (built in %.1f s)\n",
+              j["scene"].get<std::string>().c_str(), j["humans"].dump().c_str(),
+              j["locomotion"].get<std::string>().c_str(), j["seconds"].get<double>(), j["threads"].dump().c_str(),
+              j["run_s"].get<double>(), j["build_s"].get<double>());
+  std::printf("out by the exits: %s, stayed at their goal: %s, still inside: %s; evacuation time %.1f s\n",
+              j["left"].dump().c_str(), j["stayed"].dump().c_str(), j["still_inside"].dump().c_str(),
+              j["evacuation_time_s"].get<double>());
+  std::printf("travel time: mean %.1f s, max %.1f s\n", j["travel_time_s"]["mean"].get<double>(),
+              j["travel_time_s"]["max"].get<double>());
+  for (const json& e : j["exits"])
+    std::printf("  exit %-12s %5s people, %.2f m wide, %.2f /s = %.2f /(m s)\n", e["name"].get<std::string>().c_str(),
+                e["count"].dump().c_str(), e["width_m"].get<double>(), e["flow_per_s"].get<double>(),
+                e["flow_per_m_s"].get<double>());
+  for (const json& a : j["areas"])
+    std::printf("  area %-12s mean density %.2f /m², mean speed %.2f m/s\n", a["name"].get<std::string>().c_str(),
+                a["density_per_m2"].get<double>(), a["speed_m_s"].get<double>());
+  for (const json& l : j["lines"])
+    std::printf("  line %-12s %s crossings\n", l["name"].get<std::string>().c_str(), l["crossings"].dump().c_str());
+  std::printf(
+      "overlaps deeper than 1 cm: %s (deepest %.3f m); inside walls: %s (deepest %.3f m); foot skate max %.4f m\n",
+      j["overlaps"]["deeper_than_1cm"].dump().c_str(), j["overlaps"]["max_depth_m"].get<double>(),
+      j["inside_walls"].dump().c_str(), j["max_wall_depth_m"].get<double>(), j["max_foot_skate_m"].get<double>());
+  std::printf("ms per tick: total %.3f", j["ms_per_tick"]["total"].get<double>());
+  for (const auto& [k, v] : j["ms_per_tick"].items())
+    if (k != "total") std::printf(", %s %.3f", k.c_str(), v.get<double>());
+  std::printf("\nworld hash: %s\n", j["world_hash"].get<std::string>().c_str());
+  if (j.contains("deterministic"))
+    std::printf("one-thread replay hash: %s -> %s\n", j["replay_hash"].get<std::string>().c_str(),
+                j["deterministic"].get<bool>() ? "identical, the run is deterministic" : "DIFFERENT");
 }
 
 void setup(CLI::App& root) {
-  auto o = std::make_shared<DemoOptions>();
+  auto o = std::make_shared<CrowdOptions>();
   CLI::App* cmd = root.add_subcommand(
-      "crowd",
-      "A headless ECS crowd of point walkers and balls in a room, replayed on one thread to prove determinism");
-  cmd->add_option("--people", o->people, "Number of walking people")->check(CLI::Range(0, 10'000'000));
-  cmd->add_option("--balls", o->balls, "Number of bouncing balls")->check(CLI::Range(0, 10'000'000));
-  cmd->add_option("--seconds", o->seconds, "Simulated seconds")->check(simhuman::app::FiniteRange(0.0, 3600.0));
+      "crowd", "Run a crowd scene: full humans navigate the floor plan, avoid each other and leave by the exits");
+  cmd->add_option("scene", o->scene, "Crowd scene file (.json with a \"plan\"; see docs/crowds.md)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--seconds", o->seconds, "Simulated seconds at most (the run stops when everyone is out)")
+      ->check(simhuman::app::FiniteRange(0.0, 36000.0))
+      ->capture_default_str();
   cmd->add_option("--threads", o->threads, "Worker threads including the main one (0: all cores)")
       ->check(CLI::Range(0u, 256u));
-  cmd->add_option("--seed", o->seed, "Random seed for the scene");
-  cmd->add_flag("!--no-verify", o->verify, "Skip the one-thread replay that checks determinism");
-  cmd->add_flag("!--no-timings", o->timings, "Do not print per-system timings");
+  cmd->add_option("--seed", o->seed, "Seed for the people (default: the scene's crowd.seed)")
+      ->check(CLI::Range(0LL, 9'000'000'000'000'000'000LL));
+  cmd->add_flag("--json", o->json, "Print the report as JSON");
+  cmd->add_flag("--verify", o->verify, "Replay on one thread and compare world hashes");
+  cmd->add_flag("--points", o->points, "Move people as points (no walk machine): the behaviour level of detail");
   cmd->callback([o] {
-    const RunResult main = run(*o, o->threads, true);
-    if (!o->verify) return;
-    const RunResult replay = run(*o, 1, false);
-    const bool same = replay.hash == main.hash;
-    std::printf("one-thread replay hash: %016llx -> %s\n", static_cast<unsigned long long>(replay.hash),
-                same ? "identical, the run is deterministic" : "DIFFERENT");
-    if (!same) throw std::runtime_error("the multi-threaded run and the one-thread replay differ");
+    const io::Scene scene = io::read_scene(o->scene);
+    Outcome main = run(scene, *o, o->threads, !o->json);
+    if (o->verify) {
+      const Outcome replay = run(scene, *o, 1, false);
+      char hash[17];
+      std::snprintf(hash, sizeof hash, "%016llx", static_cast<unsigned long long>(replay.hash));
+      main.report["replay_hash"] = hash;
+      main.report["deterministic"] = replay.hash == main.hash;
+    }
+    if (o->json)
+      std::cout << main.report.dump(2) << '\n';
+    else
+      print_text(main.report);
+    if (o->verify && !main.report["deterministic"].get<bool>()) throw CLI::RuntimeError(1);
   });
 }
 

@@ -49,6 +49,7 @@ struct CrowdMember {
 struct CrowdMotion {
   glm::vec2 position{0.0f};
   glm::vec2 velocity{0.0f};
+  glm::vec2 previous{0.0f};  ///< the position one tick before (for counting lines crossed)
 };
 
 /// The velocity navigation asks for (towards the next corner of the path, at the
@@ -61,6 +62,10 @@ struct PreferredVelocity {
 /// asked to realise.
 struct RequestedVelocity {
   glm::vec2 value{0.0f};
+  /// Stop at the next footfall: keeping the present motion until a walker can
+  /// change it (its next footfall, then half a step to stand) would take it into a
+  /// wall or into someone (systems/crowd/crowd.hpp, crowd.avoid).
+  bool brake = false;
 };
 
 /// The way a crowd member follows: the string-pulled corners of its navigation
@@ -74,6 +79,21 @@ struct NavPath {
   bool valid = false;      ///< false: (re)plan before following
   bool reaches = false;    ///< the path ends at the target (not only as near as the mesh allows)
   float replan_in = 0;     ///< s until the next periodic check of the path
+};
+
+/// Sent when a crowd member crosses an exit (it is removed at the end of the tick).
+struct PersonLeft {
+  std::uint32_t id = 0;    ///< CrowdMember::id
+  std::uint16_t exit = 0;  ///< the FloorPlan exit
+  double time = 0;         ///< s
+  double travel_time = 0;  ///< s, from setting off (after the pre-movement time)
+};
+/// Sent when a crowd member reaches the last waypoint of a goal that says stay.
+struct PersonArrived {
+  std::uint32_t id = 0;
+  std::uint16_t goal = 0;
+  double time = 0;
+  double travel_time = 0;
 };
 
 /// A crowd member moved as a point (the behaviour level of detail, and tests of the

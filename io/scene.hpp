@@ -99,7 +99,7 @@ struct SceneCrowd {
   std::uint64_t seed = 1;              ///< for every random draw of the crowd (placement, speeds, bodies)
   int body_templates = 16;             ///< distinct generated bodies the people share, 1..64
   float agent_radius = 0.25f;          ///< m, the disc a person takes on the floor
-  float neighbour_distance = 3.0f;     ///< m, how far avoidance looks for other people
+  float neighbour_distance = 6.0f;     ///< m, how far avoidance looks for other people (docs/crowds.md §3.5)
   int max_neighbours = 10;             ///< the most neighbours avoidance considers, 0..128
   float time_horizon = 2.0f;           ///< s, avoidance of other people looks this far ahead
   float obstacle_time_horizon = 0.5f;  ///< s, avoidance of walls and obstacles looks this far ahead

@@ -13,7 +13,14 @@
 #include "systems/spawn.hpp"
 #include "systems/walk.hpp"
 
-namespace simhuman::systems::crowd {
+namespace simhuman::crowd {
+
+using systems::attach_skeleton;
+using systems::attach_walker;
+using systems::gait_size;
+using systems::GaitSize;
+using systems::make_gait;
+using systems::spawn_person;
 
 namespace {
 
@@ -99,8 +106,8 @@ std::vector<glm::vec2> lattice(const PlanPolygon& r, float s, glm::vec2 offset, 
 }  // namespace
 
 std::vector<BodyTemplate> make_templates(const TemplateOptions& o) {
-  if (o.templates < 2 || o.templates > 64)
-    throw CrowdError("crowd: expected 2 .. 64 body templates, got " + std::to_string(o.templates));
+  if (o.templates < 1 || o.templates > 64)
+    throw CrowdError("crowd: expected 1 .. 64 body templates, got " + std::to_string(o.templates));
   const int women = o.templates / 2, men = o.templates - women;
   const std::vector<Posture> keys = io::keyframe_postures();
   auto key = [&](std::string_view name) -> const Posture& {
@@ -135,8 +142,8 @@ std::vector<BodyTemplate> make_templates(const TemplateOptions& o) {
   return out;
 }
 
-std::vector<Placement> place_people(const FloorPlan& plan, std::span<const BodyTemplate> templates,
-                                    std::uint64_t seed) {
+std::vector<Placement> place_people(const FloorPlan& plan, std::span<const BodyTemplate> templates, std::uint64_t seed,
+                                    float radius) {
   if (templates.empty()) throw CrowdError("crowd: no body templates to place people with");
   std::vector<std::uint16_t> men, women;
   float r_max = 0;
@@ -144,6 +151,7 @@ std::vector<Placement> place_people(const FloorPlan& plan, std::span<const BodyT
     (templates[i].female ? women : men).push_back(static_cast<std::uint16_t>(i));
     r_max = std::max(r_max, templates[i].radius);
   }
+  r_max = std::max(r_max, radius);
   const FreeFloor floor{plan, solid_polygons(plan), r_max + 0.01f};
   const float min_gap = 2 * r_max + 0.01f;
   std::vector<Placement> out;
@@ -151,7 +159,7 @@ std::vector<Placement> place_people(const FloorPlan& plan, std::span<const BodyT
   for (std::size_t ri = 0; ri < plan.regions.size(); ++ri) {
     const PlanRegion& reg = plan.regions[ri];
     const float a = area(reg.polygon);
-    const auto n = static_cast<std::size_t>(reg.count > 0 ? reg.count : std::lround(reg.density * a));
+    const auto n = static_cast<std::size_t>(std::max(0, region_people(reg)));
     if (n == 0) continue;
     ecs::Rng rng(mix(seed, 0x5EED0000ull + ri));
     // The hexagonal lattice that holds n points in the area, shrunk until enough of
@@ -164,6 +172,30 @@ std::vector<Placement> place_people(const FloorPlan& plan, std::span<const BodyT
       pts = lattice(reg.polygon, std::max(s, min_gap), offset, floor, placed, min_gap);
       if (pts.size() >= n || s <= min_gap) break;
       s *= 0.95f;
+    }
+    if (pts.size() < n) {
+      // A region too narrow for the lattice (a thin wedge): points drawn at random
+      // over it, each kept when it is free and clear of those kept before.
+      glm::vec2 lo(std::numeric_limits<float>::max()), hi(std::numeric_limits<float>::lowest());
+      for (glm::vec2 q : reg.polygon) {
+        lo = glm::min(lo, q);
+        hi = glm::max(hi, q);
+      }
+      std::vector<glm::vec2> drawn;
+      std::vector<glm::vec2> taken = placed;
+      for (std::size_t tries = 0; tries < 400 * n && drawn.size() < n; ++tries) {
+        const glm::vec2 q(static_cast<float>(rng.uniform(lo.x, hi.x)), static_cast<float>(rng.uniform(lo.y, hi.y)));
+        if (!contains(reg.polygon, q) || !floor.free(q)) continue;
+        bool clear = true;
+        for (glm::vec2 t : taken) clear = clear && glm::distance(t, q) >= min_gap;
+        if (!clear) continue;
+        drawn.push_back(q);
+        taken.push_back(q);
+      }
+      if (drawn.size() > pts.size()) {
+        pts = std::move(drawn);
+        s = min_gap;  // no slack left to jitter in
+      }
     }
     if (pts.size() < n)
       throw CrowdError("crowd: region '" + reg.name + "': only " + std::to_string(pts.size()) + " of its " +
@@ -280,4 +312,4 @@ std::vector<ecs::Entity> spawn_people(ecs::World& w, const FloorPlan& plan, std:
   return out;
 }
 
-}  // namespace simhuman::systems::crowd
+}  // namespace simhuman::crowd

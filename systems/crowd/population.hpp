@@ -24,7 +24,7 @@
 #include "components/walk.hpp"
 #include "ecs/world.hpp"
 
-namespace simhuman::systems::crowd {
+namespace simhuman::crowd {
 
 /// A crowd scene that cannot be built as asked (a region where the people do not
 /// fit, a goal nobody can reach): the message names the region, goal or person.
@@ -51,7 +51,7 @@ struct TemplateOptions {
 /// The templates: statures spread over the ANSUR II distribution of each sex (the
 /// quantiles (i + ½)/n of the normal, so even 8 per sex cover it), BMI drawn from
 /// its distribution, shape and colours from the seed. Deterministic. Throws
-/// CrowdError for a template count outside 2 .. 64.
+/// CrowdError for a template count outside 1 .. 64.
 std::vector<BodyTemplate> make_templates(const TemplateOptions& options);
 
 /// Where one person starts and who it is.
@@ -63,13 +63,15 @@ struct Placement {
   double start_time = 0;     ///< s (pre-movement time)
 };
 
-/// Places every region's people (PlanRegion::count, or density × area) on the free
-/// floor of the region, none within its radius (plus 1 cm) of a wall, obstacle,
-/// closed door or another person, none outside the floor, in a jittered lattice.
+/// Places every region's people (region_people: its count, or density × area) on
+/// the free floor of the region, none within `radius` (at least the widest body's
+/// radius; plus 1 cm) of a wall, obstacle, closed door, the floor's edge or another
+/// person, in a jittered lattice.
 /// Bodies: a woman with probability female_share, then a template of that sex;
 /// free speed: the region's, or drawn per sex (docs/crowds.md). Throws CrowdError
 /// naming the region when its people do not fit, and for a region outside the floor.
-std::vector<Placement> place_people(const FloorPlan& plan, std::span<const BodyTemplate> templates, std::uint64_t seed);
+std::vector<Placement> place_people(const FloorPlan& plan, std::span<const BodyTemplate> templates, std::uint64_t seed,
+                                    float radius = 0);
 
 struct SpawnOptions {
   /// Full humans on the walk machine (true), or PointMovers (the behaviour level of
@@ -83,4 +85,4 @@ struct SpawnOptions {
 std::vector<ecs::Entity> spawn_people(ecs::World& w, const FloorPlan& plan, std::span<const BodyTemplate> templates,
                                       std::span<const Placement> people, const SpawnOptions& options = {});
 
-}  // namespace simhuman::systems::crowd
+}  // namespace simhuman::crowd

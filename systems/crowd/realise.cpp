@@ -6,7 +6,11 @@
 
 #include "systems/walk.hpp"
 
-namespace simhuman::systems::crowd {
+namespace simhuman::crowd {
+
+using systems::GaitSize;
+using systems::is_turning;
+using systems::pace_at;
 
 namespace {
 
@@ -28,7 +32,7 @@ void set_pace(Walker& wk, const VelocityWalker& vw, float speed) {
   wk.cadence = p.cadence;
 }
 
-void realise(Walker& wk, const RootTransform& root, glm::vec2 v, const VelocityWalker& vw) {
+void realise(Walker& wk, const RootTransform& root, glm::vec2 v, bool brake, const VelocityWalker& vw) {
   const float speed = std::hypot(v.x, v.y);
   const float target = speed > 1e-6f ? std::atan2(v.x, v.y) : heading_after_turn(wk, root);
   const float err = wrap_angle(target - heading_after_turn(wk, root));
@@ -59,7 +63,7 @@ void realise(Walker& wk, const RootTransform& root, glm::vec2 v, const VelocityW
     if (wk.command == WalkCommand::forward) set_pace(wk, vw, speed);
     return;
   }
-  if (speed < vw.stop_speed || std::abs(err) > vw.stop_to_turn) {
+  if (brake || speed < vw.stop_speed || std::abs(err) > vw.stop_to_turn) {
     wk.command = WalkCommand::stop;
     wk.turn_request = 0;
     return;
@@ -88,7 +92,7 @@ void realise_velocity_system(
          const CrowdMember& m) {
         if (!wk.gait) return;
         const glm::vec2 v = m.phase == CrowdPhase::moving ? rv.value : glm::vec2(0.0f);
-        realise(wk, root, v, vw);
+        realise(wk, root, v, rv.brake && m.phase == CrowdPhase::moving, vw);
       },
       128);
 }
@@ -126,9 +130,10 @@ void crowd_sense_system(ecs::Query<CrowdMotion, const RootTransform, ecs::Opt<co
           const glm::vec2 measured = (p - m.position) / dt;
           m.velocity += alpha * (measured - m.velocity);
         }
+        m.previous = m.position;
         m.position = p;
       },
       1024);
 }
 
-}  // namespace simhuman::systems::crowd
+}  // namespace simhuman::crowd

@@ -19,7 +19,7 @@
 #include "ecs/resources.hpp"
 #include "ecs/system.hpp"
 
-namespace simhuman::systems::crowd {
+namespace simhuman::crowd {
 
 /// On a crowd member with a Walker: its natural pace and how it follows requests.
 struct VelocityWalker {
@@ -56,4 +56,4 @@ void point_mover_system(ecs::Query<RootTransform, PointMover, const RequestedVel
 void crowd_sense_system(ecs::Query<CrowdMotion, const RootTransform, ecs::Opt<const PointMover>> people,
                         ecs::Res<const ecs::Time> time);
 
-}  // namespace simhuman::systems::crowd
+}  // namespace simhuman::crowd

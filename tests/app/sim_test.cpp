@@ -77,10 +77,10 @@ TEST(SimCommand, MissingModelNamesTheSceneFileAndField) {
   fs::remove(scene);
 }
 
-// `simhuman crowd`: the point-walker crowd counts its wall contacts and floor
+// `simhuman stress`: the point-walker load counts its wall contacts and floor
 // bounces from the RoomHit events, and the two-thread run replays identically on one.
-TEST(CrowdCommand, CountsFromEventsAndReplaysIdentically) {
-  const auto [rc, out] = run_simhuman("crowd --people 300 --balls 60 --seconds 5 --threads 2");
+TEST(StressCommand, CountsFromEventsAndReplaysIdentically) {
+  const auto [rc, out] = run_simhuman("stress --people 300 --balls 60 --seconds 5 --threads 2");
   ASSERT_EQ(rc, 0) << out;
   EXPECT_NE(out.find("identical, the run is deterministic"), std::string::npos) << out;
   unsigned long long walls = 0, bounces = 0;

@@ -226,7 +226,7 @@ TEST(CrowdScene, CrowdSettingsAndTheirDefaults) {
   EXPECT_EQ(d.crowd.seed, 1u);
   EXPECT_EQ(d.crowd.body_templates, 16);
   EXPECT_FLOAT_EQ(d.crowd.agent_radius, 0.25f);
-  EXPECT_FLOAT_EQ(d.crowd.neighbour_distance, 3.0f);
+  EXPECT_FLOAT_EQ(d.crowd.neighbour_distance, 6.0f);
   EXPECT_EQ(d.crowd.max_neighbours, 10);
   EXPECT_FLOAT_EQ(d.crowd.time_horizon, 2.0f);
   EXPECT_FLOAT_EQ(d.crowd.obstacle_time_horizon, 0.5f);

@@ -14,7 +14,7 @@
 #include "systems/crowd/realise.hpp"
 
 using namespace simhuman;
-using namespace simhuman::systems::crowd;
+using namespace simhuman::crowd;
 
 namespace {
 
@@ -60,7 +60,7 @@ TEST(Population, TemplatesSpreadStaturesOverEachSexAndAreDeterministic) {
   EXPECT_LT(t[2].radius, t[1].radius);  // the taller man is broader than the shorter woman
   const auto again = make_templates({.seed = 3, .templates = 4, .reduced = true});
   for (std::size_t i = 0; i < 4; ++i) EXPECT_EQ(again[i].radius, t[i].radius);
-  EXPECT_THROW(make_templates({.templates = 1}), CrowdError);
+  EXPECT_THROW(make_templates({.templates = 0}), CrowdError);
   EXPECT_THROW(make_templates({.templates = 65}), CrowdError);
 }
 

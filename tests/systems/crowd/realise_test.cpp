@@ -13,7 +13,7 @@
 #include "systems/walk.hpp"
 
 using namespace simhuman;
-using namespace simhuman::systems::crowd;
+using namespace simhuman::crowd;
 
 namespace {
 

@@ -1,0 +1,594 @@
+// The crowd's systems and plugin (see crowd.hpp).
+#include "systems/crowd/crowd.hpp"
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <limits>
+
+#include "ecs/thread_pool.hpp"
+#include "systems/sets.hpp"
+
+namespace simhuman::crowd {
+
+namespace {
+
+float length(glm::vec2 v) { return std::hypot(v.x, v.y); }
+
+int find_named(const auto& list, const std::string& name) {
+  for (std::size_t i = 0; i < list.size(); ++i)
+    if (list[i].name == name) return static_cast<int>(i);
+  return -1;
+}
+
+void rebuild_obstacles(CrowdScene& s) {
+  const FloorPlan& plan = *s.plan;
+  s.solids = solid_polygons(
+      plan, [&](int kind, std::size_t i) { return kind == 0 ? !s.door_open[i] : !s.exit_open[i]; },
+      s.navmesh ? s.navmesh->settings().door_thickness : 0.2f);
+  std::vector<PlanPolygon> all = s.solids;
+  for (PlanPolygon& e : floor_edges(plan, s.exit_open)) all.push_back(std::move(e));
+  s.obstacles.build(all, 1.0f);
+}
+
+// Whether segment p0..p1 crosses segment a..b (proper or touching).
+bool crosses(glm::vec2 p0, glm::vec2 p1, glm::vec2 a, glm::vec2 b) {
+  auto cross = [](glm::vec2 u, glm::vec2 v) { return u.x * v.y - u.y * v.x; };
+  const glm::vec2 r = p1 - p0, s = b - a;
+  const float den = cross(r, s);
+  if (std::abs(den) < 1e-12f) return false;
+  const float t = cross(a - p0, s) / den, u = cross(a - p0, r) / den;
+  return t >= 0 && t <= 1 && u >= 0 && u <= 1;
+}
+
+}  // namespace
+
+float Fire::radius_at(double t) const {
+  if (t < started) return 0;
+  return std::min(max_radius, radius + spread * static_cast<float>(t - started));
+}
+
+std::unique_ptr<NavQuery> NavQueryPool::take() const {
+  {
+    const std::lock_guard lock(mutex_);
+    if (!free_.empty()) {
+      auto q = std::move(free_.back());
+      free_.pop_back();
+      return q;
+    }
+  }
+  return std::make_unique<NavQuery>(*mesh_);
+}
+
+void NavQueryPool::give(std::unique_ptr<NavQuery> q) const {
+  const std::lock_guard lock(mutex_);
+  free_.push_back(std::move(q));
+}
+
+std::vector<PlanPolygon> floor_edges(const FloorPlan& plan, const std::vector<bool>& exit_open) {
+  std::vector<PlanPolygon> out;
+  for (const PlanPolygon& f : plan.floor) {
+    for (std::size_t i = 0, n = f.size(); i < n; ++i) {
+      const glm::vec2 a = f[i], b = f[(i + 1) % n];
+      const glm::vec2 d = b - a;
+      const float len = length(d);
+      if (len < 1e-6f) continue;
+      const glm::vec2 u = d / len;
+      // The parts [t0, t1] (m along the edge) that open exits lying on it take out.
+      std::vector<std::pair<float, float>> cuts;
+      for (std::size_t k = 0; k < plan.exits.size(); ++k) {
+        if (k < exit_open.size() && !exit_open[k]) continue;
+        const PlanExit& e = plan.exits[k];
+        auto off = [&](glm::vec2 p) { return std::abs(u.x * (p.y - a.y) - u.y * (p.x - a.x)); };
+        if (off(e.a) > 0.3f || off(e.b) > 0.3f) continue;  // not on this edge's line
+        float t0 = glm::dot(e.a - a, u), t1 = glm::dot(e.b - a, u);
+        if (t0 > t1) std::swap(t0, t1);
+        t0 = std::max(t0, 0.0f);
+        t1 = std::min(t1, len);
+        if (t1 > t0) cuts.emplace_back(t0, t1);
+      }
+      std::sort(cuts.begin(), cuts.end());
+      float from = 0;
+      for (auto [t0, t1] : cuts) {
+        if (t0 > from + 1e-4f) out.push_back({a + from * u, a + t0 * u});
+        from = std::max(from, t1);
+      }
+      if (len > from + 1e-4f) out.push_back({a + from * u, b});
+    }
+  }
+  return out;
+}
+
+CrowdScene make_crowd_scene(std::shared_ptr<const FloorPlan> plan, const CrowdSettings& settings) {
+  CrowdScene s;
+  s.settings = settings;
+  s.plan = std::move(plan);
+  const FloorPlan& p = *s.plan;
+  NavMeshSettings nav;
+  nav.agent_radius = settings.agent_radius;
+  s.navmesh = std::make_unique<NavMesh>(p, nav);
+  s.queries = std::make_unique<NavQueryPool>(*s.navmesh);
+  for (const PlanDoor& d : p.doors) s.door_open.push_back(d.open);
+  for (const PlanExit& e : p.exits) s.exit_open.push_back(e.open);
+  s.event_order.resize(p.events.size());
+  for (std::size_t i = 0; i < p.events.size(); ++i) s.event_order[i] = i;
+  std::stable_sort(s.event_order.begin(), s.event_order.end(),
+                   [&](std::size_t a, std::size_t b) { return p.events[a].time < p.events[b].time; });
+  rebuild_obstacles(s);
+  return s;
+}
+
+// ---- crowd.events ------------------------------------------------------------------
+
+void crowd_events_system(ecs::Res<CrowdScene> scene, ecs::Res<const ecs::Time> time) {
+  CrowdScene& s = *scene;
+  const FloorPlan& plan = *s.plan;
+  const double now = time->sim_time;
+  bool openings_changed = false;
+  while (s.next_event < s.event_order.size()) {
+    const PlanEvent& e = plan.events[s.event_order[s.next_event]];
+    if (e.time > now) break;
+    ++s.next_event;
+    if (e.kind == PlanEvent::Kind::fire) {
+      s.fires.push_back(Fire{e.position, e.radius, e.spread, e.max_radius, e.time});
+      s.last_fire_update = -1e9;  // block its first reach now
+      continue;
+    }
+    const bool open = e.kind == PlanEvent::Kind::open_door;
+    if (const int d = find_named(plan.doors, e.target); d >= 0) {
+      s.door_open[static_cast<std::size_t>(d)] = open;
+      s.navmesh->set_door_open(static_cast<std::size_t>(d), open);
+    } else if (const int x = find_named(plan.exits, e.target); x >= 0) {
+      s.exit_open[static_cast<std::size_t>(x)] = open;
+      s.navmesh->set_exit_open(static_cast<std::size_t>(x), open);
+    }
+    openings_changed = true;
+  }
+  if (!s.fires.empty() && now - s.last_fire_update >= s.settings.fire_update) {
+    std::vector<BlockedCircle> circles;
+    for (const Fire& f : s.fires) circles.push_back({f.centre, f.radius_at(now)});
+    s.navmesh->set_blocked_circles(circles);
+    s.last_fire_update = now;
+  }
+  if (openings_changed) rebuild_obstacles(s);
+}
+
+// ---- crowd.navigate ----------------------------------------------------------------
+
+namespace {
+
+struct NavContext {
+  const CrowdScene& scene;
+  double now;
+  float dt;
+  std::uint64_t version;
+};
+
+// Plans m's path to where it goes next: its goal's next waypoint, the goal's exit,
+// or the nearest open exit.
+void plan_path(const NavContext& c, const CrowdMember& m, glm::vec2 at, NavPath& path) {
+  const FloorPlan& plan = *c.scene.plan;
+  const CrowdSettings& cs = c.scene.settings;
+  auto q = c.scene.queries->take();
+  std::optional<Path> p;
+  const PlanGoal* goal = m.goal != CrowdMember::kNoGoal ? &plan.goals[m.goal] : nullptr;
+  if (goal && m.waypoint < goal->waypoints.size()) {
+    path.target = goal->waypoints[m.waypoint];
+    p = q->find_path(at, path.target);
+  } else if (goal && !goal->exit.empty()) {
+    const int x = find_named(plan.exits, goal->exit);
+    if (x >= 0) {
+      const PlanExit& e = plan.exits[static_cast<std::size_t>(x)];
+      path.target = 0.5f * (e.a + e.b);
+      p = q->find_path(at, path.target);
+    }
+  } else {
+    std::vector<std::size_t> open;
+    for (std::size_t i = 0; i < c.scene.exit_open.size(); ++i)
+      if (c.scene.exit_open[i]) open.push_back(i);
+    if (!open.empty())
+      if (auto ep = q->path_to_nearest_exit(at, open)) {
+        const PlanExit& e = plan.exits[ep->exit];
+        path.target = 0.5f * (e.a + e.b);
+        p = std::move(ep->path);
+      }
+  }
+  c.scene.queries->give(std::move(q));
+  path.mesh_version = static_cast<std::uint32_t>(c.version);
+  // Staggered by person, so a crowd does not replan all in one tick.
+  path.replan_in = cs.replan_interval * (1.0f + static_cast<float>(m.id % 16) / 16.0f);
+  if (!p) {
+    path.corners.clear();
+    path.valid = false;
+    path.reaches = false;
+    path.replan_in = 1.0f;  // off the mesh or nowhere to go: look again soon
+    return;
+  }
+  path.corners = std::move(p->corners);
+  path.next = path.corners.size() > 1 ? 1u : 0u;
+  path.reaches = p->reached;
+  path.valid = true;
+}
+
+bool heading_out(const CrowdScene& s, const CrowdMember& m) {
+  if (m.goal == CrowdMember::kNoGoal) return true;
+  const PlanGoal& g = s.plan->goals[m.goal];
+  return m.waypoint >= g.waypoints.size() && !g.stay;
+}
+
+// The exit whose line is nearest to p among the open ones (or −1).
+int nearest_open_exit(const CrowdScene& s, glm::vec2 p) {
+  int best = -1;
+  float bd = std::numeric_limits<float>::max();
+  for (std::size_t i = 0; i < s.plan->exits.size(); ++i) {
+    if (!s.exit_open[i]) continue;
+    const float d = distance_to_segment(s.plan->exits[i].a, s.plan->exits[i].b, p);
+    if (d < bd) {
+      bd = d;
+      best = static_cast<int>(i);
+    }
+  }
+  return best;
+}
+
+void navigate(const NavContext& c, CrowdMember& m, const CrowdMotion& mo, NavPath& path, PreferredVelocity& pv) {
+  pv.value = glm::vec2(0.0f);
+  if (m.phase == CrowdPhase::waiting) {
+    if (c.now < m.start_time) return;
+    m.phase = CrowdPhase::moving;
+  }
+  if (m.phase != CrowdPhase::moving) return;
+  const FloorPlan& plan = *c.scene.plan;
+  const CrowdSettings& cs = c.scene.settings;
+  const glm::vec2 at = mo.position;
+  const PlanGoal* goal = m.goal != CrowdMember::kNoGoal ? &plan.goals[m.goal] : nullptr;
+  bool replan = !path.valid || path.mesh_version != static_cast<std::uint32_t>(c.version);
+  path.replan_in -= c.dt;
+  if (path.replan_in <= 0) replan = true;
+  // A waypoint passed (the last one of a goal that stays is the exit system's).
+  if (goal && m.waypoint < goal->waypoints.size() && glm::distance(at, goal->waypoints[m.waypoint]) <= goal->radius &&
+      !(goal->stay && m.waypoint + 1u == goal->waypoints.size())) {
+    ++m.waypoint;
+    replan = true;
+  }
+  if (replan) plan_path(c, m, at, path);
+  if (!path.valid || path.corners.empty()) return;
+  // Corners passed: close enough, or beyond both the way in and the way on (past
+  // the corner's two perpendiculars: pushed wide of it by others).
+  const std::size_t last = path.corners.size() - 1;
+  while (path.next < last) {
+    const glm::vec2 k = path.corners[path.next], on = path.corners[path.next + 1];
+    const glm::vec2 in = path.next > 0 ? path.corners[path.next - 1] : at;
+    if (glm::distance(at, k) < cs.corner_radius || (glm::dot(at - k, on - k) > 0 && glm::dot(at - k, k - in) > 0)) {
+      ++path.next;
+      continue;
+    }
+    break;
+  }
+  glm::vec2 aim = path.corners[std::min<std::size_t>(path.next, last)];
+  float speed = m.free_speed;
+  const bool last_leg = path.next >= last;
+  if (last_leg && heading_out(c.scene, m)) {
+    // The path ends inside the mesh next to the exit: walk on through its line.
+    if (const int x = nearest_open_exit(c.scene, aim); x >= 0) {
+      const PlanExit& e = plan.exits[static_cast<std::size_t>(x)];
+      aim = closest_on_segment(e.a, e.b, at);
+      const glm::vec2 mid = 0.5f * (e.a + e.b);
+      if (glm::distance(aim, at) < 1e-3f) aim = mid;
+    }
+  } else if (last_leg && goal && goal->stay) {
+    speed *= std::min(1.0f, glm::distance(at, aim) / cs.arrive_slow_radius);
+  }
+  const glm::vec2 d = aim - at;
+  const float dist = length(d);
+  if (dist > 1e-3f) pv.value = d * (speed / dist);
+}
+
+}  // namespace
+
+void crowd_navigate_system(ecs::Query<CrowdMember, const CrowdMotion, NavPath, PreferredVelocity> people,
+                           ecs::Res<const CrowdScene> scene, ecs::Res<const ecs::Time> time) {
+  const NavContext c{*scene, time->sim_time, static_cast<float>(time->dt), scene->navmesh->version()};
+  people.par_each([&](CrowdMember& m, const CrowdMotion& mo, NavPath& path,
+                      PreferredVelocity& pv) { navigate(c, m, mo, path, pv); },
+                  64);
+}
+
+// ---- crowd.avoid -------------------------------------------------------------------
+
+namespace {
+
+// Whether moving from p at velocity v for t seconds brings a body of radius r
+// within r of an obstacle edge, or into another body moving at its own velocity.
+bool would_hit(const AvoidScratch& sc, const CrowdScene& s, std::size_t i, float t, std::vector<std::uint32_t>& edges) {
+  const OrcaAgent& a = sc.agents[i];
+  const float r = sc.body[i];
+  const glm::vec2 end = a.position + a.velocity * t;
+  const float reach = glm::distance(a.position, end);
+  if (reach < 1e-3f) return false;
+  s.obstacles.edges_near(0.5f * (a.position + end), 0.5f * reach + r, edges);
+  for (std::uint32_t k : edges) {
+    const auto& e = s.obstacles.edges()[k];
+    // The body swept along p..end meets the edge: sample the sweep finely enough.
+    const int n = std::max(2, static_cast<int>(std::ceil(reach / 0.05f)));
+    for (int j = 1; j <= n; ++j) {
+      const glm::vec2 q = a.position + (end - a.position) * (static_cast<float>(j) / static_cast<float>(n));
+      if (distance_to_segment(e.a, e.b, q) < r &&
+          distance_to_segment(e.a, e.b, q) < distance_to_segment(e.a, e.b, a.position))
+        return true;
+    }
+  }
+  bool hit = false;
+  sc.orca.grid.for_each_near(a.position, reach + 2.0f, [&](std::size_t j, float) {
+    if (hit || j == i) return;
+    const OrcaAgent& b = sc.agents[j];
+    // Closest approach over [0, t] at constant velocities, and only when closing.
+    const glm::vec2 dp = b.position - a.position, dv = b.velocity - a.velocity;
+    const float dv2 = glm::dot(dv, dv);
+    const float tc = dv2 > 1e-9f ? std::clamp(-glm::dot(dp, dv) / dv2, 0.0f, t) : 0.0f;
+    if (tc <= 0) return;  // not getting closer
+    const glm::vec2 d = dp + dv * tc;
+    const float rr = r + sc.body[j];
+    if (glm::dot(d, d) < rr * rr) hit = true;
+  });
+  return hit;
+}
+
+}  // namespace
+
+void crowd_avoid_system(ecs::Query<const CrowdMember, const CrowdMotion, const PreferredVelocity, RequestedVelocity,
+                                   ecs::Opt<const PointMover>>
+                            people,
+                        ecs::Res<const CrowdScene> scene, ecs::Res<const ecs::Time> time,
+                        ecs::Local<AvoidScratch> scratch) {
+  AvoidScratch& sc = *scratch;
+  const CrowdScene& s = *scene;
+  const CrowdSettings& cs = s.settings;
+  sc.agents.clear();
+  sc.body.clear();
+  sc.walks.clear();
+  people.each([&](const CrowdMember& m, const CrowdMotion& mo, const PreferredVelocity& pv, RequestedVelocity&,
+                  const PointMover* pm) {
+    OrcaAgent a;
+    a.position = mo.position;
+    a.velocity = mo.velocity;
+    a.preferred = pv.value;
+    a.radius = avoidance_radius(cs, m.radius);
+    // Standing people (waiting, arrived) are obstacles that do not move.
+    a.max_speed = m.phase == CrowdPhase::moving ? m.free_speed : 0.0f;
+    sc.agents.push_back(a);
+    sc.body.push_back(m.radius);
+    sc.walks.push_back(pm ? 0 : 1);
+  });
+  const std::size_t n = sc.agents.size();
+  sc.out.resize(n);
+  sc.brake.assign(n, 0);
+  const float dt = static_cast<float>(time->dt);
+  orca_step(sc.agents, sc.out, s.obstacles, cs.orca, dt, sc.orca, people.pool());
+  // Walkers change their motion only at footfalls: those that would meet a wall or
+  // someone before they could stand brake now (the grid orca_step built is reused).
+  auto brake = [&](std::size_t b, std::size_t e) {
+    thread_local std::vector<std::uint32_t> edges;
+    for (std::size_t i = b; i < e; ++i)
+      if (sc.walks[i] && would_hit(sc, s, i, cs.brake_time, edges)) sc.brake[i] = 1;
+  };
+  if (people.pool())
+    people.pool()->parallel_for(n, 256, brake);
+  else
+    brake(0, n);
+  std::size_t i = 0;
+  people.each(
+      [&](const CrowdMember&, const CrowdMotion&, const PreferredVelocity&, RequestedVelocity& rv, const PointMover*) {
+        rv.value = sc.out[i];
+        rv.brake = sc.brake[i] != 0;
+        ++i;
+      });
+}
+
+// ---- crowd.exits -------------------------------------------------------------------
+
+void crowd_exit_system(ecs::Query<CrowdMember, const CrowdMotion, ecs::Opt<const FootSkate>> people,
+                       ecs::Res<const CrowdScene> scene, ecs::Res<CrowdStats> stats, ecs::Res<const ecs::Time> time,
+                       ecs::EventWriter<PersonLeft> left, ecs::EventWriter<PersonArrived> arrived, ecs::Commands cmd) {
+  const CrowdScene& s = *scene;
+  const FloorPlan& plan = *s.plan;
+  CrowdStats& st = *stats;
+  if (st.exits.size() != plan.exits.size()) st.exits.resize(plan.exits.size());
+  const double now = time->sim_time + time->dt;  // at the end of this tick
+  people.each([&](ecs::Entity e, CrowdMember& m, const CrowdMotion& mo, const FootSkate* skate) {
+    if (m.phase != CrowdPhase::moving) return;
+    if (m.goal != CrowdMember::kNoGoal) {
+      const PlanGoal& g = plan.goals[m.goal];
+      if (g.stay && !g.waypoints.empty() && m.waypoint + 1u >= g.waypoints.size() &&
+          glm::distance(mo.position, g.waypoints.back()) <= g.radius) {
+        m.phase = CrowdPhase::arrived;
+        m.end_time = now;
+        ++st.arrived;
+        st.travel_times.push_back(now - m.start_time);
+        arrived.send({m.id, m.goal, now, now - m.start_time});
+        return;
+      }
+    }
+    for (std::size_t k = 0; k < plan.exits.size(); ++k) {
+      if (!s.exit_open[k]) continue;
+      const PlanExit& x = plan.exits[k];
+      if (distance_to_segment(x.a, x.b, mo.position) > m.radius + s.settings.exit_reach) continue;
+      m.phase = CrowdPhase::left;
+      m.end_time = now;
+      ExitCount& c = st.exits[k];
+      ++c.count;
+      if (c.first < 0) c.first = now;
+      c.last = now;
+      ++st.left;
+      st.travel_times.push_back(now - m.start_time);
+      if (skate) {  // its last measure, before it goes
+        st.max_foot_skate = std::max(st.max_foot_skate, skate->max);
+        st.skate_steps += skate->steps;
+      }
+      left.send({m.id, static_cast<std::uint16_t>(k), now, now - m.start_time});
+      cmd->destroy(e);
+      return;
+    }
+  });
+}
+
+// ---- crowd.measure -----------------------------------------------------------------
+
+namespace {
+
+struct Partial {
+  std::uint64_t overlaps = 0, walls = 0;
+  float max_overlap = 0, max_wall = 0;
+};
+
+void measure_contacts(const MeasureScratch& sc, const CrowdScene& s, ecs::ThreadPool* pool, Partial& total) {
+  const std::size_t n = sc.position.size();
+  float r_max = 0;
+  for (float r : sc.radius) r_max = std::max(r_max, r);
+  std::mutex mutex;
+  auto run = [&](std::size_t b, std::size_t e) {
+    Partial p;
+    thread_local std::vector<std::uint32_t> edges;
+    for (std::size_t i = b; i < e; ++i) {
+      const glm::vec2 at = sc.position[i];
+      const float ri = sc.radius[i];
+      sc.grid.for_each_near(at, ri + r_max, [&](std::size_t j, float d2) {
+        if (j <= i) return;
+        const float depth = ri + sc.radius[j] - std::sqrt(d2);
+        if (depth > 0.01f) ++p.overlaps;
+        p.max_overlap = std::max(p.max_overlap, depth);
+      });
+      s.obstacles.edges_near(at, ri, edges);
+      float nearest = std::numeric_limits<float>::max();
+      for (std::uint32_t k : edges) {
+        const auto& ed = s.obstacles.edges()[k];
+        nearest = std::min(nearest, distance_to_segment(ed.a, ed.b, at));
+      }
+      const float depth = ri - nearest;
+      if (depth > 0.01f) ++p.walls;
+      if (depth > 0) p.max_wall = std::max(p.max_wall, depth);
+    }
+    const std::lock_guard lock(mutex);
+    total.overlaps += p.overlaps;
+    total.walls += p.walls;
+    total.max_overlap = std::max(total.max_overlap, p.max_overlap);
+    total.max_wall = std::max(total.max_wall, p.max_wall);
+  };
+  if (pool)
+    pool->parallel_for(n, 256, run);
+  else
+    run(0, n);
+}
+
+void sample(const MeasureScratch& sc, const FloorPlan& plan, double now, double interval, CrowdStats& st) {
+  if (st.areas.size() != plan.areas.size()) st.areas.resize(plan.areas.size());
+  for (std::size_t a = 0; a < plan.areas.size(); ++a) {
+    const PlanPolygon& poly = plan.areas[a].polygon;
+    AreaSample smp;
+    smp.time = now;
+    double speed = 0;
+    for (std::size_t i = 0; i < sc.position.size(); ++i)
+      if (contains(poly, sc.position[i])) {
+        ++smp.people;
+        speed += length(sc.velocity[i]);
+      }
+    smp.density = static_cast<float>(smp.people) / std::max(area(poly), 1e-6f);
+    smp.speed = smp.people ? static_cast<float>(speed / smp.people) : 0.0f;
+    st.areas[a].push_back(smp);
+  }
+  st.inside.emplace_back(now, static_cast<std::uint32_t>(sc.position.size()));
+  DensityMap& m = st.density;
+  if (m.width == 0) {
+    glm::vec2 lo(std::numeric_limits<float>::max()), hi(std::numeric_limits<float>::lowest());
+    for (const PlanPolygon& f : plan.floor)
+      for (glm::vec2 p : f) {
+        lo = glm::min(lo, p);
+        hi = glm::max(hi, p);
+      }
+    m.origin = lo;
+    m.width = std::max(1, static_cast<int>(std::ceil((hi.x - lo.x) / m.cell)));
+    m.height = std::max(1, static_cast<int>(std::ceil((hi.y - lo.y) / m.cell)));
+    m.person_seconds.assign(static_cast<std::size_t>(m.width) * static_cast<std::size_t>(m.height), 0.0f);
+  }
+  for (glm::vec2 p : sc.position) {
+    const int x = static_cast<int>(std::floor((p.x - m.origin.x) / m.cell));
+    const int z = static_cast<int>(std::floor((p.y - m.origin.y) / m.cell));
+    if (x >= 0 && z >= 0 && x < m.width && z < m.height)
+      m.person_seconds[static_cast<std::size_t>(z) * static_cast<std::size_t>(m.width) + static_cast<std::size_t>(x)] +=
+          static_cast<float>(interval);
+  }
+  m.seconds += interval;
+}
+
+}  // namespace
+
+void crowd_measure_system(ecs::Query<const CrowdMember, const CrowdMotion, ecs::Opt<const FootSkate>> people,
+                          ecs::Res<const CrowdScene> scene, ecs::Res<CrowdStats> stats, ecs::Res<const ecs::Time> time,
+                          ecs::Local<MeasureScratch> scratch) {
+  MeasureScratch& sc = *scratch;
+  const CrowdScene& s = *scene;
+  const FloorPlan& plan = *s.plan;
+  CrowdStats& st = *stats;
+  sc.position.clear();
+  sc.velocity.clear();
+  sc.previous.clear();
+  sc.radius.clear();
+  float skate = 0;
+  people.each([&](const CrowdMember& m, const CrowdMotion& mo, const FootSkate* fs) {
+    if (fs) skate = std::max(skate, fs->max);
+    if (m.phase == CrowdPhase::left) return;  // out, removed at the end of this tick
+    sc.position.push_back(mo.position);
+    sc.velocity.push_back(mo.velocity);
+    sc.previous.push_back(mo.previous);
+    sc.radius.push_back(m.radius);
+  });
+  sc.grid.build(sc.position, 1.0f);
+  Partial p;
+  measure_contacts(sc, s, people.pool(), p);
+  st.overlaps_deeper_than_1cm += p.overlaps;
+  st.max_overlap = std::max(st.max_overlap, p.max_overlap);
+  st.inside_walls += p.walls;
+  st.max_wall_depth = std::max(st.max_wall_depth, p.max_wall);
+  st.max_foot_skate = std::max(st.max_foot_skate, skate);
+  if (st.line_crossings.size() != plan.lines.size()) st.line_crossings.resize(plan.lines.size());
+  for (std::size_t l = 0; l < plan.lines.size(); ++l)
+    for (std::size_t i = 0; i < sc.position.size(); ++i)
+      if (sc.previous[i] != sc.position[i] && crosses(sc.previous[i], sc.position[i], plan.lines[l].a, plan.lines[l].b))
+        ++st.line_crossings[l];
+  const double now = time->sim_time + time->dt;
+  if (now - st.last_sample >= s.settings.sample_interval - 1e-9) {
+    if (st.density.width == 0) st.density.cell = s.settings.density_cell;
+    sample(sc, plan, now, s.settings.sample_interval, st);
+    st.last_sample = now;
+  }
+  ++st.ticks;
+}
+
+// ---- the plugin ----------------------------------------------------------------------
+
+void CrowdPlugin::build(ecs::App& app) {
+  using ecs::Stage;
+  namespace sets = systems::sets;
+  ecs::Scheduler& s = app.scheduler();
+  systems::configure_pipeline(s);
+  app.init_resource<CrowdStats>();
+  app.add_event<PersonLeft>();
+  app.add_event<PersonArrived>();
+  const auto has_scene = ecs::conditions::resource_exists<CrowdScene>();
+  s.add("crowd.events", Stage::FixedUpdate, crowd_events_system).in_set(sets::plan).run_if(has_scene);
+  s.add("crowd.navigate", Stage::FixedUpdate, crowd_navigate_system)
+      .in_set(sets::plan)
+      .after("crowd.events")
+      .run_if(has_scene);
+  s.add("crowd.avoid", Stage::FixedUpdate, crowd_avoid_system).in_set(sets::steer).run_if(has_scene);
+  s.add("crowd.realise", Stage::FixedUpdate, realise_velocity_system).in_set(sets::steer).after("crowd.avoid");
+  s.add("crowd.points", Stage::FixedUpdate, point_mover_system).in_set(sets::locomotion);
+  s.add("crowd.sense", Stage::FixedUpdate, crowd_sense_system).in_set(sets::measure);
+  s.add("crowd.exits", Stage::FixedUpdate, crowd_exit_system).in_set(sets::record).run_if(has_scene);
+  s.add("crowd.measure", Stage::FixedUpdate, crowd_measure_system)
+      .in_set(sets::record)
+      .after("crowd.exits")
+      .run_if(has_scene);
+}
+
+}  // namespace simhuman::crowd

@@ -1,0 +1,115 @@
+// A crowd scene run end to end (see run.hpp).
+#include "systems/crowd/run.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "components/joint.hpp"
+#include "systems/plugins.hpp"
+
+namespace simhuman::crowd {
+
+namespace {
+
+std::string scene_name(const io::Scene& s) { return s.file.empty() ? std::string("scene") : s.file.string(); }
+
+// For each region, whether its first person can reach where it is going.
+void check_reachable(const CrowdScene& s, const std::vector<Placement>& people, std::vector<std::string>& out) {
+  const FloorPlan& plan = *s.plan;
+  NavQuery q(*s.navmesh);
+  std::vector<bool> seen(plan.regions.size(), false);
+  for (std::size_t i = 0; i < people.size(); ++i) {
+    const Placement& p = people[i];
+    if (seen[p.region]) continue;
+    seen[p.region] = true;
+    const PlanRegion& r = plan.regions[p.region];
+    std::string where;
+    bool ok = false;
+    const auto g = std::find_if(plan.goals.begin(), plan.goals.end(),
+                                [&](const PlanGoal& x) { return x.name == r.goal; });
+    if (g != plan.goals.end() && !g->waypoints.empty()) {
+      const auto path = q.find_path(p.position, g->waypoints.front());
+      ok = path && path->reached;
+      where = "goal '" + g->name + "'";
+    } else {
+      ok = q.path_to_nearest_exit(p.position).has_value();
+      where = "any exit";
+    }
+    if (!ok)
+      out.push_back("region '" + r.name + "': person " + std::to_string(i) + " at (" + std::to_string(p.position.x) +
+                    ", " + std::to_string(p.position.y) + ") has no path to " + where);
+  }
+}
+
+}  // namespace
+
+CrowdSettings crowd_settings(const io::SceneCrowd& c) {
+  CrowdSettings s;
+  s.orca.neighbour_distance = c.neighbour_distance;
+  s.orca.max_neighbours = c.max_neighbours;
+  s.orca.time_horizon = c.time_horizon;
+  s.orca.obstacle_time_horizon = c.obstacle_time_horizon;
+  s.agent_radius = c.agent_radius;
+  return s;
+}
+
+CrowdRun::CrowdRun(const io::Scene& scene, const CrowdRunOptions& o)
+    : app_(ecs::Scheduler::Options{.threads = o.threads, .fixed_dt = o.fixed_dt}) {
+  const std::string name = scene_name(scene);
+  if (scene.plan.regions.empty()) throw CrowdError(name + ": no crowd: the plan has no regions to spawn people in");
+  const std::uint64_t seed = o.seed.value_or(scene.crowd.seed);
+  try {
+    templates_ = make_templates({.seed = seed, .templates = scene.crowd.body_templates, .reduced = o.reduced_bodies});
+    const CrowdSettings settings = crowd_settings(scene.crowd);
+    const std::vector<Placement> placed = place_people(scene.plan, templates_, seed, settings.agent_radius);
+    auto plan = std::make_shared<const FloorPlan>(scene.plan);
+    app_.add_plugin<systems::LocomotionPlugin>();
+    app_.add_plugin<systems::PosingPlugin>();
+    app_.add_plugin<CrowdPlugin>();
+    CrowdScene& cs = app_.world().emplace_resource<CrowdScene>(make_crowd_scene(plan, settings));
+    check_reachable(cs, placed, warnings_);
+    const bool walkers = o.walkers.value_or(scene.crowd.locomotion == io::SceneCrowd::Locomotion::walker);
+    people_ = spawn_people(app_.world(), *plan, templates_, placed, {.walkers = walkers});
+    app_.world().resource<CrowdStats>().people = static_cast<std::uint32_t>(people_.size());
+  } catch (const CrowdError& e) {
+    throw CrowdError(name + ": " + e.what());
+  } catch (const NavMeshError& e) {
+    throw NavMeshError(name + ": " + e.what());
+  }
+}
+
+CrowdRun::~CrowdRun() = default;
+
+void CrowdRun::step() { app_.run_for(app_.scheduler().options().fixed_dt); }
+
+void CrowdRun::run_for(double seconds, const std::function<void(double, std::size_t)>& progress) {
+  const double dt = app_.scheduler().options().fixed_dt;
+  const auto ticks = static_cast<long>(std::llround(seconds / dt));
+  const long per_second = std::max(1L, std::lround(1.0 / dt));
+  for (long i = 0; i < ticks; ++i) {
+    step();
+    if (progress && (i + 1) % per_second == 0) progress(time(), remaining());
+    if (moving() == 0) break;
+  }
+}
+
+const CrowdStats& CrowdRun::stats() const { return app_.world().resource<CrowdStats>(); }
+const CrowdScene& CrowdRun::scene() const { return app_.world().resource<CrowdScene>(); }
+double CrowdRun::time() const {
+  const ecs::World& w = app_.world();
+  return w.has_resource<ecs::Time>() ? w.resource<ecs::Time>().sim_time : 0.0;
+}
+std::size_t CrowdRun::remaining() const { return app_.world().count<CrowdMember>(); }
+std::size_t CrowdRun::moving() const {
+  std::size_t n = 0;
+  app_.world().each<const CrowdMember>([&](const CrowdMember& m) {
+    if (m.phase == CrowdPhase::moving || m.phase == CrowdPhase::waiting) ++n;
+  });
+  return n;
+}
+
+std::uint64_t CrowdRun::world_hash() const {
+  return app_.world().hash<CrowdMember, CrowdMotion, RequestedVelocity, RootTransform, Joint>();
+}
+
+}  // namespace simhuman::crowd

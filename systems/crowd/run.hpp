@@ -1,0 +1,79 @@
+// A crowd scene run end to end: the people of a scene file's plan (population.hpp)
+// in an ecs::App with the locomotion, posing and crowd plugins, stepped at a fixed
+// rate, with what they did (CrowdStats) and the world's hash. `simhuman crowd`,
+// the crowd benchmarks and the validation tests all run scenes through this.
+//
+//   io::Scene scene = io::read_scene("data/scenes/evacuation.json");
+//   crowd::CrowdRun run(scene, {.threads = 2});
+//   run.run_for(300.0);                       // or until run.remaining() == 0
+//   const crowd::CrowdStats& st = run.stats();
+#pragma once
+#include <cstdint>
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "ecs/app.hpp"
+#include "io/scene.hpp"
+#include "systems/crowd/crowd.hpp"
+#include "systems/crowd/population.hpp"
+
+namespace simhuman::crowd {
+
+struct CrowdRunOptions {
+  unsigned threads = 1;                 ///< pool participants (0: every core)
+  double fixed_dt = 1.0 / 60;           ///< s per tick
+  std::optional<std::uint64_t> seed{};  ///< none: the scene's crowd.seed
+  /// Full humans on the walk machine, or PointMovers; none: as the scene says.
+  std::optional<bool> walkers{};
+  bool reduced_bodies = false;  ///< the generator's reduced (crowd) mesh for the templates
+};
+
+class CrowdRun {
+ public:
+  /// Builds the crowd. Throws CrowdError (people that do not fit, a scene without
+  /// regions, a goal the plan lacks) or NavMeshError (nothing walkable), each
+  /// naming the scene file.
+  CrowdRun(const io::Scene& scene, const CrowdRunOptions& options = {});
+  ~CrowdRun();
+  CrowdRun(const CrowdRun&) = delete;
+  CrowdRun& operator=(const CrowdRun&) = delete;
+
+  /// One fixed tick of every system.
+  void step();
+  /// Ticks until `seconds` of simulated time have passed or nobody is left to move
+  /// (everyone out or arrived); `progress`, when given, is called about once per
+  /// simulated second with (time, people still on the plan).
+  void run_for(double seconds, const std::function<void(double, std::size_t)>& progress = {});
+
+  ecs::App& app() { return app_; }
+  ecs::World& world() { return app_.world(); }
+  const CrowdStats& stats() const;
+  const CrowdScene& scene() const;
+  const std::vector<BodyTemplate>& templates() const { return templates_; }
+  double time() const;
+  /// People on the plan (not yet out).
+  std::size_t remaining() const;
+  /// People still to arrive or leave.
+  std::size_t moving() const;
+  /// The entities spawned, by CrowdMember::id (null once the person has left).
+  const std::vector<ecs::Entity>& people() const { return people_; }
+  /// Hash of every person's crowd state, root and joints: equal for equal runs on
+  /// any thread count.
+  std::uint64_t world_hash() const;
+  /// Problems found when building that do not stop the run (a region whose people
+  /// cannot reach their goal), each naming the region and a person.
+  const std::vector<std::string>& warnings() const { return warnings_; }
+
+ private:
+  ecs::App app_;
+  std::vector<BodyTemplate> templates_;
+  std::vector<ecs::Entity> people_;
+  std::vector<std::string> warnings_;
+};
+
+/// The CrowdSettings a scene's "crowd" object asks for.
+CrowdSettings crowd_settings(const io::SceneCrowd& c);
+
+}  // namespace simhuman::crowd
