@@ -17,6 +17,7 @@
 
 #include "app/command.hpp"
 #include "io/scene.hpp"
+#include "systems/crowd/plots.hpp"
 #include "systems/crowd/run.hpp"
 
 namespace {
@@ -32,10 +33,12 @@ struct CrowdOptions {
   bool json = false;
   bool verify = false;
   bool points = false;
+  std::string plots;
 };
 
 struct Outcome {
   json report;
+  std::vector<std::string> plots;
   std::uint64_t hash = 0;
 };
 
@@ -120,6 +123,10 @@ Outcome run(const io::Scene& scene, const CrowdOptions& o, unsigned threads, boo
   }
   ms["total"] = total_us / 1000.0;
   Outcome out;
+  if (!o.plots.empty() && threads == o.threads) {  // the main run, not the replay
+    const std::string title = scene.file.stem().string();
+    for (const auto& p : crowd::write_crowd_plots(o.plots, plan, st, title)) out.plots.push_back(p.string());
+  }
   out.hash = r.world_hash();
   char hash[17];
   std::snprintf(hash, sizeof hash, "%016llx", static_cast<unsigned long long>(out.hash));
@@ -147,7 +154,8 @@ Outcome run(const io::Scene& scene, const CrowdOptions& o, unsigned threads, boo
                 {"ms_per_tick", ms},
                 {"build_s", build_s},
                 {"run_s", run_s},
-                {"warnings", r.warnings()}};
+                {"warnings", r.warnings()},
+                {"plots", out.plots}};
   for (std::size_t l = 0; l < plan.lines.size(); ++l)
     out.report["lines"].push_back(
         {{"name", plan.lines[l].name}, {"crossings", l < st.line_crossings.size() ? st.line_crossings[l] : 0u}});
@@ -181,6 +189,7 @@ void print_text(const json& j) {
   for (const auto& [k, v] : j["ms_per_tick"].items())
     if (k != "total") std::printf(", %s %.3f", k.c_str(), v.get<double>());
   std::printf("\nworld hash: %s\n", j["world_hash"].get<std::string>().c_str());
+  for (const json& p : j["plots"]) std::printf("plot: %s\n", p.get<std::string>().c_str());
   if (j.contains("deterministic"))
     std::printf("one-thread replay hash: %s -> %s\n", j["replay_hash"].get<std::string>().c_str(),
                 j["deterministic"].get<bool>() ? "identical, the run is deterministic" : "DIFFERENT");
@@ -202,10 +211,12 @@ void setup(CLI::App& root) {
       ->check(CLI::Range(0LL, 9'000'000'000'000'000'000LL));
   cmd->add_flag("--json", o->json, "Print the report as JSON");
   cmd->add_flag("--verify", o->verify, "Replay on one thread and compare world hashes");
+  cmd->add_option("--plots", o->plots,
+                  "Write PNG plots into this folder (people inside, fundamental diagram, density map)");
   cmd->add_flag("--points", o->points, "Move people as points (no walk machine): the behaviour level of detail");
   cmd->callback([o] {
     const io::Scene scene = io::read_scene(o->scene);
-    Outcome main = run(scene, *o, o->threads, !o->json);
+    Outcome main = run(scene, *o, o->threads, true);
     if (o->verify) {
       const Outcome replay = run(scene, *o, 1, false);
       char hash[17];
