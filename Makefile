@@ -1,7 +1,8 @@
 # simhuman: a thin driver over CMake. Every target first installs any missing Debian
 # packages (scripts/deps.sh), then configures and builds in its own build directory.
 #
-#   make demo        Release build in build/, then the two-human demo (viewer, or build/demo.mp4) and its numbers
+#   make demo        Release build in build/, then the two-human demo (viewer, or build/demo.mp4) and its numbers,
+#                    then the evacuation (data/scenes/evacuation.json): its numbers and plots in build/evacuation/
 #   make test        Release build of everything in build/, then the whole ctest suite
 #   make bench       Release build in build/, then the headline benchmarks
 #   make test-asan   AddressSanitizer + UBSan build in build-asan/, whole ctest suite
@@ -63,6 +64,7 @@ demo: configure
 	$(CMAKE) --build $(BUILD) -j $(JOBS) --target simhuman
 	$(BUILD)/app/simhuman demo --video $(BUILD)/demo.mp4 $(DEMO_ARGS)
 	$(BUILD)/app/simhuman demo --headless --no-render --seconds 600
+	$(BUILD)/app/simhuman crowd data/scenes/evacuation.json --points --plots $(BUILD)/evacuation
 
 test: build
 	$(CTEST) --test-dir $(BUILD) --output-on-failure -j $(CTEST_JOBS)

@@ -5,7 +5,7 @@
 // where the congestion forms, the order of the routes, the timed events, and the
 // same world on one thread and on two. Dense scenes move people as points (the
 // behaviour level of detail): the walk machine's realisation of dense avoidance is
-// measured, not yet asserted (docs/crowds.md, "What is not there yet").
+// measured, not yet asserted (docs/crowds.md §8).
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -104,7 +104,7 @@ TEST(CrowdScenes, CircleOfHundredSwapsSides) {
   CrowdRun r(scene("crowd/circle_100.json"), points(2));
   r.run_for(120);
   expect_clean(r.stats(), "circle");
-  expect_arrived_in_time(r, "circle", 1);  // one of the 100 takes 2.04 times (docs/crowds.md §5)
+  expect_arrived_in_time(r, "circle", 1);  // one of the 100 takes 2.04 times (docs/crowds.md §7)
 }
 
 TEST(CrowdScenes, Rimea9TwoExitsTakeAboutTwiceAsLongAsFour) {
@@ -165,7 +165,7 @@ TEST(CrowdScenes, EvacuationNorthExitOpensOnlyAtItsEventAndTheFireIsAvoided) {
       EXPECT_GE(st.exits[k].first, 25.0);
     }
   }
-  // A few brief contacts where the fire closes in on people (docs/crowds.md §5).
+  // A few brief contacts where the fire closes in on people (docs/crowds.md §7).
   EXPECT_LT(st.overlaps_deeper_than_1cm, 50u);
   EXPECT_LT(st.max_overlap, 0.03f);
   EXPECT_GT(st.left, 250u);  // all but some of those the fire cut off
