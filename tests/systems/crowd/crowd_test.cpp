@@ -9,6 +9,7 @@
 #include <cmath>
 
 #include "components/joint.hpp"
+#include "crowd_test_util.hpp"
 #include "systems/crowd/population.hpp"
 #include "systems/plugins.hpp"
 
@@ -17,12 +18,8 @@ using namespace simhuman::crowd;
 
 namespace {
 
-PlanPolygon rect(float x0, float z0, float x1, float z1) { return {{x0, z0}, {x1, z0}, {x1, z1}, {x0, z1}}; }
-
-const std::vector<BodyTemplate>& templates() {
-  static const std::vector<BodyTemplate> t = make_templates({.seed = 5, .templates = 4, .reduced = true});
-  return t;
-}
+using test::four_templates;
+using test::rect;
 
 struct Crowd {
   ecs::App app;
@@ -35,8 +32,8 @@ struct Crowd {
     auto p = std::make_shared<const FloorPlan>(std::move(plan));
     const CrowdSettings settings;
     app.world().emplace_resource<CrowdScene>(make_crowd_scene(p, settings));
-    people = spawn_people(app.world(), *p, templates(), place_people(*p, templates(), seed, settings.agent_radius),
-                          {.walkers = walkers});
+    people = spawn_people(app.world(), *p, four_templates(),
+                          place_people(*p, four_templates(), seed, settings.agent_radius), {.walkers = walkers});
     app.world().resource<CrowdStats>().people = static_cast<std::uint32_t>(people.size());
   }
   const CrowdStats& stats() { return app.world().resource<CrowdStats>(); }

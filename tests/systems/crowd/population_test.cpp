@@ -2,6 +2,7 @@
 // the ANSUR II figures, people placed in regions clear of walls and of each other,
 // free speeds from the documented distribution, and located errors.
 #include "systems/crowd/population.hpp"
+#include "crowd_test_util.hpp"
 
 #include <gtest/gtest.h>
 
@@ -18,12 +19,8 @@ using namespace simhuman::crowd;
 
 namespace {
 
-PlanPolygon rect(float x0, float z0, float x1, float z1) { return {{x0, z0}, {x1, z0}, {x1, z1}, {x0, z1}}; }
-
-const std::vector<BodyTemplate>& four_templates() {
-  static const std::vector<BodyTemplate> t = make_templates({.seed = 3, .templates = 4, .reduced = true});
-  return t;
-}
+using test::four_templates;
+using test::rect;
 
 FloorPlan room_with_pillar(int people) {
   FloorPlan p;
