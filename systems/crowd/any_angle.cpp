@@ -9,6 +9,7 @@
 #include "systems/crowd/any_angle.hpp"
 
 #include <algorithm>
+#include <cfloat>
 #include <cmath>
 #include <numeric>
 
@@ -41,7 +42,7 @@ double ray_side(const Ray& ray, glm::dvec2 c) { return cross(ray.dir, c - ray.fr
 
 // A lower bound on any path from r through a point of left..right to g: straight
 // when the line r→g (g mirrored onto the far side) crosses the interval, else by
-// the nearer end.
+// the better end.
 double through(glm::dvec2 r, glm::dvec2 left, glm::dvec2 right, glm::dvec2 g) {
   const glm::dvec2 d = right - left;
   const double len2 = glm::dot(d, d);
@@ -183,13 +184,16 @@ glm::dvec2 SearchMesh::closest_point(int poly, glm::dvec2 q) const {
   return inside ? q : best;
 }
 
-std::optional<std::vector<glm::dvec2>> PathSearch::run(const SearchMesh& mesh, int start_poly, glm::dvec2 start,
-                                                       int goal_poly, glm::dvec2 goal, std::size_t max_nodes) {
-  if (mesh.component[start_poly] != mesh.component[goal_poly]) return std::nullopt;
-  if (start_poly == goal_poly) return std::vector<glm::dvec2>{start, goal};
+std::optional<PathSearch::Found> PathSearch::run(const SearchMesh& mesh, int start_poly, glm::dvec2 start,
+                                                 std::span<const Goal> goals, std::size_t max_nodes) {
+  goals_.clear();
+  goal_index_.clear();
+  for (std::size_t i = 0; i < goals.size(); ++i)
+    if (mesh.component[goals[i].poly] == mesh.component[start_poly])
+      goals_.push_back(goals[i]), goal_index_.push_back(i);
+  if (goals_.empty()) return std::nullopt;
+  if (goals_.size() == 1 && goals_[0].poly == start_poly) return Found{{start, goals_[0].pos}, goal_index_[0]};
   mesh_ = &mesh;
-  goal_ = goal;
-  goal_poly_ = goal_poly;
   roots_.clear();
   nodes_.clear();
   heap_.clear();
@@ -213,15 +217,20 @@ std::optional<std::vector<glm::dvec2>> PathSearch::run(const SearchMesh& mesh, i
   fresh_.clear();
   expand_seen(0, start_poly, -1);
   queue_fresh();
+  // The first goal node taken is the shortest way; nodes as cheap are still taken
+  // so that a tie between goals goes to the lower index.
+  std::int32_t best = -1;
   while (!heap_.empty()) {
+    if (best >= 0 && nodes_[heap_.front()].f > nodes_[best].f + kEps) break;
     std::pop_heap(heap_.begin(), heap_.end(), order);
-    Node n = nodes_[heap_.back()];
+    const std::int32_t i = heap_.back();
     heap_.pop_back();
+    Node n = nodes_[i];
     if (n.poly < 0) {
-      std::vector<glm::dvec2> path{goal};
-      for (std::int32_t r = n.root; r >= 0; r = roots_[r].parent) path.push_back(roots_[r].pos);
-      std::reverse(path.begin(), path.end());
-      return path;
+      if (best < 0 ||
+          goal_index_[static_cast<std::size_t>(n.slot)] < goal_index_[static_cast<std::size_t>(nodes_[best].slot)])
+        best = i;
+      continue;
     }
     // A cheaper way to this node's root was found after it was made.
     const Root& root = roots_[n.root];
@@ -237,13 +246,26 @@ std::optional<std::vector<glm::dvec2>> PathSearch::run(const SearchMesh& mesh, i
     }
     queue_fresh();
   }
-  return std::nullopt;
+  if (best < 0) return std::nullopt;
+  const Node& n = nodes_[best];
+  std::vector<glm::dvec2> path{goals_[static_cast<std::size_t>(n.slot)].pos};
+  for (std::int32_t r = n.root; r >= 0; r = roots_[r].parent) {
+    // A root on the straight line between its neighbours (collinear vertices along
+    // a wall) is no turn: left out.
+    const glm::dvec2 p = roots_[r].pos;
+    if (r > 0 && roots_[r].parent >= 0 && std::abs(side(roots_[roots_[r].parent].pos, path.back(), p)) <= kEps &&
+        glm::dot(p - roots_[roots_[r].parent].pos, path.back() - p) > 0)
+      continue;
+    path.push_back(p);
+  }
+  std::reverse(path.begin(), path.end());
+  return Found{std::move(path), goal_index_[static_cast<std::size_t>(n.slot)]};
 }
 
 void PathSearch::push(std::int32_t root, std::int32_t poly, std::int32_t slot, glm::dvec2 left, glm::dvec2 right) {
   // A dead end (no way out but back) is no use unless the goal is there.
   const SearchMesh& m = *mesh_;
-  if (poly != goal_poly_) {
+  if (!has_goal(poly)) {
     bool way_on = false;
     for (int k = m.first[poly]; k < m.first[poly + 1] && !way_on; ++k) way_on = k != slot && m.neighbour[k] >= 0;
     if (!way_on) return;
@@ -255,20 +277,36 @@ void PathSearch::push(std::int32_t root, std::int32_t poly, std::int32_t slot, g
     h = mix(h ^ static_cast<std::uint64_t>(static_cast<std::int64_t>(v * 1e6)));
   if (!made_.insert(h)) return;
   const Root& r = roots_[root];
-  nodes_.push_back(Node{root, poly, slot, left, right, r.g + through(r.pos, left, right, goal_)});
+  nodes_.push_back(Node{root, poly, slot, left, right, r.g + heuristic(r.pos, left, right)});
   fresh_.push_back(static_cast<std::int32_t>(nodes_.size() - 1));
 }
 
-// The goal, seen straight from `root` or by turning at `turn` (a root made for it).
-void PathSearch::push_goal(std::int32_t root, glm::dvec2 turn, bool turns) {
+// Goal `goal` (goals_'s index), seen straight from `root` or by turning at `turn`
+// (a root made for it).
+void PathSearch::push_goal(std::int32_t root, glm::dvec2 turn, bool turns, std::size_t goal) {
   if (turns) {
     const Root r = roots_[root];
     roots_.push_back(Root{turn, root, -1, r.g + glm::distance(r.pos, turn)});
     root = static_cast<std::int32_t>(roots_.size() - 1);
   }
   const Root& r = roots_[root];
-  nodes_.push_back(Node{root, -1, -1, goal_, goal_, r.g + glm::distance(r.pos, goal_)});
+  const glm::dvec2 g = goals_[goal].pos;
+  nodes_.push_back(Node{root, -1, static_cast<std::int32_t>(goal), g, g, r.g + glm::distance(r.pos, g)});
   fresh_.push_back(static_cast<std::int32_t>(nodes_.size() - 1));
+}
+
+bool PathSearch::has_goal(int poly) const {
+  return std::any_of(goals_.begin(), goals_.end(), [&](const Goal& g) { return g.poly == poly; });
+}
+bool PathSearch::only_goals(int poly) const {
+  return std::all_of(goals_.begin(), goals_.end(), [&](const Goal& g) { return g.poly == poly; });
+}
+
+// The least of the lower bounds through the interval to each goal.
+double PathSearch::heuristic(glm::dvec2 r, glm::dvec2 left, glm::dvec2 right) const {
+  double h = DBL_MAX;
+  for (const Goal& g : goals_) h = std::min(h, through(r, left, right, g.pos));
+  return h;
 }
 
 // A root at mesh vertex `vertex` after `root`; −1 when a root there is already cheaper.
@@ -294,7 +332,11 @@ std::int32_t PathSearch::turn_root(std::int32_t root, std::int32_t vertex) {
 // vertex inside the mesh would otherwise circle its fan of polygons for ever).
 void PathSearch::expand_seen(std::int32_t root, std::int32_t poly, std::int32_t entry_slot) {
   if (!seen_.insert(static_cast<std::uint64_t>(root) << 32 | static_cast<std::uint32_t>(poly))) return;
-  if (poly == goal_poly_) return push_goal(root, {}, false);
+  for (std::size_t i = 0; i < goals_.size(); ++i)
+    if (goals_[i].poly == poly) push_goal(root, {}, false, i);
+  // With every goal here the search need go no farther: once in a convex polygon a
+  // straight line reaches anything in it.
+  if (only_goals(poly)) return;
   const SearchMesh& m = *mesh_;
   for (int k = m.first[poly]; k < m.first[poly + 1]; ++k) {
     if (k == entry_slot || m.neighbour[k] < 0) continue;
@@ -326,16 +368,26 @@ void PathSearch::expand(const Node& n) {
   const glm::dvec2 L = n.left, R = n.right;
   const bool right_end = glm::distance(R, W) <= kEps && m.corner[w];
   const bool left_end = glm::distance(L, U) <= kEps && m.corner[u];
-  if (poly == goal_poly_) {
-    const double sr = side(r, R, goal_), sl = side(r, L, goal_);
-    if (sr >= -kEps && sl <= kEps) return push_goal(n.root, {}, false);
+  for (std::size_t i = 0; i < goals_.size(); ++i) {
+    if (goals_[i].poly != poly) continue;
+    // Seen within the rays, or by turning at the interval's end on its side (a
+    // root when that end is a corner; a turn at an interval's inner end is a valid
+    // way, if not the shortest, which another node then finds).
+    const double sr = side(r, R, goals_[i].pos), sl = side(r, L, goals_[i].pos);
+    if (sr >= -kEps && sl <= kEps) {
+      push_goal(n.root, {}, false, i);
+      continue;
+    }
     const bool right = sr < -kEps;
     const std::int32_t vertex = right ? (right_end ? w : -1) : (left_end ? u : -1);
-    if (vertex < 0) return push_goal(n.root, right ? R : L, true);
+    if (vertex < 0) {
+      push_goal(n.root, right ? R : L, true, i);
+      continue;
+    }
     const std::int32_t t = turn_root(n.root, vertex);
-    if (t >= 0) push_goal(t, {}, false);
-    return;
+    if (t >= 0) push_goal(t, {}, false, i);
   }
+  if (only_goals(poly)) return;
   const Ray right_ray = ray(r, R), left_ray = ray(r, L);
   const std::int32_t root_w = right_end ? turn_root(n.root, w) : -1;
   const std::int32_t root_u = left_end ? turn_root(n.root, u) : -1;

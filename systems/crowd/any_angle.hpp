@@ -62,11 +62,20 @@ class KeySet {
 /// One thread's search state, reused between searches.
 class PathSearch {
  public:
-  /// The shortest path from `start` (in polygon start_poly) to `goal` (in
-  /// goal_poly): the start, each turn (a mesh vertex), the goal. None when the goal
-  /// is in another component, or the search passed `max_nodes` nodes.
-  std::optional<std::vector<glm::dvec2>> run(const SearchMesh& mesh, int start_poly, glm::dvec2 start, int goal_poly,
-                                             glm::dvec2 goal, std::size_t max_nodes = 1u << 20);
+  /// A place to reach: a point and the polygon it lies in.
+  struct Goal {
+    int poly;
+    glm::dvec2 pos;
+  };
+  struct Found {
+    std::vector<glm::dvec2> path;  ///< the start, each turn (a mesh vertex), the goal
+    std::size_t goal;              ///< which of the goals
+  };
+  /// The shortest path from `start` (in polygon start_poly) to the nearest of
+  /// `goals` (one search however many). None when no goal is in start's component,
+  /// or the search passed `max_nodes` nodes.
+  std::optional<Found> run(const SearchMesh& mesh, int start_poly, glm::dvec2 start, std::span<const Goal> goals,
+                           std::size_t max_nodes = 1u << 20);
 
  private:
   struct Root {
@@ -78,7 +87,7 @@ class PathSearch {
   struct Node {
     std::int32_t root;
     std::int32_t poly;  // the polygon entered across the interval; −1: the goal
-    std::int32_t slot;  // the polygon's slot of the edge the interval is on
+    std::int32_t slot;  // the polygon's slot of the edge the interval is on; for a goal, goals_'s index
     glm::dvec2 left, right;
     double f;
   };
@@ -90,12 +99,15 @@ class PathSearch {
   void expand(const Node& n);
   void expand_seen(std::int32_t root, std::int32_t poly, std::int32_t entry_slot);
   void push(std::int32_t root, std::int32_t poly, std::int32_t slot, glm::dvec2 left, glm::dvec2 right);
-  void push_goal(std::int32_t root, glm::dvec2 turn, bool turns);
+  void push_goal(std::int32_t root, glm::dvec2 turn, bool turns, std::size_t goal);
+  bool has_goal(int poly) const;
+  bool only_goals(int poly) const;
+  double heuristic(glm::dvec2 r, glm::dvec2 left, glm::dvec2 right) const;
   std::int32_t turn_root(std::int32_t root, std::int32_t vertex);
 
   const SearchMesh* mesh_ = nullptr;
-  glm::dvec2 goal_{0.0};
-  std::int32_t goal_poly_ = -1;
+  std::vector<Goal> goals_;              // the goals in the start's component
+  std::vector<std::size_t> goal_index_;  // goals_[i] is the caller's goals[goal_index_[i]]
   std::vector<Root> roots_;
   std::vector<Node> nodes_;
   std::vector<std::int32_t> heap_;

@@ -318,6 +318,7 @@ struct NavMesh::Impl {
   std::shared_ptr<NavSnapshot> build(const NavState& s, std::uint64_t version);
   void make_detour(BuildContext& ctx, rcPolyMesh& pmesh, NavSnapshot& out) const;
   bool apply(NavState s);
+  bool set_open(const std::string& kind, std::size_t i, bool open);
 };
 
 namespace {
@@ -513,6 +514,17 @@ std::shared_ptr<NavSnapshot> NavMesh::Impl::build(const NavState& s, std::uint64
   return out;
 }
 
+// Opens or closes door or exit `i` (`kind` "door" or "exit").
+bool NavMesh::Impl::set_open(const std::string& kind, std::size_t i, bool open) {
+  std::vector<bool>& list = kind == "door" ? state.doors_open : state.exits_open;
+  if (i >= list.size())
+    throw NavMeshError("NavMesh::set_" + kind + "_open: " + kind + " " + std::to_string(i) + " out of range (" +
+                       std::to_string(list.size()) + " " + kind + "s)");
+  NavState s = state;
+  (kind == "door" ? s.doors_open : s.exits_open)[i] = open;
+  return apply(std::move(s));
+}
+
 bool NavMesh::Impl::apply(NavState s) {
   if (s.doors_open.size() != shared->doors.size() || s.exits_open.size() != shared->exits.size())
     throw NavMeshError("NavMesh::set_state: " + std::to_string(s.doors_open.size()) + " doors and " +
@@ -577,23 +589,8 @@ std::vector<PlanPolygon> NavMesh::polygons() const {
   return out;
 }
 
-bool NavMesh::set_door_open(std::size_t door, bool open) {
-  if (door >= door_count())
-    throw NavMeshError("NavMesh::set_door_open: door " + std::to_string(door) + " out of range (" +
-                       std::to_string(door_count()) + " doors)");
-  NavState s = impl_->state;
-  s.doors_open[door] = open;
-  return impl_->apply(std::move(s));
-}
-
-bool NavMesh::set_exit_open(std::size_t exit, bool open) {
-  if (exit >= exit_count())
-    throw NavMeshError("NavMesh::set_exit_open: exit " + std::to_string(exit) + " out of range (" +
-                       std::to_string(exit_count()) + " exits)");
-  NavState s = impl_->state;
-  s.exits_open[exit] = open;
-  return impl_->apply(std::move(s));
-}
+bool NavMesh::set_door_open(std::size_t door, bool open) { return impl_->set_open("door", door, open); }
+bool NavMesh::set_exit_open(std::size_t exit, bool open) { return impl_->set_open("exit", exit, open); }
 
 bool NavMesh::set_blocked_circles(std::span<const BlockedCircle> circles) {
   NavState s = impl_->state;
@@ -666,13 +663,42 @@ struct NavQuery::Impl {
         if (glm::distance(c, wanted) < best) best = glm::distance(c, wanted), gp = p, goal = c;
       }
     }
-    const auto corners = search.run(m, sp, start, gp, goal, kMaxSearchNodes);
-    if (!corners) return detour_route(from, to);
+    const detail::PathSearch::Goal goals[1] = {{gp, goal}};
+    const auto found = search.run(m, sp, start, goals, kMaxSearchNodes);
+    if (!found) return detour_route(from, to);
     Path path;
     path.reached = reached;
-    for (const glm::dvec2 c : *corners) path.corners.emplace_back(c);
+    for (const glm::dvec2 c : found->path) path.corners.emplace_back(c);
     finish(path);
     return path;
+  }
+
+  // The shortest path to the nearest of `goals` (points on the mesh), one search;
+  // its index. Detour's way (a search each) when asked for or when this gives up.
+  std::optional<std::pair<Path, std::size_t>> route_to_nearest(const MeshPoint& from,
+                                                               std::span<const MeshPoint> goals) {
+    std::optional<std::pair<Path, std::size_t>> best;
+    if (shared->settings.exact_paths) {
+      std::vector<detail::PathSearch::Goal> gs;
+      for (const MeshPoint& g : goals) gs.push_back({poly_index(g.ref), glm::dvec2(g.floor())});
+      if (const auto found = search.run(snap->search, poly_index(from.ref), glm::dvec2(from.floor()), gs,
+                                        kMaxSearchNodes)) {
+        best.emplace(Path{}, found->goal);
+        best->first.reached = true;
+        for (const glm::dvec2 c : found->path) best->first.corners.emplace_back(c);
+        finish(best->first);
+        return best;
+      }
+      // None: no goal is reachable, or the search gave up (then Detour's answer).
+      const int c = snap->search.component[poly_index(from.ref)];
+      if (std::none_of(gs.begin(), gs.end(), [&](const auto& g) { return snap->search.component[g.poly] == c; }))
+        return std::nullopt;
+    }
+    for (std::size_t i = 0; i < goals.size(); ++i) {
+      std::optional<Path> p = detour_route(from, goals[i]);
+      if (p && p->reached && (!best || p->length < best->first.length)) best.emplace(std::move(*p), i);
+    }
+    return best;
   }
 
   // Detour's A* and string pulling: when asked for, or when the search above gives up.
@@ -766,23 +792,25 @@ std::optional<ExitPath> NavQuery::path_to_nearest_exit(glm::vec2 from, std::span
                          std::to_string(ne) + " exits)");
   const auto a = impl_->snap_point(from);
   if (!a) return std::nullopt;
-  std::optional<ExitPath> best;
+  // The open ones of the exits asked for, each by the mesh point nearest its middle.
+  std::vector<std::size_t> which;
+  std::vector<MeshPoint> goals;
   auto consider = [&](std::size_t e) {
     if (!impl_->snap->exits_open[e]) return;
     const PlanExit& x = impl_->shared->exits[e];
-    const auto b = impl_->snap_point(0.5f * (x.a + x.b));
-    if (!b) return;
-    std::optional<Path> p = impl_->route(*a, *b);
-    if (p && p->reached && (!best || p->length < best->path.length)) best = ExitPath{e, std::move(*p)};
+    if (const auto b = impl_->snap_point(0.5f * (x.a + x.b))) which.push_back(e), goals.push_back(*b);
   };
   if (exits.empty())
     for (std::size_t e = 0; e < ne; ++e) consider(e);
   else {
     std::vector<std::size_t> order(exits.begin(), exits.end());
     std::sort(order.begin(), order.end());  // a tie goes to the lower index whatever the order given
+    order.erase(std::unique(order.begin(), order.end()), order.end());
     for (const std::size_t e : order) consider(e);
   }
-  return best;
+  auto found = impl_->route_to_nearest(*a, goals);
+  if (!found) return std::nullopt;
+  return ExitPath{which[found->second], std::move(found->first)};
 }
 
 }  // namespace simhuman::crowd

@@ -1,10 +1,11 @@
 // The navigation mesh of a floor plan: where a person of a given radius can walk,
 // built once with Recast from a FloorPlan (walkable floor minus walls, obstacles and
-// closed doors, shrunk by the radius), and path queries on it with Detour (A* over
-// the mesh's polygons, then the string-pulled corners of the shortest path in that
-// corridor). What changes while a crowd runs (a door closed or opened, the fire's
-// reach) rebuilds the mesh from a cached rasterisation and bumps version(), so an
-// agent that planned on an older version knows to replan.
+// closed doors, shrunk by the radius), and path queries on it: the exact shortest
+// path over its polygons (systems/crowd/any_angle.hpp; the corners a string pulled
+// tight would make), Detour for moving points onto it and for straight lines. What
+// changes while a crowd runs (a door closed or opened, the fire's reach) rebuilds
+// the mesh from a cached rasterisation and bumps version(), so an agent that planned
+// on an older version knows to replan.
 //
 // Threads: a NavMesh is shared; Detour's query object is not thread-safe, so every
 // thread makes its own NavQuery. A query always answers on one whole mesh: a change
@@ -41,19 +42,23 @@ struct NavMeshSettings {
   /// circles: the walkable area is shrunk by it, so a path's corners are centre
   /// positions.
   float agent_radius = 0.25f;
-  /// m, the side of Recast's square cells. The shrinking works in whole cells
-  /// (ceil(radius / cell)) and a boundary lands within half a cell of its true
-  /// place, so 0.05 m keeps the clearance within 0.025 m of the radius (exactly 5
-  /// cells at 0.25 m): a 0.9 m door keeps a passable width of about 0.4 m and a
-  /// 1 m door 0.5 m. 0.1 m would shrink by 0.3 m (3 cells) and leave a 0.9 m door
-  /// only 0.3 m, a 0.7 m door 0.1 m or nothing. The cost is cells: a 30 m × 20 m
-  /// building is 600 × 400 of them (see bench/crowd_nav_bench.cpp for the build time).
+  /// m, the side of Recast's square cells. The walkable area shrinks by whole
+  /// cells, ceil(radius / cell): 5 at the defaults, exactly the radius. A solid
+  /// blocks every cell it overlaps, so the clearance from it is the radius when it
+  /// lies on the 5 cm grid and up to a cell more when not; the floor's own edge
+  /// lands within half a cell. So a 0.9 m door keeps 0.4 m to pass through (0.3 m
+  /// off the grid) and a 1 m door 0.5 m. 0.1 m cells would shrink by 0.3 m (3
+  /// cells), leaving a 0.9 m door 0.3 m (0.1 m off the grid) and a 0.7 m door
+  /// nothing. The cost is cells: a 30 m × 20 m building is 600 × 400, rebuilt in
+  /// about 11 ms of CPU (bench/crowd_nav_bench.cpp; 3.4 ms at 0.1 m).
   float cell_size = 0.05f;
-  /// Vertices per mesh polygon, 3..6 (Detour's limit). More: fewer, larger polygons.
+  /// Vertices per mesh polygon, 3..6 (Detour's limit). More: fewer, larger polygons
+  /// (fewer search nodes).
   int max_vertices_per_polygon = 6;
-  /// m, the longest a polygon's edge along a wall may be (0: no limit). Long thin
-  /// polygons make A* (which costs edge midpoints) choose worse corridors.
-  float max_edge_length = 3.0f;
+  /// m, the longest a polygon's edge along a wall may be; 0: no limit. Limits make
+  /// more polygons and slower searches; the exact paths do not need them (Detour's
+  /// A*, which costs edge midpoints, is worse with 3 m than with none).
+  float max_edge_length = 0.0f;
   /// m, how far a simplified boundary edge may stray from the cell outline. Path
   /// corners sit on outline vertices; the straight legs between them may pass this
   /// much nearer a wall. Below about 0.7 cells a diagonal wall keeps every step of
@@ -163,7 +168,7 @@ struct Path {
   /// The path ends at the goal (moved onto the mesh). False: the goal cannot be
   /// reached and the path ends at the reachable point nearest to it.
   bool reached = false;
-  /// The plan's doors (indices) whose doorway the path passes, in order.
+  /// The plan's doors (indices) the path goes through (crosses their segment), in order.
   std::vector<std::size_t> doors;
 };
 
@@ -174,7 +179,9 @@ struct ExitPath {
 };
 
 /// Path queries on a NavMesh, for one thread. It follows the mesh's rebuilds by
-/// itself and may outlive the NavMesh (it keeps the last mesh it saw).
+/// itself and may outlive the NavMesh (it keeps the last mesh it saw). Costs, on
+/// the bench's 30 m × 20 m office: find_path about 19 µs, path_to_nearest_exit
+/// (four exits) about 7 µs, of CPU on this project's 2-core machine.
 class NavQuery {
  public:
   explicit NavQuery(const NavMesh& mesh);
@@ -196,8 +203,10 @@ class NavQuery {
   /// the mesh.
   bool clear_line(glm::vec2 a, glm::vec2 b);
   /// The shortest path to an open exit, among `exits` (plan exit indices; empty:
-  /// all of them). Exits that cannot be reached are skipped; none: no exit can be
-  /// reached (or `from` is off the mesh). A tie goes to the lower index.
+  /// all of them), found in one search for all of them. Exits that cannot be
+  /// reached are skipped; none: no exit can be reached (or `from` is off the
+  /// mesh). A tie goes to the lower index. Throws NavMeshError for an index out of
+  /// range.
   std::optional<ExitPath> path_to_nearest_exit(glm::vec2 from, std::span<const std::size_t> exits = {});
   /// The mesh version the last answer came from (0 before the first).
   std::uint64_t version() const;

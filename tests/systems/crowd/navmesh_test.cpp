@@ -11,8 +11,10 @@
 #include <atomic>
 #include <cmath>
 #include <iostream>
+#include <map>
 #include <optional>
 #include <random>
+#include <set>
 #include <string>
 #include <thread>
 #include <vector>
@@ -204,14 +206,22 @@ TEST(NavMesh, ClosedDoorForcesTheOtherDoor) {
   EXPECT_GE(clearance(plan, *p, solids), kRadius - kCell);
 }
 
+// 1 m and 0.9 m doors, on the 5 cm cell grid and off it.
 TEST(NavMesh, NarrowDoorsStayPassable) {
-  for (const float width : {1.0f, 0.9f}) {
-    NavMesh mesh(two_rooms(false, width));
-    NavQuery q(mesh);
-    const auto p = q.find_path({2, 2.5f}, {8, 2.5f});
-    ASSERT_TRUE(p) << width;
-    EXPECT_TRUE(p->reached) << width << " m door";
-  }
+  for (const float width : {1.0f, 0.9f})
+    for (const float offset : {0.0f, 0.013f, 0.037f}) {
+      FloorPlan plan;
+      plan.floor = {rect(0, 0, 10, 5)};
+      const float x = 5 + offset, z0 = 1 + offset;
+      plan.walls = {wall_x(x, -1, z0), wall_x(x, z0 + width, 6)};
+      plan.doors = {PlanDoor{"door", {x, z0}, {x, z0 + width}, true}};
+      NavMesh mesh(plan);
+      NavQuery q(mesh);
+      const auto p = q.find_path({2, 2.5f}, {8, 2.5f});
+      ASSERT_TRUE(p) << width;
+      EXPECT_TRUE(p->reached) << width << " m door, " << offset << " m off the grid";
+      EXPECT_GE(clearance(plan, *p), kRadius - kCell);
+    }
 }
 
 TEST(NavMesh, FireBlocksOneRouteAndForcesTheOther) {
@@ -334,6 +344,74 @@ TEST(NavMesh, PathsAreShortestAndOnTheMesh) {
   std::cout << shorter << " of " << pairs << " paths over 1 cm shorter than Detour's\n";
 }
 
+// Against the true shortest paths: Dijkstra over the visibility graph of the mesh's
+// boundary vertices (visible: every 2 cm of the segment on the mesh). A taut path
+// turns only at those vertices, so this is exact up to the sampling.
+TEST(NavMesh, PathsMatchTheVisibilityGraph) {
+  FloorPlan plan = two_rooms(true);
+  plan.obstacles = {PlanObstacle{"table", rect(1.5f, 2, 3.5f, 3)},
+                    PlanObstacle{"bin", {{8.5f, 3.5f}, {9, 3.8f}, {8.6f, 4.2f}}}};
+  NavMesh mesh(plan);
+  NavQuery q(mesh);
+  // Boundary edges are those of one polygon only.
+  std::map<std::pair<std::pair<float, float>, std::pair<float, float>>, int> edges;
+  for (const PlanPolygon& p : mesh.polygons())
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      auto a = std::pair(p[i].x, p[i].y), b = std::pair(p[(i + 1) % p.size()].x, p[(i + 1) % p.size()].y);
+      ++edges[a < b ? std::pair(a, b) : std::pair(b, a)];
+    }
+  std::set<std::pair<float, float>> corners;
+  for (const auto& [e, n] : edges)
+    if (n == 1) corners.insert(e.first), corners.insert(e.second);
+  std::vector<glm::vec2> v;
+  for (const auto& [x, z] : corners) v.emplace_back(x, z);
+  auto visible = [&](glm::vec2 a, glm::vec2 b) {
+    const int n = std::max(2, static_cast<int>(glm::distance(a, b) / 0.02f));
+    for (int i = 1; i < n; ++i) {
+      const glm::vec2 s = a + (b - a) * (static_cast<float>(i) / static_cast<float>(n));
+      const auto on = q.nearest(s);
+      if (!on || glm::distance(*on, s) > 1e-3f) return false;
+    }
+    return true;
+  };
+  const std::size_t nv = v.size();
+  std::vector<std::vector<float>> w(nv + 2, std::vector<float>(nv + 2, -1));
+  for (std::size_t i = 0; i < nv; ++i)
+    for (std::size_t j = i + 1; j < nv; ++j)
+      if (visible(v[i], v[j])) w[i][j] = w[j][i] = glm::distance(v[i], v[j]);
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<float> ux(0, 10), uz(0, 5);
+  float worst = 0;
+  for (int t = 0; t < 40; ++t) {
+    const auto a = q.nearest({ux(rng), uz(rng)}), b = q.nearest({ux(rng), uz(rng)});
+    if (!a || !b) continue;
+    const auto p = q.find_path(*a, *b);
+    ASSERT_TRUE(p && p->reached);
+    // Start and goal join the graph as nodes nv and nv + 1.
+    std::vector<glm::vec2> pts = v;
+    pts.push_back(*a);
+    pts.push_back(*b);
+    for (std::size_t i = 0; i < nv + 2; ++i) {
+      w[i][nv] = w[nv][i] = i == nv ? 0 : visible(pts[i], *a) ? glm::distance(pts[i], *a) : -1;
+      w[i][nv + 1] = w[nv + 1][i] = i == nv + 1 ? 0 : visible(pts[i], *b) ? glm::distance(pts[i], *b) : -1;
+    }
+    std::vector<float> dist(nv + 2, 1e30f);
+    std::vector<bool> done(nv + 2, false);
+    dist[nv] = 0;
+    for (std::size_t step = 0; step < nv + 2; ++step) {
+      std::size_t u = nv + 2;
+      for (std::size_t i = 0; i < nv + 2; ++i)
+        if (!done[i] && (u == nv + 2 || dist[i] < dist[u])) u = i;
+      done[u] = true;
+      for (std::size_t i = 0; i < nv + 2; ++i)
+        if (w[u][i] >= 0) dist[i] = std::min(dist[i], dist[u] + w[u][i]);
+    }
+    EXPECT_NEAR(p->length, dist[nv + 1], 2e-3f) << "pair " << t;
+    worst = std::max(worst, std::abs(p->length - dist[nv + 1]));
+  }
+  std::cout << nv << " boundary vertices; worst difference " << worst << " m\n";
+}
+
 // Just below a table's left end, for the door above: round the near (left) end.
 TEST(NavMesh, TableIsPassedOnTheNearSide) {
   FloorPlan plan;
@@ -390,6 +468,14 @@ TEST(NavMesh, NearestExit) {
   e = q.path_to_nearest_exit({3, 5}, std::span(&east, 1));
   ASSERT_TRUE(e);
   EXPECT_EQ(e->exit, 1u);
+  // The same way find_path gives to that exit.
+  const auto direct = q.find_path({3, 5}, {10, 4.5f});
+  ASSERT_TRUE(direct);
+  EXPECT_NEAR(e->path.length, direct->length, 1e-4f);
+  // Halfway between them: a tie, to the lower index.
+  e = q.path_to_nearest_exit({5, 4.5f});
+  ASSERT_TRUE(e);
+  EXPECT_EQ(e->exit, 0u);
   mesh.set_exit_open(0, false);
   e = q.path_to_nearest_exit({3, 5});
   ASSERT_TRUE(e);
