@@ -1,7 +1,7 @@
 // Exact shortest paths over a navigation mesh's convex polygons (an internal part
 // of systems/crowd/navmesh.cpp). Detour's A* costs a polygon corridor by its edges'
 // midpoints, so around a table it may pick the longer side (measured on the bench's
-// office: 1 to 2 % of random paths over 1 % longer, the worst 8 %). This is
+// office: 1.8 % of 5,000 random paths over 1 % longer, the worst 12.6 %). This is
 // Polyanya (Cui, Harabor, Grastien, "Compromise-free Pathfinding on a Navigation
 // Mesh", IJCAI 2017): a best-first search whose nodes are a root (the start or a
 // mesh vertex a path turns at) and an interval of a polygon edge seen from it, with
@@ -13,7 +13,6 @@
 #pragma once
 #include <cstdint>
 #include <optional>
-#include <queue>
 #include <span>
 #include <vector>
 

@@ -218,9 +218,9 @@ void mark_disc(rcCompactHeightfield& chf, glm::vec2 centre, float radius, unsign
 }
 
 // Rasterisation covers every cell a floor triangle touches, so the floor would
-// reach up to a cell past its edge; walls mark cells by their centre. This marks
-// the cells whose centre is outside every floor polygon unwalkable, so both edges
-// land the same way (within half a cell). Scanline per row of cell centres.
+// reach up to a cell past its edge. This keeps only the cells whose centre lies in
+// a floor polygon, so the floor's edge lands within half a cell of its place (a
+// solid, by contrast, takes every cell it touches). Scanline per row of centres.
 void keep_floor_cells(rcCompactHeightfield& chf, const std::vector<PlanPolygon>& floor) {
   const auto w = static_cast<std::size_t>(chf.width);
   std::vector<unsigned char> in(w);

@@ -79,7 +79,8 @@ struct NavMeshSettings {
   /// Paths are the exact shortest over the mesh's polygons (Polyanya, see
   /// systems/crowd/any_angle.hpp). False: Detour's A* with its string pulling,
   /// which costs polygons by their edges' midpoints and so may go round the far
-  /// side of a table (up to about 10 % longer; kept to compare against).
+  /// side of a table (on the bench's office 1.8 % of paths over 1 % longer, the
+  /// worst 12.6 %; about 3.5 times faster; kept to compare against).
   bool exact_paths = true;
   /// Nodes of Detour's A* per NavQuery (its limit 65535): the most polygons one of
   /// its searches may visit; one that runs out returns its best partial path.
