@@ -1,7 +1,7 @@
 // Exact shortest paths over a navigation mesh's convex polygons (an internal part
 // of systems/crowd/navmesh.cpp). Detour's A* costs a polygon corridor by its edges'
 // midpoints, so around a table it may pick the longer side (measured on the bench's
-// office: 1 to 2 % of random paths over 1 % longer, the worst 8 %). This is
+// office: 1.8 % of 5,000 random paths over 1 % longer, the worst 12.6 %). This is
 // Polyanya (Cui, Harabor, Grastien, "Compromise-free Pathfinding on a Navigation
 // Mesh", IJCAI 2017): a best-first search whose nodes are a root (the start or a
 // mesh vertex a path turns at) and an interval of a polygon edge seen from it, with
@@ -13,7 +13,6 @@
 #pragma once
 #include <cstdint>
 #include <optional>
-#include <queue>
 #include <span>
 #include <vector>
 
@@ -62,11 +61,20 @@ class KeySet {
 /// One thread's search state, reused between searches.
 class PathSearch {
  public:
-  /// The shortest path from `start` (in polygon start_poly) to `goal` (in
-  /// goal_poly): the start, each turn (a mesh vertex), the goal. None when the goal
-  /// is in another component, or the search passed `max_nodes` nodes.
-  std::optional<std::vector<glm::dvec2>> run(const SearchMesh& mesh, int start_poly, glm::dvec2 start, int goal_poly,
-                                             glm::dvec2 goal, std::size_t max_nodes = 1u << 20);
+  /// A place to reach: a point and the polygon it lies in.
+  struct Goal {
+    int poly;
+    glm::dvec2 pos;
+  };
+  struct Found {
+    std::vector<glm::dvec2> path;  ///< the start, each turn (a mesh vertex), the goal
+    std::size_t goal;              ///< which of the goals
+  };
+  /// The shortest path from `start` (in polygon start_poly) to the nearest of
+  /// `goals` (one search however many). None when no goal is in start's component,
+  /// or the search passed `max_nodes` nodes.
+  std::optional<Found> run(const SearchMesh& mesh, int start_poly, glm::dvec2 start, std::span<const Goal> goals,
+                           std::size_t max_nodes = 1u << 20);
 
  private:
   struct Root {
@@ -78,7 +86,7 @@ class PathSearch {
   struct Node {
     std::int32_t root;
     std::int32_t poly;  // the polygon entered across the interval; −1: the goal
-    std::int32_t slot;  // the polygon's slot of the edge the interval is on
+    std::int32_t slot;  // the polygon's slot of the edge the interval is on; for a goal, goals_'s index
     glm::dvec2 left, right;
     double f;
   };
@@ -90,12 +98,15 @@ class PathSearch {
   void expand(const Node& n);
   void expand_seen(std::int32_t root, std::int32_t poly, std::int32_t entry_slot);
   void push(std::int32_t root, std::int32_t poly, std::int32_t slot, glm::dvec2 left, glm::dvec2 right);
-  void push_goal(std::int32_t root, glm::dvec2 turn, bool turns);
+  void push_goal(std::int32_t root, glm::dvec2 turn, bool turns, std::size_t goal);
+  bool has_goal(int poly) const;
+  bool only_goals(int poly) const;
+  double heuristic(glm::dvec2 r, glm::dvec2 left, glm::dvec2 right) const;
   std::int32_t turn_root(std::int32_t root, std::int32_t vertex);
 
   const SearchMesh* mesh_ = nullptr;
-  glm::dvec2 goal_{0.0};
-  std::int32_t goal_poly_ = -1;
+  std::vector<Goal> goals_;              // the goals in the start's component
+  std::vector<std::size_t> goal_index_;  // goals_[i] is the caller's goals[goal_index_[i]]
   std::vector<Root> roots_;
   std::vector<Node> nodes_;
   std::vector<std::int32_t> heap_;
