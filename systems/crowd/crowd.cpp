@@ -242,7 +242,14 @@ void navigate(const NavContext& c, CrowdMember& m, const CrowdMotion& mo, NavPat
   const CrowdSettings& cs = c.scene.settings;
   const glm::vec2 at = mo.position;
   const PlanGoal* goal = m.goal != CrowdMember::kNoGoal ? &plan.goals[m.goal] : nullptr;
-  bool replan = !path.valid || path.mesh_version != static_cast<std::uint32_t>(c.version);
+  // The mesh changed (a door, the fire): plan again within replan_spread, each
+  // person at its own moment, so a crowd does not replan all in one tick (it
+  // follows the old path meanwhile).
+  if (path.valid && path.mesh_version != static_cast<std::uint32_t>(c.version)) {
+    path.mesh_version = static_cast<std::uint32_t>(c.version);
+    path.replan_in = std::min(path.replan_in, cs.replan_spread * static_cast<float>(m.id % 64) / 64.0f);
+  }
+  bool replan = !path.valid;
   path.replan_in -= c.dt;
   if (path.replan_in <= 0) replan = true;
   // A waypoint passed (the last one of a goal that stays is the exit system's).

@@ -50,6 +50,7 @@ struct CrowdSettings {
   float agent_radius = 0.25f;
   float corner_radius = 0.35f;      ///< m: a path corner closer than this is passed
   float replan_interval = 3.0f;     ///< s between periodic re-plans of a path (staggered by id)
+  float replan_spread = 1.0f;       ///< s over which people replan after the mesh changes (staggered by id)
   float arrive_slow_radius = 1.0f;  ///< m: people slow down within this of a goal they stay at
   float exit_reach = 0.1f;          ///< m beyond the body's radius: touching an exit's line this close is leaving
   /// s: how long a walker keeps its present motion at worst before it stands (the
