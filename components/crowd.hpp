@@ -100,7 +100,10 @@ struct PersonArrived {
 /// crowd alone): its root follows RequestedVelocity directly, with this acceleration
 /// limit, instead of through a Walker.
 struct PointMover {
-  float max_acceleration = 2.0f;  ///< m/s²
+  /// m/s²: about what a walker can brake with over one step; lower, and the mover
+  /// lags the avoidance's velocities enough for bodies to touch (the evacuation
+  /// test overlapped 4 cm at 2 m/s²).
+  float max_acceleration = 10.0f;
   glm::vec2 velocity{0.0f};       ///< m/s, the velocity it moves with now
 };
 
