@@ -270,13 +270,11 @@ void Scheduler::ensure_built() {
   if (!built_) build();
 }
 
-void Scheduler::build() {
-  ambiguities_.clear();
+Scheduler::Matrix Scheduler::resolve_membership() {
   const std::size_t total = systems_.size();
-
   // Transitive set membership of each system, and each system's effective access
   // (its own plus that of every run condition that applies to it).
-  std::vector<std::vector<char>> in_set(sets_.size(), std::vector<char>(total, 0));
+  Matrix in_set(sets_.size(), std::vector<char>(total, 0));
   for (std::size_t i = 0; i < total; ++i) {
     System& sys = *systems_[i];
     sys.all_sets.clear();
@@ -300,18 +298,19 @@ void Scheduler::build() {
         for (const auto& q : sets_[p]->parents) todo.push_back(q);
     }
   }
+  return in_set;
+}
+
+std::vector<std::vector<std::size_t>> Scheduler::order_graph() const {
   // The order graph: a node per system, and two per set (its begin and its end),
   // so order passes through sets even when they are empty (a plugin was left out):
   //   member m of S:        S.begin -> m -> S.end
   //   S nested in T:        T.begin -> S.begin, S.end -> T.end
   //   X before Y:           end(X) -> begin(Y), where a system is its own begin and end
+  const std::size_t total = systems_.size();
   const std::size_t nodes = total + 2 * sets_.size();
   auto begin_of = [&](std::size_t set) { return total + 2 * set; };
   auto end_of = [&](std::size_t set) { return total + 2 * set + 1; };
-  auto node_name = [&](std::size_t v) {
-    if (v < total) return "'" + systems_[v]->name + "'";
-    return "set '" + sets_[(v - total) / 2]->name + "'";
-  };
   std::vector<std::vector<std::size_t>> out(nodes);
   auto resolve = [&](const std::string& name, const std::string& who, bool as_end) {
     if (std::size_t i = find_system(name); i != SIZE_MAX) return i;
@@ -341,8 +340,19 @@ void Scheduler::build() {
     for (const auto& a : set.after) out[resolve(a, who, true)].push_back(begin_of(j));
     for (const auto& b : set.before) out[end_of(j)].push_back(resolve(b, who, false));
   }
+  return out;
+}
+
+Scheduler::Matrix Scheduler::reachability() const {
+  const std::vector<std::vector<std::size_t>> out = order_graph();
+  const std::size_t total = systems_.size();
+  const std::size_t nodes = out.size();
+  auto node_name = [&](std::size_t v) {
+    if (v < total) return "'" + systems_[v]->name + "'";
+    return "set '" + sets_[(v - total) / 2]->name + "'";
+  };
   // reach[u][v]: a path u -> v of at least one edge.
-  std::vector<std::vector<char>> reach(nodes, std::vector<char>(nodes, 0));
+  Matrix reach(nodes, std::vector<char>(nodes, 0));
   for (std::size_t u = 0; u < nodes; ++u) {
     std::vector<std::size_t> stack(out[u].begin(), out[u].end());
     while (!stack.empty()) {
@@ -365,6 +375,11 @@ void Scheduler::build() {
       if (reach[x][y] && static_cast<int>(systems_[x]->stage) > static_cast<int>(systems_[y]->stage))
         throw Error("'" + systems_[x]->name + "' (" + stage_name(systems_[x]->stage) + ") is ordered before '" +
                     systems_[y]->name + "' (" + stage_name(systems_[y]->stage) + "), but its stage runs later");
+  return reach;
+}
+
+Scheduler::IndexPairs Scheduler::accepted_ambiguities(const Matrix& in_set) const {
+  const std::size_t total = systems_.size();
   // Accepted ambiguities, as unordered pairs of system indices.
   auto targets = [&](const std::string& name, const std::string& who) {
     std::vector<std::size_t> t;
@@ -378,7 +393,7 @@ void Scheduler::build() {
     }
     return t;
   };
-  std::set<std::pair<std::size_t, std::size_t>> accepted;
+  IndexPairs accepted;
   auto accept = [&](const std::vector<std::size_t>& xs, const std::string& name, const std::string& who) {
     for (std::size_t x : xs)
       for (std::size_t y : targets(name, who)) accepted.insert({std::min(x, y), std::max(x, y)});
@@ -387,84 +402,94 @@ void Scheduler::build() {
     for (const auto& n : systems_[i]->ambiguous) accept({i}, n, "system '" + systems_[i]->name + "'");
   for (std::size_t j = 0; j < sets_.size(); ++j)
     for (const auto& n : sets_[j]->ambiguous) accept(targets(sets_[j]->name, "set"), n, "set '" + sets_[j]->name + "'");
+  return accepted;
+}
 
-  for (int st = 0; st < kStageCount; ++st) {
-    std::vector<std::size_t> members;  // system indices, registration order
-    for (std::size_t i = 0; i < total; ++i)
-      if (static_cast<int>(systems_[i]->stage) == st) members.push_back(i);
-    const std::size_t n = members.size();
+Scheduler::StageGraph Scheduler::stage_graph(int st, const Matrix& reach, const IndexPairs& accepted) {
+  std::vector<std::size_t> members;  // system indices, registration order
+  for (std::size_t i = 0; i < systems_.size(); ++i)
+    if (static_cast<int>(systems_[i]->stage) == st) members.push_back(i);
+  const std::size_t n = members.size();
 
-    // edge[a][b]: a must finish before b starts (every ordered pair, transitively).
-    std::vector<std::vector<char>> edge(n, std::vector<char>(n, 0));
-    for (std::size_t a = 0; a < n; ++a)
-      for (std::size_t b = 0; b < n; ++b) edge[a][b] = reach[members[a]][members[b]];
-    std::vector<std::vector<char>> ordered = edge;  // kept transitive as ambiguities are ordered
+  // edge[a][b]: a must finish before b starts (every ordered pair, transitively).
+  Matrix edge(n, std::vector<char>(n, 0));
+  for (std::size_t a = 0; a < n; ++a)
+    for (std::size_t b = 0; b < n; ++b) edge[a][b] = reach[members[a]][members[b]];
+  Matrix ordered = edge;  // kept transitive as ambiguities are ordered
 
-    // Conflicting pairs with no order: report, then order them by registration.
-    for (std::size_t a = 0; a < n; ++a)
-      for (std::size_t b = a + 1; b < n; ++b) {
-        if (ordered[a][b] || ordered[b][a]) continue;
-        auto on = Access::conflicts(systems_[members[a]]->effective, systems_[members[b]]->effective);
-        const bool sync = systems_[members[a]]->sync || systems_[members[b]]->sync;
-        if (on.empty() && !sync) continue;
-        if (!on.empty() && !accepted.count({std::min(members[a], members[b]), std::max(members[a], members[b])}))
-          ambiguities_.push_back({systems_[members[a]]->name, systems_[members[b]]->name, on,
-                                  sets_of(systems_[members[a]]->name), sets_of(systems_[members[b]]->name)});
-        edge[a][b] = 1;
-        // Keep the closure exact: everything before a now precedes everything after b.
-        for (std::size_t x = 0; x < n; ++x)
-          if (x == a || ordered[x][a])
-            for (std::size_t y = 0; y < n; ++y)
-              if (y == b || ordered[b][y]) ordered[x][y] = 1;
-      }
-
-    // Topological order, ties broken by registration order (deterministic).
-    StageGraph g;
-    std::vector<std::size_t> indeg(n, 0);
-    for (std::size_t a = 0; a < n; ++a)
-      for (std::size_t b = 0; b < n; ++b)
-        if (edge[a][b]) ++indeg[b];
-    std::vector<std::size_t> pos(n);
-    {
-      std::set<std::size_t> ready;
-      for (std::size_t k = 0; k < n; ++k)
-        if (!indeg[k]) ready.insert(k);
-      std::vector<std::size_t> left = indeg;
-      while (!ready.empty()) {
-        const std::size_t k = *ready.begin();
-        ready.erase(ready.begin());
-        pos[k] = g.order.size();
-        g.order.push_back(k);
-        for (std::size_t b = 0; b < n; ++b)
-          if (edge[k][b] && --left[b] == 0) ready.insert(b);
-      }
+  // Conflicting pairs with no order: report, then order them by registration.
+  for (std::size_t a = 0; a < n; ++a)
+    for (std::size_t b = a + 1; b < n; ++b) {
+      if (ordered[a][b] || ordered[b][a]) continue;
+      auto on = Access::conflicts(systems_[members[a]]->effective, systems_[members[b]]->effective);
+      const bool sync = systems_[members[a]]->sync || systems_[members[b]]->sync;
+      if (on.empty() && !sync) continue;
+      if (!on.empty() && !accepted.count({std::min(members[a], members[b]), std::max(members[a], members[b])}))
+        ambiguities_.push_back({systems_[members[a]]->name, systems_[members[b]]->name, on,
+                                sets_of(systems_[members[a]]->name), sets_of(systems_[members[b]]->name)});
+      edge[a][b] = 1;
+      // Keep the closure exact: everything before a now precedes everything after b.
+      for (std::size_t x = 0; x < n; ++x)
+        if (x == a || ordered[x][a])
+          for (std::size_t y = 0; y < n; ++y)
+            if (y == b || ordered[b][y]) ordered[x][y] = 1;
     }
-    g.successors.assign(n, {});
-    g.indegree.assign(n, 0);
-    for (std::size_t a = 0; a < n; ++a)
-      for (std::size_t b = 0; b < n; ++b)
-        if (edge[a][b]) {
-          g.successors[pos[a]].push_back(pos[b]);
-          ++g.indegree[pos[b]];
-        }
-    for (auto& k : g.order) k = members[k];
-    graphs_[st] = std::move(g);
-  }
 
-  if (options_.strict && !ambiguities_.empty()) {
-    auto sets_note = [](const std::vector<std::string>& sets) {
-      return sets.empty() ? std::string() : " (in " + sets.front() + ")";
-    };
-    std::ostringstream os;
-    os << ambiguities_.size() << " ambiguous system order(s):";
-    for (const auto& a : ambiguities_) {
-      os << "\n  '" << a.first << "'" << sets_note(a.first_sets) << " and '" << a.second << "'"
-         << sets_note(a.second_sets) << " both touch";
-      for (const auto& t : a.on) os << ' ' << t;
-      os << " (order them with .after/.before on the systems or their sets, or accept it with .ambiguous_with)";
+  // Topological order, ties broken by registration order (deterministic).
+  StageGraph g;
+  std::vector<std::size_t> indeg(n, 0);
+  for (std::size_t a = 0; a < n; ++a)
+    for (std::size_t b = 0; b < n; ++b)
+      if (edge[a][b]) ++indeg[b];
+  std::vector<std::size_t> pos(n);
+  {
+    std::set<std::size_t> ready;
+    for (std::size_t k = 0; k < n; ++k)
+      if (!indeg[k]) ready.insert(k);
+    std::vector<std::size_t> left = indeg;
+    while (!ready.empty()) {
+      const std::size_t k = *ready.begin();
+      ready.erase(ready.begin());
+      pos[k] = g.order.size();
+      g.order.push_back(k);
+      for (std::size_t b = 0; b < n; ++b)
+        if (edge[k][b] && --left[b] == 0) ready.insert(b);
     }
-    throw Error(os.str());
   }
+  g.successors.assign(n, {});
+  g.indegree.assign(n, 0);
+  for (std::size_t a = 0; a < n; ++a)
+    for (std::size_t b = 0; b < n; ++b)
+      if (edge[a][b]) {
+        g.successors[pos[a]].push_back(pos[b]);
+        ++g.indegree[pos[b]];
+      }
+  for (auto& k : g.order) k = members[k];
+  return g;
+}
+
+void Scheduler::throw_ambiguities() const {
+  auto sets_note = [](const std::vector<std::string>& sets) {
+    return sets.empty() ? std::string() : " (in " + sets.front() + ")";
+  };
+  std::ostringstream os;
+  os << ambiguities_.size() << " ambiguous system order(s):";
+  for (const auto& a : ambiguities_) {
+    os << "\n  '" << a.first << "'" << sets_note(a.first_sets) << " and '" << a.second << "'"
+       << sets_note(a.second_sets) << " both touch";
+    for (const auto& t : a.on) os << ' ' << t;
+    os << " (order them with .after/.before on the systems or their sets, or accept it with .ambiguous_with)";
+  }
+  throw Error(os.str());
+}
+
+void Scheduler::build() {
+  ambiguities_.clear();
+  const Matrix in_set = resolve_membership();
+  const Matrix reach = reachability();
+  const IndexPairs accepted = accepted_ambiguities(in_set);
+  for (int st = 0; st < kStageCount; ++st) graphs_[st] = stage_graph(st, reach, accepted);
+  if (options_.strict && !ambiguities_.empty()) throw_ambiguities();
   built_ = true;
 }
 
@@ -515,6 +540,100 @@ void Scheduler::run_one(World& w, System& s) {
   }
 }
 
+struct Scheduler::StageFailure {
+  std::mutex mutex;              // systems may fail on several threads at once
+  std::size_t first = SIZE_MAX;  // position in the stage's order
+  std::exception_ptr error;
+
+  // In a catch block: keeps the exception if position k is the first to fail.
+  void record(std::size_t k) {
+    std::lock_guard lock(mutex);
+    if (k < first) {
+      first = k;
+      error = std::current_exception();
+    }
+  }
+};
+
+bool Scheduler::run_unless_poisoned(World& w, std::size_t k, System& sys, bool poisoned, StageFailure& failure) {
+  if (poisoned) {
+    sys.stats.skipped++;
+    return false;
+  }
+  try {
+    run_one(w, sys);
+  } catch (...) {
+    failure.record(k);
+    return false;
+  }
+  return true;
+}
+
+void Scheduler::run_serial(World& w, const StageGraph& g, StageFailure& failure) {
+  const std::size_t n = g.order.size();
+  std::vector<char> poisoned(n, 0);
+  for (std::size_t k = 0; k < n; ++k)
+    if (!run_unless_poisoned(w, k, *systems_[g.order[k]], poisoned[k] != 0, failure))
+      for (std::size_t s : g.successors[k]) poisoned[s] = 1;
+}
+
+void Scheduler::run_parallel(World& w, const StageGraph& g, StageFailure& failure) {
+  const std::size_t n = g.order.size();
+  // Dependency counting: a system is submitted when its last predecessor ends.
+  struct Run {
+    std::vector<std::atomic<std::size_t>> left;
+    std::vector<std::atomic<char>> poisoned;
+    std::atomic<std::size_t> done{0};
+    std::mutex main_mutex;
+    std::vector<std::size_t> main_ready;  // ready systems that must run on this thread
+    explicit Run(std::size_t m) : left(m), poisoned(m) {}
+  } run(n);
+  for (std::size_t k = 0; k < n; ++k) {
+    run.left[k].store(g.indegree[k]);
+    run.poisoned[k].store(0);
+  }
+  std::function<void(std::size_t)> execute;
+  std::function<void(std::size_t)> start = [&](std::size_t k) {
+    if (systems_[g.order[k]]->main_thread) {
+      {
+        std::lock_guard lock(run.main_mutex);
+        run.main_ready.push_back(k);
+      }
+      pool_->notify();
+      return;
+    }
+    pool_->submit([&, k] { execute(k); });
+  };
+  execute = [&](std::size_t k) {
+    const bool failed = !run_unless_poisoned(w, k, *systems_[g.order[k]], run.poisoned[k].load() != 0, failure);
+    for (std::size_t s : g.successors[k]) {
+      if (failed) run.poisoned[s].store(1);
+      if (run.left[s].fetch_sub(1) == 1) start(s);
+    }
+    // The last count lets the caller return and destroy `run` and this very
+    // closure: after it, touch only locals (and the pool, which outlives both).
+    ThreadPool* const pool = pool_.get();
+    std::atomic<std::size_t>& done = run.done;
+    const std::size_t total = n;
+    if (done.fetch_add(1) + 1 == total) pool->notify();
+  };
+  for (std::size_t k = 0; k < n; ++k)
+    if (g.indegree[k] == 0) start(k);
+  auto main_pending = [&] {
+    std::lock_guard lock(run.main_mutex);
+    return !run.main_ready.empty();
+  };
+  while (run.done.load() != n) {
+    pool_->help_until([&] { return run.done.load() == n || main_pending(); });
+    std::vector<std::size_t> mine;
+    {
+      std::lock_guard lock(run.main_mutex);
+      mine.swap(run.main_ready);
+    }
+    for (std::size_t k : mine) execute(k);
+  }
+}
+
 void Scheduler::run_stage(World& w, Stage st) {
   ensure_built();
   const StageGraph& g = graphs_[static_cast<int>(st)];
@@ -523,105 +642,14 @@ void Scheduler::run_stage(World& w, Stage st) {
 
   // A failed system poisons its successors (they are skipped, and poison theirs);
   // the first failure in the stage's order is the one reported.
-  std::size_t first_failed = SIZE_MAX;
-  std::exception_ptr error;
-  if (pool_->size() == 1 || n == 1) {
-    std::vector<char> poisoned(n, 0);
-    for (std::size_t k = 0; k < n; ++k) {
-      System& sys = *systems_[g.order[k]];
-      bool failed = poisoned[k] != 0;
-      if (failed) {
-        sys.stats.skipped++;
-      } else {
-        try {
-          run_one(w, sys);
-        } catch (...) {
-          failed = true;
-          if (k < first_failed) {
-            first_failed = k;
-            error = std::current_exception();
-          }
-        }
-      }
-      if (failed)
-        for (std::size_t s : g.successors[k]) poisoned[s] = 1;
-    }
-  } else {
-    // Dependency counting: a system is submitted when its last predecessor ends.
-    struct Run {
-      std::vector<std::atomic<std::size_t>> left;
-      std::vector<std::atomic<char>> poisoned;
-      std::atomic<std::size_t> done{0};
-      std::mutex error_mutex;
-      std::mutex main_mutex;
-      std::vector<std::size_t> main_ready;  // ready systems that must run on this thread
-      explicit Run(std::size_t m) : left(m), poisoned(m) {}
-    } run(n);
-    for (std::size_t k = 0; k < n; ++k) {
-      run.left[k].store(g.indegree[k]);
-      run.poisoned[k].store(0);
-    }
-    std::function<void(std::size_t)> execute;
-    std::function<void(std::size_t)> start = [&](std::size_t k) {
-      if (systems_[g.order[k]]->main_thread) {
-        {
-          std::lock_guard lock(run.main_mutex);
-          run.main_ready.push_back(k);
-        }
-        pool_->notify();
-        return;
-      }
-      pool_->submit([&, k] { execute(k); });
-    };
-    execute = [&](std::size_t k) {
-      {
-        System& sys = *systems_[g.order[k]];
-        bool failed = run.poisoned[k].load() != 0;
-        if (failed) {
-          sys.stats.skipped++;
-        } else {
-          try {
-            run_one(w, sys);
-          } catch (...) {
-            failed = true;
-            std::lock_guard lock(run.error_mutex);
-            if (k < first_failed) {
-              first_failed = k;
-              error = std::current_exception();
-            }
-          }
-        }
-        for (std::size_t s : g.successors[k]) {
-          if (failed) run.poisoned[s].store(1);
-          if (run.left[s].fetch_sub(1) == 1) start(s);
-        }
-        // The last count lets the caller return and destroy `run` and this very
-        // closure: after it, touch only locals (and the pool, which outlives both).
-        ThreadPool* const pool = pool_.get();
-        std::atomic<std::size_t>& done = run.done;
-        const std::size_t total = n;
-        if (done.fetch_add(1) + 1 == total) pool->notify();
-      }
-    };
-    for (std::size_t k = 0; k < n; ++k)
-      if (g.indegree[k] == 0) start(k);
-    auto main_pending = [&] {
-      std::lock_guard lock(run.main_mutex);
-      return !run.main_ready.empty();
-    };
-    while (run.done.load() != n) {
-      pool_->help_until([&] { return run.done.load() == n || main_pending(); });
-      std::vector<std::size_t> mine;
-      {
-        std::lock_guard lock(run.main_mutex);
-        mine.swap(run.main_ready);
-      }
-      for (std::size_t k : mine) execute(k);
-    }
-  }
-  if (error) {
+  StageFailure failure;
+  if (pool_->size() == 1 || n == 1)
+    run_serial(w, g, failure);
+  else
+    run_parallel(w, g, failure);
+  if (failure.error) {
     for (std::size_t k = 0; k < n; ++k) systems_[g.order[k]]->commands.clear();
-    std::rethrow_exception(error);
+    std::rethrow_exception(failure.error);
   }
   // The stage's sync point: deferred commands, in the stage's deterministic order.
   for (std::size_t k = 0; k < n; ++k) systems_[g.order[k]]->commands.apply(w);

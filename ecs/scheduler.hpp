@@ -34,7 +34,9 @@
 #include <functional>
 #include <iosfwd>
 #include <memory>
+#include <set>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "ecs/resources.hpp"
@@ -328,6 +330,28 @@ class Scheduler {
   bool should_run(World& w, System& s);
   void run_one(World& w, System& s);
   void ensure_built();
+
+  // build()'s phases, in order (scheduler.cpp).
+  using Matrix = std::vector<std::vector<char>>;                     // [row][column]: 0 or 1
+  using IndexPairs = std::set<std::pair<std::size_t, std::size_t>>;  // unordered pairs of system indices, (min, max)
+  /// Each system's sets (transitively) and effective access; in_set[set][system].
+  Matrix resolve_membership();
+  /// The order graph's edges (a node per system, then a begin and an end per set).
+  std::vector<std::vector<std::size_t>> order_graph() const;
+  /// reach[u][v]: a path u -> v in the order graph; throws on cycles and on orders against the stages.
+  Matrix reachability() const;
+  IndexPairs accepted_ambiguities(const Matrix& in_set) const;
+  /// One stage's graph; unaccepted ambiguities go to ambiguities_.
+  StageGraph stage_graph(int stage, const Matrix& reach, const IndexPairs& accepted);
+  [[noreturn]] void throw_ambiguities() const;
+
+  // run_stage()'s executors (scheduler.cpp).
+  struct StageFailure;  // the first failure in a stage's order
+  /// Runs the system at position k of the stage's order, or skips it if poisoned; false
+  /// if it was skipped or failed (its successors are poisoned then).
+  bool run_unless_poisoned(World& w, std::size_t k, System& sys, bool poisoned, StageFailure& failure);
+  void run_serial(World& w, const StageGraph& g, StageFailure& failure);
+  void run_parallel(World& w, const StageGraph& g, StageFailure& failure);
 
   Options options_;
   std::unique_ptr<ThreadPool> pool_;

@@ -378,12 +378,14 @@ class World {
   /// structural changes themselves (destroy a person's joints, add a companion
   /// component). Hooks of one type run in the order they were added.
   using Hook = std::function<void(World&, Entity)>;
+  // on_add and on_remove move the hook into the table; clang-tidy 14 takes the move
+  // inside the template's dependent call for a const use (a false positive).
   template <typename T>
-  void on_add(Hook hook) {
+  void on_add(Hook hook) {  // NOLINT(performance-unnecessary-value-param): moved, see above
     add_hook(add_hooks_, type_id<T>(), std::move(hook));
   }
   template <typename T>
-  void on_remove(Hook hook) {
+  void on_remove(Hook hook) {  // NOLINT(performance-unnecessary-value-param): as on_add
     add_hook(remove_hooks_, type_id<T>(), std::move(hook));
   }
 
