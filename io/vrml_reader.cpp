@@ -72,6 +72,26 @@ struct VertexKeyHash {
 // How an IndexedFaceSet assigns normals or colours to corners.
 enum class Binding { none, per_coord, per_corner, per_face_indexed, per_face_ordered };
 
+// The fields an IndexedFaceSet's normals or colours come from, and the words for them in messages.
+struct AttributeNames {
+  const char* node_field;        // the field holding the Normal / Color node
+  const char* node_type;         // that node's type
+  const char* values_field;      // the node's list
+  const char* index_field;       // the set's index field into the list
+  const char* per_vertex_field;  // the set's per-vertex flag
+  const char* values_what;       // the list's entries
+  const char* unsupported;       // what becomes of them when the node has another type
+};
+constexpr AttributeNames kNormalNames{"normal",          "Normal",         "vector",          "normalIndex",
+                                      "normalPerVertex", "normal vectors", "normals computed"};
+constexpr AttributeNames kColorNames{"color",          "Color",   "color",          "colorIndex",
+                                     "colorPerVertex", "colours", "colours ignored"};
+
+// A polygon of an IndexedFaceSet.
+struct Poly {
+  std::size_t begin, end;  // range in coordIndex
+};
+
 class Reader {
  public:
   Reader(TextScanner& sc, const Document& doc, std::vector<std::string>& warnings)
@@ -527,7 +547,67 @@ class Reader {
   }
 
   // ---- IndexedFaceSet ----------------------------------------------------
+  // An IndexedFaceSet's normals or colours: the list, its index field and how they bind to corners.
+  struct Attribute {
+    const AttributeNames* names = nullptr;
+    std::vector<glm::vec3> values;
+    NodePtr node;  // the Normal / Color node; null if absent or of another type
+    IntList index;
+    Binding binding = Binding::none;
+  };
+
+  // An IndexedFaceSet's fields, read and checked against each other.
+  struct FaceSet {
+    std::vector<glm::vec3> points;
+    IntList coord_index;
+    std::vector<Poly> polys;
+    Attribute normals, colors;
+    bool ccw = true;
+  };
+
   std::optional<Mesh> face_set(const Node& g, const Ctx& c, const Material& mat, const std::string& name) {
+    std::optional<FaceSet> fs = read_face_set(g, name);
+    if (!fs) return std::nullopt;
+    Mesh mesh;
+    mesh.name = name;
+    mesh.material = mat;
+    Vertices verts(*fs);
+
+    // Orientation: ccw FALSE or a mirroring transform reverses the winding.
+    const glm::dmat3 m3(c.m);
+    const double det = glm::determinant(m3);
+    const bool flip = (!fs->ccw) != (det < 0.0);
+    const std::size_t degenerate = triangulate(*fs, verts, flip, mesh);
+    if (degenerate > 0)
+      warn(g.offset, "IndexedFaceSet of '" + name + "': skipped " + std::to_string(degenerate) +
+                         " degenerate polygon(s) with fewer than three distinct corners");
+
+    // Positions in model space.
+    const std::size_t nv = verts.coord.size();
+    mesh.positions.resize(nv);
+    for (std::size_t v = 0; v < nv; ++v) {
+      const glm::vec3& p = fs->points[static_cast<std::size_t>(verts.coord[v])];
+      mesh.positions[v] = c.identity ? p : checked_point(c.m * glm::dvec4(glm::dvec3(p), 1.0), g.offset);
+    }
+    vertex_normals(*fs, verts, c, m3, det, mesh);
+
+    // The palette only means something with per-face indices into it.
+    const Binding kb = fs->colors.binding;
+    const bool face_colors = kb == Binding::per_face_indexed || kb == Binding::per_face_ordered;
+    const bool vertex_colors = kb == Binding::per_corner || kb == Binding::per_coord;
+    if (face_colors && !mesh.face_colors.empty()) mesh.colors = fs->colors.values;
+    if (vertex_colors) {
+      mesh.vertex_colors.resize(nv);
+      for (std::size_t v = 0; v < nv; ++v)
+        mesh.vertex_colors[v] = verts.color[v] >= 0 ? fs->colors.values[static_cast<std::size_t>(verts.color[v])]
+                                                    : mat.diffuse;
+    }
+    return mesh;
+  }
+
+  // Reads an IndexedFaceSet's fields and checks its indices; nullopt (with a warning)
+  // when it has no usable coord.
+  std::optional<FaceSet> read_face_set(const Node& g, const std::string& name) {
     NodePtr coord = sfnode(g, "coord");
     if (!coord) {
       warn(g.offset, "IndexedFaceSet of '" + name + "' has no coord; shape skipped");
@@ -537,56 +617,53 @@ class Reader {
       warn(coord->offset, "coord node '" + coord->type + "' is not supported (only Coordinate); shape skipped");
       return std::nullopt;
     }
-    std::vector<glm::vec3> points = vec3s(*coord, "point");
-    IntList ci = ints(g, "coordIndex");
-    spend(points.size() + 2 * ci.v.size(), g.offset);
-
-    std::vector<glm::vec3> nvec;
-    NodePtr nnode = sfnode(g, "normal");
-    if (nnode) {
-      if (nnode->type == "Normal")
-        nvec = vec3s(*nnode, "vector");
-      else {
-        warn(nnode->offset, "normal node '" + nnode->type + "' is not supported; normals computed");
-        nnode = nullptr;
-      }
-    }
-    IntList ni = ints(g, "normalIndex");
-    bool npv = sbool(g, "normalPerVertex", true);
-
-    std::vector<glm::vec3> cvec;
-    NodePtr cnode = sfnode(g, "color");
-    if (cnode) {
-      if (cnode->type == "Color")
-        cvec = vec3s(*cnode, "color");
-      else {
-        warn(cnode->offset, "color node '" + cnode->type + "' is not supported; colours ignored");
-        cnode = nullptr;
-      }
-    }
-    IntList ki = ints(g, "colorIndex");
-    bool cpv = sbool(g, "colorPerVertex", true);
-    bool ccw = sbool(g, "ccw", true);
+    FaceSet fs;
+    fs.points = vec3s(*coord, "point");
+    fs.coord_index = ints(g, "coordIndex");
+    spend(fs.points.size() + 2 * fs.coord_index.v.size(), g.offset);
+    fs.normals = attribute(g, kNormalNames);
+    fs.colors = attribute(g, kColorNames);
+    fs.ccw = sbool(g, "ccw", true);
     sbool(g, "solid", true);
     sbool(g, "convex", true);
     sfloat(g, "creaseAngle", 0.0f);
+    fs.polys = polygons(fs.coord_index, fs.points.size());
+    check_attribute(fs, fs.normals);
+    check_attribute(fs, fs.colors);
+    return fs;
+  }
 
-    auto binding = [](bool have, bool per_vertex, bool have_index) {
-      if (!have) return Binding::none;
-      if (per_vertex) return have_index ? Binding::per_corner : Binding::per_coord;
-      return have_index ? Binding::per_face_indexed : Binding::per_face_ordered;
-    };
+  // Reads the normals or the colours of an IndexedFaceSet and how they bind.
+  Attribute attribute(const Node& g, const AttributeNames& names) {
+    Attribute a;
+    a.names = &names;
+    a.node = sfnode(g, names.node_field);
+    if (a.node) {
+      if (a.node->type == names.node_type) {
+        a.values = vec3s(*a.node, names.values_field);
+      } else {
+        warn(a.node->offset,
+             std::string(names.node_field) + " node '" + a.node->type + "' is not supported; " + names.unsupported);
+        a.node = nullptr;
+      }
+    }
+    a.index = ints(g, names.index_field);
+    const bool per_vertex = sbool(g, names.per_vertex_field, true);
+    const bool have_index = !a.index.v.empty();
     // An empty Normal/Color list counts as absent unless an index field refers into it.
-    Binding nb = binding(!nvec.empty() || (nnode && !ni.v.empty()), npv, !ni.v.empty());
-    Binding kb = binding(!cvec.empty() || (cnode && !ki.v.empty()), cpv, !ki.v.empty());
+    if (a.values.empty() && !(a.node && have_index))
+      a.binding = Binding::none;
+    else if (per_vertex)
+      a.binding = have_index ? Binding::per_corner : Binding::per_coord;
+    else
+      a.binding = have_index ? Binding::per_face_indexed : Binding::per_face_ordered;
+    return a;
+  }
 
-    // Split coordIndex into polygons and validate point indices.
-    struct Poly {
-      std::size_t begin, end;  // range in coordIndex
-    };
+  // Splits coordIndex into polygons and validates its point indices.
+  std::vector<Poly> polygons(const IntList& ci, std::size_t npoints) const {
     std::vector<Poly> polys;
     std::size_t start = 0;
-    const auto npoints = points.size();
     for (std::size_t i = 0; i <= ci.v.size(); ++i) {
       if (i == ci.v.size() || ci.v[i] == -1) {
         if (i > start) polys.push_back({start, i});
@@ -599,104 +676,93 @@ class Reader {
         fail(ci.at(i), "expected a point index below " + std::to_string(npoints) + " (the Coordinate has " +
                            std::to_string(npoints) + " points) in coordIndex, found " + std::to_string(v));
     }
+    return polys;
+  }
 
-    // Per-corner index lists must follow coordIndex's layout.
-    auto check_corner_list = [&](const IntList& l, const char* field, std::size_t count) {
-      if (l.v.size() < ci.v.size())
-        fail(l.offset, std::string("expected at least ") + std::to_string(ci.v.size()) + " entries in " + field +
-                           " (one per coordIndex entry), found " + std::to_string(l.v.size()));
-      for (std::size_t i = 0; i < ci.v.size(); ++i) {
-        bool sep = ci.v[i] == -1;
-        if (sep != (l.v[i] == -1))
-          fail(l.at(i), std::string("expected ") + field + " to match coordIndex (" +
-                            (sep ? "-1 where coordIndex ends a polygon" : "an index where coordIndex has one") +
-                            "), found " + std::to_string(l.v[i]));
-        if (!sep && (l.v[i] < 0 || static_cast<std::size_t>(l.v[i]) >= count))
-          fail(l.at(i), std::string("expected an index below ") + std::to_string(count) + " in " + field + ", found " +
-                            std::to_string(l.v[i]));
-      }
-    };
-    auto check_face_list = [&](const IntList& l, const char* field, std::size_t count) {
-      if (l.v.size() < polys.size())
-        fail(l.offset, std::string("expected at least ") + std::to_string(polys.size()) + " entries in " + field +
-                           " (one per face), found " + std::to_string(l.v.size()));
-      for (std::size_t f = 0; f < polys.size(); ++f)
-        if (l.v[f] < 0 || static_cast<std::size_t>(l.v[f]) >= count)
-          fail(l.at(f), std::string("expected an index below ") + std::to_string(count) + " in " + field + ", found " +
-                            std::to_string(l.v[f]));
-    };
-    auto check_ordered = [&](std::size_t count, const char* what, const Node& holder, const char* field) {
-      if (count < polys.size())
-        fail(get(holder, field)->offset, std::string("expected at least ") + std::to_string(polys.size()) + " " + what +
-                                             " (one per face), found " + std::to_string(count));
-    };
-    auto check_per_coord = [&](std::size_t count, const char* what) {
-      for (std::size_t i = 0; i < ci.v.size(); ++i)
-        if (ci.v[i] >= 0 && static_cast<std::size_t>(ci.v[i]) >= count)
-          fail(ci.at(i), std::string("expected a point index below ") + std::to_string(count) + " (the " + what +
-                             " list has " + std::to_string(count) + " entries and no index field), found " +
-                             std::to_string(ci.v[i]));
-    };
-    switch (nb) {
-      case Binding::per_corner:
-        check_corner_list(ni, "normalIndex", nvec.size());
+  // Checks the normals' or colours' indices (or, without an index field, their
+  // count) against the layout of coordIndex.
+  void check_attribute(const FaceSet& fs, const Attribute& a) const {
+    const IntList& ci = fs.coord_index;
+    const IntList& l = a.index;
+    const char* field = a.names->index_field;
+    const std::size_t count = a.values.size(), faces = fs.polys.size();
+    switch (a.binding) {
+      case Binding::per_corner:  // one entry per coordIndex entry, -1 where it has one
+        if (l.v.size() < ci.v.size())
+          fail(l.offset, std::string("expected at least ") + std::to_string(ci.v.size()) + " entries in " + field +
+                             " (one per coordIndex entry), found " + std::to_string(l.v.size()));
+        for (std::size_t i = 0; i < ci.v.size(); ++i) {
+          bool sep = ci.v[i] == -1;
+          if (sep != (l.v[i] == -1))
+            fail(l.at(i), std::string("expected ") + field + " to match coordIndex (" +
+                              (sep ? "-1 where coordIndex ends a polygon" : "an index where coordIndex has one") +
+                              "), found " + std::to_string(l.v[i]));
+          if (!sep && (l.v[i] < 0 || static_cast<std::size_t>(l.v[i]) >= count))
+            fail(l.at(i), std::string("expected an index below ") + std::to_string(count) + " in " + field +
+                              ", found " + std::to_string(l.v[i]));
+        }
         break;
-      case Binding::per_coord:
-        check_per_coord(nvec.size(), "Normal");
+      case Binding::per_coord:  // the point indices index the list
+        for (std::size_t i = 0; i < ci.v.size(); ++i)
+          if (ci.v[i] >= 0 && static_cast<std::size_t>(ci.v[i]) >= count)
+            fail(ci.at(i), std::string("expected a point index below ") + std::to_string(count) + " (the " +
+                               a.names->node_type + " list has " + std::to_string(count) +
+                               " entries and no index field), found " + std::to_string(ci.v[i]));
         break;
-      case Binding::per_face_indexed:
-        check_face_list(ni, "normalIndex", nvec.size());
+      case Binding::per_face_indexed:  // one index per face
+        if (l.v.size() < faces)
+          fail(l.offset, std::string("expected at least ") + std::to_string(faces) + " entries in " + field +
+                             " (one per face), found " + std::to_string(l.v.size()));
+        for (std::size_t f = 0; f < faces; ++f)
+          if (l.v[f] < 0 || static_cast<std::size_t>(l.v[f]) >= count)
+            fail(l.at(f), std::string("expected an index below ") + std::to_string(count) + " in " + field +
+                              ", found " + std::to_string(l.v[f]));
         break;
-      case Binding::per_face_ordered:
-        check_ordered(nvec.size(), "normal vectors", *nnode, "vector");
+      case Binding::per_face_ordered:  // one entry of the list per face
+        if (count < faces)
+          fail(get(*a.node, a.names->values_field)->offset, std::string("expected at least ") + std::to_string(faces) +
+                                                                " " + a.names->values_what + " (one per face), found " +
+                                                                std::to_string(count));
         break;
       case Binding::none:
         break;
     }
-    switch (kb) {
-      case Binding::per_corner:
-        check_corner_list(ki, "colorIndex", cvec.size());
-        break;
-      case Binding::per_coord:
-        check_per_coord(cvec.size(), "Color");
-        break;
-      case Binding::per_face_indexed:
-        check_face_list(ki, "colorIndex", cvec.size());
-        break;
-      case Binding::per_face_ordered:
-        check_ordered(cvec.size(), "colours", *cnode, "color");
-        break;
-      case Binding::none:
-        break;
-    }
+  }
 
-    Mesh mesh;
-    mesh.name = name;
-    mesh.material = mat;
-    const bool face_colors = kb == Binding::per_face_indexed || kb == Binding::per_face_ordered;
-    const bool vertex_colors = kb == Binding::per_corner || kb == Binding::per_coord;
-
-    // Vertices: point i keeps index i for its first (normal, colour) combination.
-    std::vector<std::int32_t> vcoord(npoints), vnormal(npoints, -1), vcolor(npoints, -1);
-    std::vector<bool> claimed(npoints, false);
-    for (std::size_t i = 0; i < npoints; ++i) {
-      vcoord[i] = static_cast<std::int32_t>(i);
-      if (nb == Binding::per_coord && i < nvec.size()) vnormal[i] = static_cast<std::int32_t>(i);
-      if (kb == Binding::per_coord && i < cvec.size()) vcolor[i] = static_cast<std::int32_t>(i);
-    }
+  // The mesh's vertices as (point, normal, colour) indices: point i keeps index i for
+  // its first (normal, colour) combination, later combinations get vertices of their own.
+  struct Vertices {
+    std::vector<std::int32_t> coord, normal, color;  // per vertex; -1: no normal or colour given
+    std::vector<bool> claimed;                       // per point: has a corner used vertex i yet
     std::unordered_map<VertexKey, std::uint32_t, VertexKeyHash> extra;
-    auto vertex_for = [&](std::size_t corner, std::size_t face) -> std::uint32_t {
-      std::int32_t c0 = ci.v[corner];
+
+    explicit Vertices(const FaceSet& fs)
+        : coord(fs.points.size()),
+          normal(fs.points.size(), -1),
+          color(fs.points.size(), -1),
+          claimed(fs.points.size(), false) {
+      for (std::size_t i = 0; i < fs.points.size(); ++i) {
+        coord[i] = static_cast<std::int32_t>(i);
+        if (fs.normals.binding == Binding::per_coord && i < fs.normals.values.size())
+          normal[i] = static_cast<std::int32_t>(i);
+        if (fs.colors.binding == Binding::per_coord && i < fs.colors.values.size())
+          color[i] = static_cast<std::int32_t>(i);
+      }
+    }
+
+    // The vertex of a corner (an entry of coordIndex) of a face.
+    std::uint32_t of_corner(const FaceSet& fs, std::size_t corner, std::size_t face) {
+      std::int32_t c0 = fs.coord_index.v[corner];
       std::int32_t n = -1, k = -1;
-      switch (nb) {
+      switch (fs.normals.binding) {
         case Binding::per_coord:
           n = c0;
           break;
         case Binding::per_corner:
-          n = ni.v[corner];
+          n = fs.normals.index.v[corner];
           break;
         case Binding::per_face_indexed:
-          n = ni.v[face];
+          n = fs.normals.index.v[face];
           break;
         case Binding::per_face_ordered:
           n = static_cast<std::int32_t>(face);
@@ -704,40 +770,42 @@ class Reader {
         case Binding::none:
           break;
       }
-      if (kb == Binding::per_coord)
+      if (fs.colors.binding == Binding::per_coord)
         k = c0;
-      else if (kb == Binding::per_corner)
-        k = ki.v[corner];
+      else if (fs.colors.binding == Binding::per_corner)
+        k = fs.colors.index.v[corner];
       auto cu = static_cast<std::size_t>(c0);
       if (!claimed[cu]) {
         claimed[cu] = true;
-        vnormal[cu] = n;
-        vcolor[cu] = k;
+        normal[cu] = n;
+        color[cu] = k;
         return static_cast<std::uint32_t>(cu);
       }
-      if (vnormal[cu] == n && vcolor[cu] == k) return static_cast<std::uint32_t>(cu);
+      if (normal[cu] == n && color[cu] == k) return static_cast<std::uint32_t>(cu);
       VertexKey key{c0, n, k};
-      auto [it, inserted] = extra.try_emplace(key, static_cast<std::uint32_t>(vcoord.size()));
+      auto [it, inserted] = extra.try_emplace(key, static_cast<std::uint32_t>(coord.size()));
       if (inserted) {
-        vcoord.push_back(c0);
-        vnormal.push_back(n);
-        vcolor.push_back(k);
+        coord.push_back(c0);
+        normal.push_back(n);
+        color.push_back(k);
       }
       return it->second;
-    };
+    }
+  };
 
-    // Orientation: ccw FALSE or a mirroring transform reverses the winding.
-    glm::dmat3 m3(c.m);
-    double det = glm::determinant(m3);
-    bool flip = (!ccw) != (det < 0.0);
-
+  // Fans the polygons into the mesh's triangles (and their face colours), each wound
+  // the other way round if `flip`; returns the number of degenerate polygons skipped.
+  static std::size_t triangulate(const FaceSet& fs, Vertices& verts, bool flip, Mesh& mesh) {
+    const Binding kb = fs.colors.binding;
+    const bool face_colors = kb == Binding::per_face_indexed || kb == Binding::per_face_ordered;
+    const std::vector<std::int32_t>& vcoord = verts.coord;
     std::size_t degenerate = 0;
     std::vector<std::uint32_t> corner_vertex;
-    for (std::size_t f = 0; f < polys.size(); ++f) {
-      const Poly& p = polys[f];
+    for (std::size_t f = 0; f < fs.polys.size(); ++f) {
+      const Poly& p = fs.polys[f];
       corner_vertex.clear();
       for (std::size_t i = p.begin; i < p.end; ++i) {
-        std::uint32_t v = vertex_for(i, f);
+        std::uint32_t v = verts.of_corner(fs, i, f);
         if (!corner_vertex.empty() && vcoord[corner_vertex.back()] == vcoord[v]) continue;
         corner_vertex.push_back(v);
       }
@@ -749,7 +817,7 @@ class Reader {
       }
       std::uint32_t k = 0;
       if (kb == Binding::per_face_indexed)
-        k = static_cast<std::uint32_t>(ki.v[f]);
+        k = static_cast<std::uint32_t>(fs.colors.index.v[f]);
       else if (kb == Binding::per_face_ordered)
         k = static_cast<std::uint32_t>(f);
       bool any = false;
@@ -763,20 +831,15 @@ class Reader {
       }
       if (!any) ++degenerate;
     }
-    if (degenerate > 0)
-      warn(g.offset, "IndexedFaceSet of '" + name + "': skipped " + std::to_string(degenerate) +
-                         " degenerate polygon(s) with fewer than three distinct corners");
+    return degenerate;
+  }
 
-    // Positions in model space.
-    const std::size_t nv = vcoord.size();
-    mesh.positions.resize(nv);
-    for (std::size_t v = 0; v < nv; ++v) {
-      const glm::vec3& p = points[static_cast<std::size_t>(vcoord[v])];
-      mesh.positions[v] = c.identity ? p : checked_point(c.m * glm::dvec4(glm::dvec3(p), 1.0), g.offset);
-    }
-
-    // Smooth, area-weighted normals per point (the fallback for every vertex).
-    std::vector<glm::dvec3> acc(npoints, glm::dvec3(0.0));
+  // The mesh's normals: the given ones in model space, else (and where a given one
+  // is degenerate) the smooth, area-weighted normal of the vertex's point.
+  static void vertex_normals(const FaceSet& fs, const Vertices& verts, const Ctx& c, const glm::dmat3& m3, double det,
+                             Mesh& mesh) {
+    const std::vector<std::int32_t>& vcoord = verts.coord;
+    std::vector<glm::dvec3> acc(fs.points.size(), glm::dvec3(0.0));
     for (const auto& t : mesh.triangles) {
       glm::dvec3 a(mesh.positions[t[0]]), b(mesh.positions[t[1]]), d(mesh.positions[t[2]]);
       glm::dvec3 cr = glm::cross(b - a, d - a);
@@ -794,11 +857,12 @@ class Reader {
       nm = glm::dmat3(glm::cross(b, d), glm::cross(d, a), glm::cross(a, b));
       if (det < 0.0) nm = -nm;
     }
+    const std::size_t nv = vcoord.size();
     mesh.normals.resize(nv);
     for (std::size_t v = 0; v < nv; ++v) {
       bool ok = false;
-      if (vnormal[v] >= 0) {
-        glm::vec3 given = nvec[static_cast<std::size_t>(vnormal[v])];
+      if (verts.normal[v] >= 0) {
+        glm::vec3 given = fs.normals.values[static_cast<std::size_t>(verts.normal[v])];
         if (c.identity) {
           double l2 = glm::dot(glm::dvec3(given), glm::dvec3(given));
           if (std::abs(l2 - 1.0) <= 1e-4) {
@@ -813,15 +877,6 @@ class Reader {
       }
       mesh.normals[v] = unit(acc[static_cast<std::size_t>(vcoord[v])], ok);
     }
-
-    // The palette only means something with per-face indices into it.
-    if (face_colors && !mesh.face_colors.empty()) mesh.colors = cvec;
-    if (vertex_colors) {
-      mesh.vertex_colors.resize(nv);
-      for (std::size_t v = 0; v < nv; ++v)
-        mesh.vertex_colors[v] = vcolor[v] >= 0 ? cvec[static_cast<std::size_t>(vcolor[v])] : mat.diffuse;
-    }
-    return mesh;
   }
 
   TextScanner& sc_;
