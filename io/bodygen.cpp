@@ -112,6 +112,29 @@ glm::vec3 paint_colour(const bodygen_detail::Palette& p, int paint) {
   }
 }
 
+// The head's paint at surface point c: eyes, eyebrows, lips, hair, ears, skin.
+int head_paint(const BodyBuilder& bb, const dvec3& c) {
+  const dvec3 q = (c - bb.head_centre) / bb.head_scale;
+  const double front = q.z;
+  if (front > 0.05) {
+    for (double sx : {-1.0, 1.0}) {
+      const double ex = (q.x - sx * 0.032) / 0.0125, ey = (q.y - 0.0015) / 0.0062;
+      if (ex * ex + ey * ey < 1.0) {
+        const double ix = q.x - sx * 0.032, iy = q.y - 0.0015;
+        return ix * ix + iy * iy < 0.0056 * 0.0056 ? kIris : kEyeWhite;
+      }
+      const double bx = (q.x - sx * 0.031) / 0.021, by = (q.y - 0.0155 - 0.004 * (1 - bx * bx)) / 0.0032;
+      if (bx * bx + by * by < 1.0) return kHair;  // eyebrows
+    }
+    const double ly = (q.y + 0.067) / 0.0095, lx = q.x / 0.022;
+    if (lx * lx + ly * ly < 1.0) return kLips;
+  }
+  if (bb.hair_region(q)) return kHair;
+  const double ey = (q.y + 0.01) / 0.03, ez = (q.z + 0.014) / 0.0135;
+  if (std::abs(q.x) > 0.062 && ey * ey + ez * ez < 1.0) return kEar;
+  return kSkin;
+}
+
 int paint_of(const BodyBuilder& bb, const Anthro& a, int seg, const dvec3& c) {
   const double H = a.H;
   const BodyDimensions& d = a.d;
@@ -120,7 +143,6 @@ int paint_of(const BodyBuilder& bb, const Anthro& a, int seg, const dvec3& c) {
       return c.y > d.waistband_height - 0.012 * H ? kBelt : kTrousers;
     case kAbdomen:
     case kChest:
-      return kShirt;
     case kLCollar:
     case kRCollar:
       return kShirt;
@@ -136,27 +158,8 @@ int paint_of(const BodyBuilder& bb, const Anthro& a, int seg, const dvec3& c) {
       if (a.long_hair && c.z < bb.head_centre.z - 0.035 * bb.head_scale && c.y > d.neck_base_height) return kHair;
       return kSkin;
     }
-    case kHead: {
-      const dvec3 q = (c - bb.head_centre) / bb.head_scale;
-      const double front = q.z;
-      if (front > 0.05) {
-        for (double sx : {-1.0, 1.0}) {
-          const double ex = (q.x - sx * 0.032) / 0.0125, ey = (q.y - 0.0015) / 0.0062;
-          if (ex * ex + ey * ey < 1.0) {
-            const double ix = q.x - sx * 0.032, iy = q.y - 0.0015;
-            return ix * ix + iy * iy < 0.0056 * 0.0056 ? kIris : kEyeWhite;
-          }
-          const double bx = (q.x - sx * 0.031) / 0.021, by = (q.y - 0.0155 - 0.004 * (1 - bx * bx)) / 0.0032;
-          if (bx * bx + by * by < 1.0) return kHair;  // eyebrows
-        }
-        const double ly = (q.y + 0.067) / 0.0095, lx = q.x / 0.022;
-        if (lx * lx + ly * ly < 1.0) return kLips;
-      }
-      if (bb.hair_region(q)) return kHair;
-      const double ey = (q.y + 0.01) / 0.03, ez = (q.z + 0.014) / 0.0135;
-      if (std::abs(q.x) > 0.062 && ey * ey + ez * ez < 1.0) return kEar;
-      return kSkin;
-    }
+    case kHead:
+      return head_paint(bb, c);
     case kLThigh:
     case kRThigh:
     case kLShin:

@@ -111,6 +111,111 @@ double cv(const Ctx& c, const Measure& m) { return c.female ? m.female_sd / m.fe
 /// girth² follows mass, more for the waist where fat gathers first).
 double built(const Ctx& c, double metres, double q) { return metres * std::pow(c.build, q); }
 
+/// Trunk depth layout (assumption, fitted to the [AN] depths: the coronal plane
+/// through the hip joints splits the waist and chest depth about evenly, the
+/// buttocks project further back), the bust and the belly.
+void layout_trunk_depth(Anthro& a, const Ctx& c, double z_bust, double z_belly) {
+  const double H = a.H;
+  const BodyDimensions& d = a.d;
+  a.hip_front = 0.42 * d.buttock_depth;
+  a.hip_back = 0.58 * d.buttock_depth;
+  a.waist_front = 0.52 * d.waist_depth;
+  a.waist_back = 0.48 * d.waist_depth;
+  a.chest_front = 0.50 * d.chest_depth;
+  a.chest_back = 0.50 * d.chest_depth;
+  if (a.female) {
+    // The women's [AN] chest depth includes the bust: model a flatter rib cage
+    // plus breasts that make up the difference (assumption: ~0.03 H at the mean).
+    a.bust = std::max(0.010 * H, (0.022 + 0.004 * z_bust) * H * std::pow(c.build, 0.6));
+    a.chest_front = std::max(0.40 * d.chest_depth, 0.5 * d.chest_depth - 0.6 * a.bust);
+    a.natural_waist = 0.90;  // the women's waist narrows above the navel
+    a.buttock = 0.012 * H;
+  } else {
+    a.bust = 0.0035 * H * std::pow(c.build, 0.5);  // pectorals
+    a.natural_waist = 0.985;
+    a.buttock = 0.008 * H;
+  }
+  a.belly = std::max(0.0, (0.004 + 0.003 * z_belly) * H) * std::pow(c.build, 2.0);
+}
+
+/// Skin, hair, eye and clothes colours (always follow the seed, independent of `variation`).
+void choose_colours(Anthro& a, const BodyParams& p) {
+  auto lin = [](double v) {  // sRGB to linear
+    return static_cast<float>(v <= 0.04045 ? v / 12.92 : std::pow((v + 0.055) / 1.055, 2.4));
+  };
+  auto rgb = [&](double r, double g, double b) { return glm::vec3(lin(r), lin(g), lin(b)); };
+  auto mix = [](glm::vec3 x, glm::vec3 y, double t) { return x + (y - x) * static_cast<float>(t); };
+  Rng crng(p.seed * 0x9E3779B97F4A7C15ull + (a.female ? 0x7654321ull : 0x1234567ull));
+  // Skin tones, light to deep (sRGB, illustrative).
+  const glm::vec3 tones[] = {rgb(0.96, 0.80, 0.69), rgb(0.88, 0.68, 0.55), rgb(0.76, 0.57, 0.43),
+                             rgb(0.60, 0.43, 0.31), rgb(0.43, 0.30, 0.21), rgb(0.30, 0.20, 0.15)};
+  const double t = crng.uniform() * 5.0;
+  const int i = std::min(4, static_cast<int>(t));
+  a.colours.skin = mix(tones[i], tones[i + 1], t - i);
+  a.colours.lips = mix(a.colours.skin, rgb(0.62, 0.25, 0.25), 0.45);
+  const glm::vec3 hairs[] = {rgb(0.07, 0.05, 0.04), rgb(0.20, 0.13, 0.08), rgb(0.36, 0.24, 0.14),
+                             rgb(0.72, 0.58, 0.36), rgb(0.50, 0.22, 0.10), rgb(0.62, 0.62, 0.62)};
+  const double h = crng.uniform();
+  // Darker hair is commoner, and always with the deeper skin tones.
+  int hi = h < 0.35 ? 0 : h < 0.65 ? 1 : h < 0.82 ? 2 : h < 0.92 ? 3 : h < 0.96 ? 4 : 5;
+  if (i >= 3 && hi >= 2 && hi <= 4) hi = 0;
+  a.colours.hair = hairs[hi];
+  a.colours.eye_white = rgb(0.93, 0.92, 0.90);
+  const glm::vec3 irises[] = {rgb(0.25, 0.15, 0.08), rgb(0.15, 0.30, 0.45), rgb(0.30, 0.35, 0.20)};
+  const double e = crng.uniform();
+  a.colours.iris = irises[(i >= 2 || e < 0.6) ? 0 : e < 0.85 ? 1 : 2];
+  // Shirt: any hue, moderate saturation and value (HSV to RGB).
+  const double hue = crng.uniform() * 6.0, sat = 0.25 + 0.5 * crng.uniform(), val = 0.35 + 0.5 * crng.uniform();
+  const int sector = static_cast<int>(hue) % 6;
+  const double fr = hue - std::floor(hue);
+  const double pp = val * (1 - sat), q = val * (1 - sat * fr), tt = val * (1 - sat * (1 - fr));
+  double r = val, g = tt, b = pp;
+  switch (sector) {
+    case 0:
+      r = val;
+      g = tt;
+      b = pp;
+      break;
+    case 1:
+      r = q;
+      g = val;
+      b = pp;
+      break;
+    case 2:
+      r = pp;
+      g = val;
+      b = tt;
+      break;
+    case 3:
+      r = pp;
+      g = q;
+      b = val;
+      break;
+    case 4:
+      r = tt;
+      g = pp;
+      b = val;
+      break;
+    default:
+      r = val;
+      g = pp;
+      b = q;
+      break;
+  }
+  a.colours.shirt = rgb(r, g, b);
+  const glm::vec3 trousers[] = {rgb(0.20, 0.27, 0.42), rgb(0.10, 0.10, 0.11), rgb(0.36, 0.36, 0.38),
+                                rgb(0.60, 0.53, 0.38), rgb(0.13, 0.15, 0.26), rgb(0.34, 0.25, 0.18)};
+  a.colours.trousers = trousers[static_cast<int>(crng.uniform() * 6.0) % 6];
+  a.colours.belt = rgb(0.16, 0.11, 0.08);
+  const glm::vec3 shoes[] = {rgb(0.12, 0.08, 0.06), rgb(0.06, 0.06, 0.06), rgb(0.85, 0.85, 0.83),
+                             rgb(0.38, 0.38, 0.40)};
+  const int si = static_cast<int>(crng.uniform() * 4.0) % 4;
+  a.colours.shoes = shoes[si];
+  a.colours.sole = si == 2 ? rgb(0.55, 0.55, 0.55) : rgb(0.85, 0.82, 0.75);
+  a.long_hair = a.female ? crng.uniform() < 0.85 : crng.uniform() < 0.05;
+  if (p.hair != HairStyle::from_seed) a.long_hair = p.hair == HairStyle::long_hair;
+}
+
 }  // namespace
 
 Anthro make_anthro(const BodyParams& p) {
@@ -255,106 +360,8 @@ Anthro make_anthro(const BodyParams& p) {
   d.wrist_x = std::max(d.elbow_x - 0.012 * H, 0.5 * d.hip_breadth + 0.008 * H + hand_half_thick);
   d.bideltoid_breadth = std::max(d.bideltoid_breadth, 2.0 * (a.upper_arm_x + 0.9 * arm_r));
 
-  // --- Trunk depth layout (assumption, fitted to the [AN] depths: the coronal
-  // plane through the hip joints splits the waist and chest depth about evenly,
-  // the buttocks project further back).
-  a.hip_front = 0.42 * d.buttock_depth;
-  a.hip_back = 0.58 * d.buttock_depth;
-  a.waist_front = 0.52 * d.waist_depth;
-  a.waist_back = 0.48 * d.waist_depth;
-  a.chest_front = 0.50 * d.chest_depth;
-  a.chest_back = 0.50 * d.chest_depth;
-  if (a.female) {
-    // The women's [AN] chest depth includes the bust: model a flatter rib cage
-    // plus breasts that make up the difference (assumption: ~0.03 H at the mean).
-    a.bust = std::max(0.010 * H, (0.022 + 0.004 * z_bust) * H * std::pow(c.build, 0.6));
-    a.chest_front = std::max(0.40 * d.chest_depth, 0.5 * d.chest_depth - 0.6 * a.bust);
-    a.natural_waist = 0.90;  // the women's waist narrows above the navel
-    a.buttock = 0.012 * H;
-  } else {
-    a.bust = 0.0035 * H * std::pow(c.build, 0.5);  // pectorals
-    a.natural_waist = 0.985;
-    a.buttock = 0.008 * H;
-  }
-  a.belly = std::max(0.0, (0.004 + 0.003 * z_belly) * H) * std::pow(c.build, 2.0);
-
-  // --- Colours (always follow the seed, independent of `variation`).
-  auto lin = [](double v) {  // sRGB to linear
-    return static_cast<float>(v <= 0.04045 ? v / 12.92 : std::pow((v + 0.055) / 1.055, 2.4));
-  };
-  auto rgb = [&](double r, double g, double b) { return glm::vec3(lin(r), lin(g), lin(b)); };
-  auto mix = [](glm::vec3 x, glm::vec3 y, double t) { return x + (y - x) * static_cast<float>(t); };
-  Rng crng(p.seed * 0x9E3779B97F4A7C15ull + (a.female ? 0x7654321ull : 0x1234567ull));
-  {
-    // Skin tones, light to deep (sRGB, illustrative).
-    const glm::vec3 tones[] = {rgb(0.96, 0.80, 0.69), rgb(0.88, 0.68, 0.55), rgb(0.76, 0.57, 0.43),
-                               rgb(0.60, 0.43, 0.31), rgb(0.43, 0.30, 0.21), rgb(0.30, 0.20, 0.15)};
-    const double t = crng.uniform() * 5.0;
-    const int i = std::min(4, static_cast<int>(t));
-    a.colours.skin = mix(tones[i], tones[i + 1], t - i);
-    a.colours.lips = mix(a.colours.skin, rgb(0.62, 0.25, 0.25), 0.45);
-    const glm::vec3 hairs[] = {rgb(0.07, 0.05, 0.04), rgb(0.20, 0.13, 0.08), rgb(0.36, 0.24, 0.14),
-                               rgb(0.72, 0.58, 0.36), rgb(0.50, 0.22, 0.10), rgb(0.62, 0.62, 0.62)};
-    const double h = crng.uniform();
-    // Darker hair is commoner, and always with the deeper skin tones.
-    int hi = h < 0.35 ? 0 : h < 0.65 ? 1 : h < 0.82 ? 2 : h < 0.92 ? 3 : h < 0.96 ? 4 : 5;
-    if (i >= 3 && hi >= 2 && hi <= 4) hi = 0;
-    a.colours.hair = hairs[hi];
-    a.colours.eye_white = rgb(0.93, 0.92, 0.90);
-    const glm::vec3 irises[] = {rgb(0.25, 0.15, 0.08), rgb(0.15, 0.30, 0.45), rgb(0.30, 0.35, 0.20)};
-    const double e = crng.uniform();
-    a.colours.iris = irises[(i >= 2 || e < 0.6) ? 0 : e < 0.85 ? 1 : 2];
-    // Shirt: any hue, moderate saturation and value (HSV to RGB).
-    const double hue = crng.uniform() * 6.0, sat = 0.25 + 0.5 * crng.uniform(), val = 0.35 + 0.5 * crng.uniform();
-    const int sector = static_cast<int>(hue) % 6;
-    const double fr = hue - std::floor(hue);
-    const double pp = val * (1 - sat), q = val * (1 - sat * fr), tt = val * (1 - sat * (1 - fr));
-    double r = val, g = tt, b = pp;
-    switch (sector) {
-      case 0:
-        r = val;
-        g = tt;
-        b = pp;
-        break;
-      case 1:
-        r = q;
-        g = val;
-        b = pp;
-        break;
-      case 2:
-        r = pp;
-        g = val;
-        b = tt;
-        break;
-      case 3:
-        r = pp;
-        g = q;
-        b = val;
-        break;
-      case 4:
-        r = tt;
-        g = pp;
-        b = val;
-        break;
-      default:
-        r = val;
-        g = pp;
-        b = q;
-        break;
-    }
-    a.colours.shirt = rgb(r, g, b);
-    const glm::vec3 trousers[] = {rgb(0.20, 0.27, 0.42), rgb(0.10, 0.10, 0.11), rgb(0.36, 0.36, 0.38),
-                                  rgb(0.60, 0.53, 0.38), rgb(0.13, 0.15, 0.26), rgb(0.34, 0.25, 0.18)};
-    a.colours.trousers = trousers[static_cast<int>(crng.uniform() * 6.0) % 6];
-    a.colours.belt = rgb(0.16, 0.11, 0.08);
-    const glm::vec3 shoes[] = {rgb(0.12, 0.08, 0.06), rgb(0.06, 0.06, 0.06), rgb(0.85, 0.85, 0.83),
-                               rgb(0.38, 0.38, 0.40)};
-    const int si = static_cast<int>(crng.uniform() * 4.0) % 4;
-    a.colours.shoes = shoes[si];
-    a.colours.sole = si == 2 ? rgb(0.55, 0.55, 0.55) : rgb(0.85, 0.82, 0.75);
-    a.long_hair = a.female ? crng.uniform() < 0.85 : crng.uniform() < 0.05;
-    if (p.hair != HairStyle::from_seed) a.long_hair = p.hair == HairStyle::long_hair;
-  }
+  layout_trunk_depth(a, c, z_bust, z_belly);
+  choose_colours(a, p);
   return a;
 }
 

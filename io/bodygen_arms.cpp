@@ -6,6 +6,7 @@
 #include <cstddef>
 #include <functional>
 #include <glm/geometric.hpp>
+#include <utility>
 #include <vector>
 
 #include "io/bodygen_body.hpp"
@@ -99,7 +100,7 @@ void BodyBuilder::build_arm(int side) {
       q.z += 0.004 * H_ * gauss((t - 0.45) * (t - 0.45) / 0.04) * std::max(0.0, fwd) * gauss(lat * lat / 0.3);
       return q;
     };
-    rings.push_back(b.ring(section_ring(c, top - elbow, na, r * 0.92, r * 0.9, r * 1.08, r * 1.08, 2.2, side, bump)));
+    rings.push_back(b.ring(section_ring(c, top - elbow, na, {r * 0.92, r * 0.9, r * 1.08, r * 1.08}, 2.2, side, bump)));
   }
   for (std::size_t k = 0; k + 1 < rings.size(); ++k) b.band(rings[k + 1], rings[k], sh);
   // The collar band from the armpit loop down to the arm ring.
@@ -114,13 +115,38 @@ void BodyBuilder::build_arm(int side) {
     const double t = static_cast<double>(k) / n_.forearm_levels;
     const dvec3 c = mix(elbow, wrist, t);
     const double r = r_fa(t), fl = flat(t);
-    frings.push_back(
-        b.ring(section_ring(c, elbow - wrist, na, r * (1 - fl), r * (1 - fl), r * (1 + fl), r * (1 + fl), 2.2, side)));
+    frings.push_back(b.ring(
+        section_ring(c, elbow - wrist, na, {r * (1 - fl), r * (1 - fl), r * (1 + fl), r * (1 + fl)}, 2.2, side)));
   }
   for (std::size_t k = 0; k + 1 < frings.size(); ++k) b.band(frings[k + 1], frings[k], fa);
 
   build_hand(side, frings.back(), wrist, wr * (1 - flat(1.0)), wr * (1 + flat(1.0)));
   sleeve_y = long_sleeves ? d_.wrist_height + 0.01 * H_ : mix(y0, d_.elbow_height, 0.45);
+}
+
+void BodyBuilder::build_thumb(int side, Ring thumb_loop, const dvec3& base, const dvec3& tip, double r_thumb) {
+  const int hd = side > 0 ? kLHand : kRHand;
+  std::vector<Ring> tr;
+  const int nl = n_.thumb_levels;
+  for (int k = 0; k < nl; ++k) {
+    const double t = static_cast<double>(k) / nl;
+    const double r = r_thumb * mix(1.12, 0.85, std::sqrt(t));
+    tr.push_back(
+        b.ring(section_ring(mix(base, tip, t), base - tip, n_.thumb_around, {r * 0.95, r * 0.95, r, r}, 2.0, side)));
+  }
+  // Rounded end: two shrinking rings and the pole.
+  const dvec3 dir = glm::normalize(tip - base);
+  const double re = r_thumb * 0.85;
+  for (double ang : {0.45, 0.9}) {
+    const double rr = re * std::cos(ang * kPi / 2 * 1.0);
+    tr.push_back(b.ring(section_ring(tip + dir * (re * std::sin(ang * kPi / 2)), base - tip, n_.thumb_around,
+                                     {rr, rr, rr, rr}, 2.0, side)));
+  }
+  const std::uint32_t pole = b.add(tip + dir * re);
+  b.align(thumb_loop, dvec3(1, 0, 0), dvec3(0, 1, 0));
+  b.band(tr.front(), thumb_loop, hd);
+  for (std::size_t k = 0; k + 1 < tr.size(); ++k) b.band(tr[k + 1], tr[k], hd);
+  b.cap_below(pole, tr.back(), hd);
 }
 
 void BodyBuilder::build_hand(int side, const Ring& wrist_ring, const dvec3& wrist, double wtx, double wtz) {
@@ -145,8 +171,8 @@ void BodyBuilder::build_hand(int side, const Ring& wrist_ring, const dvec3& wris
     const double tzf = mix(wtz, tz_palm + 2.5 * r_thumb, smoothstep(0, 1, t));
     const double tzb = mix(wtz, tz_palm, smoothstep(0, 1, t));
     const double zc = 0.5 * (tzf - tzb);
-    std::vector<dvec3> pts = section_ring(at(s, 0.02 * hb * t, zc), up, nh, tx, tx * (1 + 0.25 * t), 0.5 * (tzf + tzb),
-                                          0.5 * (tzf + tzb), 2.4, side);
+    std::vector<dvec3> pts = section_ring(at(s, 0.02 * hb * t, zc), up, nh,
+                                          {tx, tx * (1 + 0.25 * t), 0.5 * (tzf + tzb), 0.5 * (tzf + tzb)}, 2.4, side);
     rings.push_back(b.ring(pts));
   }
   for (std::size_t k = 0; k + 1 < rings.size(); ++k) b.band(rings[k + 1], rings[k], hd);
@@ -172,32 +198,9 @@ void BodyBuilder::build_hand(int side, const Ring& wrist_ring, const dvec3& wris
   const bool h1_thumb = std::find(h1.begin(), h1.end(), front_v) != h1.end();
   Ring thumb_loop = h1_thumb ? h1 : h2, palm_loop = h1_thumb ? h2 : h1;
 
-  // Thumb: down and a little forward and towards the palm, rounded tip.
-  {
-    const dvec3 base = at(s_web + 0.03 * L, 0.1 * hb, tz_palm + 1.38 * r_thumb);
-    const dvec3 tip = at(0.64 * L, 0.13 * hb, tz_palm + 1.2 * r_thumb);
-    std::vector<Ring> tr;
-    const int nl = n_.thumb_levels;
-    for (int k = 0; k < nl; ++k) {
-      const double t = static_cast<double>(k) / nl;
-      const double r = r_thumb * mix(1.12, 0.85, std::sqrt(t));
-      tr.push_back(
-          b.ring(section_ring(mix(base, tip, t), base - tip, n_.thumb_around, r * 0.95, r * 0.95, r, r, 2.0, side)));
-    }
-    // Rounded end: two shrinking rings and the pole.
-    const dvec3 dir = glm::normalize(tip - base);
-    const double re = r_thumb * 0.85;
-    for (double ang : {0.45, 0.9}) {
-      const double rr = re * std::cos(ang * kPi / 2 * 1.0);
-      tr.push_back(b.ring(section_ring(tip + dir * (re * std::sin(ang * kPi / 2)), base - tip, n_.thumb_around, rr, rr,
-                                       rr, rr, 2.0, side)));
-    }
-    const std::uint32_t pole = b.add(tip + dir * re);
-    b.align(thumb_loop, dvec3(1, 0, 0), dvec3(0, 1, 0));
-    b.band(tr.front(), thumb_loop, hd);
-    for (std::size_t k = 0; k + 1 < tr.size(); ++k) b.band(tr[k + 1], tr[k], hd);
-    b.cap_below(pole, tr.back(), hd);
-  }
+  // Thumb: down and a little forward and towards the palm.
+  build_thumb(side, std::move(thumb_loop), at(s_web + 0.03 * L, 0.1 * hb, tz_palm + 1.38 * r_thumb),
+              at(0.64 * L, 0.13 * hb, tz_palm + 1.2 * r_thumb), r_thumb);
   // Palm and fingers (held together), slightly curled towards the palm.
   {
     std::vector<Ring> pr;
@@ -223,15 +226,15 @@ void BodyBuilder::build_hand(int side, const Ring& wrist_ring, const dvec3& wris
         }
         return q;
       };
-      pr.push_back(b.ring(section_ring(at(s, curl, zc), up, nh, tx, tx, tz, tz, 2.6, side, grooves)));
+      pr.push_back(b.ring(section_ring(at(s, curl, zc), up, nh, {tx, tx, tz, tz}, 2.6, side, grooves)));
     }
     const dvec3 c_end = at(s1, 0.06 * hb, 0.06 * hb);
     const double rtx = tx_palm * 0.72, rtz = tz_palm * 0.9 * 0.75;
     const double cap_len = L - s1;
     for (double ang : {0.4, 0.75}) {
       const double k = std::cos(ang * kPi / 2);
-      pr.push_back(b.ring(section_ring(c_end + down * (cap_len * std::sin(ang * kPi / 2)), up, nh, rtx * k, rtx * k,
-                                       rtz * k, rtz * k, 2.4, side)));
+      pr.push_back(b.ring(section_ring(c_end + down * (cap_len * std::sin(ang * kPi / 2)), up, nh,
+                                       {rtx * k, rtx * k, rtz * k, rtz * k}, 2.4, side)));
     }
     const std::uint32_t pole = b.add(c_end + down * cap_len);
     b.align(palm_loop, dvec3(1, 0, 0), dvec3(0, 1, 0));

@@ -131,6 +131,12 @@ class BodyBuilder {
   void build_trunk();
 
   // --- Shoulder girdle (bodygen_shoulders.cpp) ---------------------------------
+  /// The armpit ring's points, round the chest and both upper arms (half-axes rx, rz).
+  std::vector<dvec3> armpit_ring_points(const Section& ts, double rx, double rz) const;
+  /// The neck base ring (Chest/Neck seam), and the collar and shoulder joint centres.
+  void build_neck_base();
+  /// The rings of the loft from the armpit ring up to the neck base.
+  std::vector<Ring> shoulder_loft(const Ring& ra_ring, const Section& ts);
   void build_shoulders(const Ring& rc);
 
   // --- Arms (bodygen_arms.cpp) ---------------------------------------------------
@@ -151,12 +157,25 @@ class BodyBuilder {
   void place_arms();
   void build_arm(int side);
   void build_hand(int side, const Ring& wrist_ring, const dvec3& wrist, double wtx, double wtz);
+  /// The thumb from its base ring (on the hand) along base -> tip, with a rounded end.
+  void build_thumb(int side, Ring thumb_loop, const dvec3& base, const dvec3& tip, double r_thumb);
 
   // --- Legs (bodygen_legs.cpp) ------------------------------------------------------
   void build_leg(int side);
   void build_foot(int side, const Ring& ankle_ring, const dvec3& ac, double anr);
 
   // --- Neck and head (bodygen_head.cpp) ------------------------------------------
+  /// The head's frame and the base ellipsoid's half-axes (top / bottom, front / back).
+  struct HeadShape {
+    dvec3 centre;
+    meshkit::Frame frame;  ///< d: the head's axis
+    double rx, ry_top, ry_bot, rz_f, rz_b;
+    double s;  ///< feature scale (head_scale)
+  };
+  /// The head's surface point in direction dir from the centre, relative to the centre.
+  dvec3 head_surface(const HeadShape& h, const dvec3& dir) const;
+  /// The head's surface point at polar angle theta from the axis and azimuth phi.
+  dvec3 head_surface_point(const HeadShape& h, double theta, double phi) const;
   void build_neck_and_head();
 };
 

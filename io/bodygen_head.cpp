@@ -34,65 +34,8 @@ void BodyBuilder::build_neck_and_head() {
   const double theta_max = 141.0 * kPi / 180.0;
   const double rx = 0.5 * d_.head_breadth, ry_top = 0.5 * hh - hair_thickness() * s, ry_bot = 0.5 * hh;
   const double rz_f = 0.5 * d_.head_length * 0.93, rz_b = 0.5 * d_.head_length * 1.07;
-  auto dir_of = [&](double theta, double phi) {
-    return f.d * std::cos(theta) + (f.u * std::cos(phi) + f.w * std::sin(phi)) * std::sin(theta);
-  };
-  auto surface = [&, s](const dvec3& dir) {
-    // Base: ellipsoid with separate top/bottom and front/back half-axes.
-    // The lower front (face below the eyes) is squarer than an ellipsoid.
-    const double ry = dir.y >= 0 ? ry_top : ry_bot, rz = dir.z >= 0 ? rz_f : rz_b;
-    const double e = 2.0 + 0.9 * smoothstep(0.0, 0.5, dir.z) * smoothstep(0.0, 0.5, -dir.y);
-    const double yz = std::pow(std::pow(std::abs(dir.y) / ry, e) + std::pow(std::abs(dir.z) / rz, e), 2.0 / e);
-    double r = 1.0 / std::sqrt(yz + (dir.x / rx) * (dir.x / rx));
-    const dvec3 p0 = dir * r;
-    // Features, as radial offsets (metres for the 1.75 m man, scaled by s).
-    const double X = p0.x / s, Y = p0.y / s, Z = p0.z / s;
-    double dr = 0;
-    const double front = smoothstep(0.03, 0.08, Z);
-    auto g2 = [](double dx, double sx, double dy, double sy) {
-      return gauss(dx * dx / (sx * sx) + dy * dy / (sy * sy));
-    };
-    // Nose: a ridge from the root (eye level) down to a rounded tip 0.04 below
-    // it, with the nostril wings either side.
-    {
-      const double ridge = 0.0075 * smoothstep(0.012, -0.004, Y) * smoothstep(-0.05, -0.036, Y);
-      const double tip = 0.0115 * gauss((Y + 0.039) * (Y + 0.039) / (0.0105 * 0.0105));
-      dr += front * (ridge * gauss(X * X / (0.0075 * 0.0075)) + tip * gauss(X * X / (0.0115 * 0.0115)));
-      dr += front * 0.004 * (g2(X - 0.015, 0.006, Y + 0.041, 0.006) + g2(X + 0.015, 0.006, Y + 0.041, 0.006));
-    }
-    // Eye sockets, eyeballs, brow ridge, cheekbones.
-    for (double sx : {-1.0, 1.0}) {
-      dr -= front * 0.007 * g2(X - sx * 0.032, 0.016, Y - 0.002, 0.012);
-      dr += front * 0.004 * g2(X - sx * 0.032, 0.011, Y, 0.006);
-      dr += front * 0.004 * g2(X - sx * 0.03, 0.022, Y - 0.02, 0.006);
-      dr += front * 0.005 * g2(X - sx * 0.048, 0.014, Y + 0.03, 0.014);
-    }
-    // Lips, mouth line and chin.
-    dr += front * 0.005 * g2(X, 0.02, Y + 0.061, 0.005);
-    dr += front * 0.0045 * g2(X, 0.018, Y + 0.074, 0.005);
-    dr -= front * 0.002 * g2(X, 0.022, Y + 0.067, 0.0018);
-    dr += front * 0.007 * g2(X, 0.02, Y + 0.1, 0.012);
-    // Ears: on the sides, centred a little behind the head centre.
-    for (double sx : {-1.0, 1.0}) {
-      const double side_w = smoothstep(0.5, 0.8, sx * X / (rx / s));
-      dr += side_w * 0.024 * g2(Y + 0.01, 0.03, Z + 0.014, 0.013);
-    }
-    // Hair volume.
-    dr += hair_weight(dvec3(X, Y, Z)) * hair_thickness();
-    if (a_.long_hair) dr += 0.03 * g2(X, 0.035, Y - 0.04, 0.03) * smoothstep(-0.03, -0.09, Z);  // bun
-    // Jaw: the lower face narrows towards the chin; the back of the lower
-    // head blends into the neck.
-    r += dr * s;
-    dvec3 p = dir * r;
-    const double below = std::max(0.0, -p.y / ry_bot);
-    p.x *= 1.0 - 0.3 * smoothstep(0.1, 1.0, below) * smoothstep(-0.5, 0.5, dir.z);
-    // The lower face comes forwards (mouth and chin over the neck): a shear
-    // that grows below the nose, for the front half only.
-    const double yy = -p.y / s - 0.03;
-    if (yy > 0) p.z += s * 0.3 * yy * smoothstep(0.0, 0.06, p.z / s);
-    return p;
-  };
-  auto head_point = [&](double theta, double phi) { return C + surface(dir_of(theta, phi)); };
+  const HeadShape shape{C, f, rx, ry_top, ry_bot, rz_f, rz_b, s};
+  auto head_point = [&](double theta, double phi) { return head_surface_point(shape, theta, phi); };
 
   // Head rim (Neck/Head seam) at theta_max, one vertex per neck column.
   std::vector<dvec3> rim;
@@ -160,6 +103,7 @@ void BodyBuilder::build_neck_and_head() {
   std::vector<Ring> hr;
   for (std::size_t j = thetas.size() - 1; j >= 1; --j) {
     std::vector<dvec3> pts;
+    pts.reserve(phis.size());
     for (double ph : phis) pts.push_back(head_point(thetas[j], ph));
     hr.push_back(b.ring(pts));
   }
@@ -167,6 +111,67 @@ void BodyBuilder::build_neck_and_head() {
   for (std::size_t k = 0; k + 1 < hr.size(); ++k) b.band(hr[k], hr[k + 1], kHead);
   const std::uint32_t pole = b.add(head_point(0.0, 0.0));
   b.cap_above(hr.back(), pole, kHead);
+}
+
+dvec3 BodyBuilder::head_surface_point(const HeadShape& h, double theta, double phi) const {
+  const Frame& f = h.frame;
+  const dvec3 dir = f.d * std::cos(theta) + (f.u * std::cos(phi) + f.w * std::sin(phi)) * std::sin(theta);
+  return h.centre + head_surface(h, dir);
+}
+
+dvec3 BodyBuilder::head_surface(const HeadShape& h, const dvec3& dir) const {
+  const double s = h.s, rx = h.rx, ry_top = h.ry_top, ry_bot = h.ry_bot, rz_f = h.rz_f, rz_b = h.rz_b;
+  // Base: ellipsoid with separate top/bottom and front/back half-axes.
+  // The lower front (face below the eyes) is squarer than an ellipsoid.
+  const double ry = dir.y >= 0 ? ry_top : ry_bot, rz = dir.z >= 0 ? rz_f : rz_b;
+  const double e = 2.0 + 0.9 * smoothstep(0.0, 0.5, dir.z) * smoothstep(0.0, 0.5, -dir.y);
+  const double yz = std::pow(std::pow(std::abs(dir.y) / ry, e) + std::pow(std::abs(dir.z) / rz, e), 2.0 / e);
+  double r = 1.0 / std::sqrt(yz + (dir.x / rx) * (dir.x / rx));
+  const dvec3 p0 = dir * r;
+  // Features, as radial offsets (metres for the 1.75 m man, scaled by s).
+  const double X = p0.x / s, Y = p0.y / s, Z = p0.z / s;
+  double dr = 0;
+  const double front = smoothstep(0.03, 0.08, Z);
+  auto g2 = [](double dx, double sx, double dy, double sy) { return gauss(dx * dx / (sx * sx) + dy * dy / (sy * sy)); };
+  // Nose: a ridge from the root (eye level) down to a rounded tip 0.04 below
+  // it, with the nostril wings either side.
+  {
+    const double ridge = 0.0075 * smoothstep(0.012, -0.004, Y) * smoothstep(-0.05, -0.036, Y);
+    const double tip = 0.0115 * gauss((Y + 0.039) * (Y + 0.039) / (0.0105 * 0.0105));
+    dr += front * (ridge * gauss(X * X / (0.0075 * 0.0075)) + tip * gauss(X * X / (0.0115 * 0.0115)));
+    dr += front * 0.004 * (g2(X - 0.015, 0.006, Y + 0.041, 0.006) + g2(X + 0.015, 0.006, Y + 0.041, 0.006));
+  }
+  // Eye sockets, eyeballs, brow ridge, cheekbones.
+  for (double sx : {-1.0, 1.0}) {
+    dr -= front * 0.007 * g2(X - sx * 0.032, 0.016, Y - 0.002, 0.012);
+    dr += front * 0.004 * g2(X - sx * 0.032, 0.011, Y, 0.006);
+    dr += front * 0.004 * g2(X - sx * 0.03, 0.022, Y - 0.02, 0.006);
+    dr += front * 0.005 * g2(X - sx * 0.048, 0.014, Y + 0.03, 0.014);
+  }
+  // Lips, mouth line and chin.
+  dr += front * 0.005 * g2(X, 0.02, Y + 0.061, 0.005);
+  dr += front * 0.0045 * g2(X, 0.018, Y + 0.074, 0.005);
+  dr -= front * 0.002 * g2(X, 0.022, Y + 0.067, 0.0018);
+  dr += front * 0.007 * g2(X, 0.02, Y + 0.1, 0.012);
+  // Ears: on the sides, centred a little behind the head centre.
+  for (double sx : {-1.0, 1.0}) {
+    const double side_w = smoothstep(0.5, 0.8, sx * X / (rx / s));
+    dr += side_w * 0.024 * g2(Y + 0.01, 0.03, Z + 0.014, 0.013);
+  }
+  // Hair volume.
+  dr += hair_weight(dvec3(X, Y, Z)) * hair_thickness();
+  if (a_.long_hair) dr += 0.03 * g2(X, 0.035, Y - 0.04, 0.03) * smoothstep(-0.03, -0.09, Z);  // bun
+  // Jaw: the lower face narrows towards the chin; the back of the lower
+  // head blends into the neck.
+  r += dr * s;
+  dvec3 p = dir * r;
+  const double below = std::max(0.0, -p.y / ry_bot);
+  p.x *= 1.0 - 0.3 * smoothstep(0.1, 1.0, below) * smoothstep(-0.5, 0.5, dir.z);
+  // The lower face comes forwards (mouth and chin over the neck): a shear
+  // that grows below the nose, for the front half only.
+  const double yy = -p.y / s - 0.03;
+  if (yy > 0) p.z += s * 0.3 * yy * smoothstep(0.0, 0.06, p.z / s);
+  return p;
 }
 
 /// Head-local coordinates (metres of the 1.75 m man): 1 on the hairy scalp,

@@ -62,7 +62,7 @@ void BodyBuilder::build_leg(int side) {
     // of the midline (heavy builds flatten there instead).
     const double ax_med = std::min(ax,
                                    std::abs(c.x) - 0.004 * H_ - 0.004 * H_ * gauss((t - 0.82) * (t - 0.82) / 0.006));
-    std::vector<dvec3> pts = section_ring(c, tc - knee, nl, ax, ax_med, azf * 0.95, azb * 1.05, 2.2, side, bump);
+    std::vector<dvec3> pts = section_ring(c, tc - knee, nl, {ax, ax_med, azf * 0.95, azb * 1.05}, 2.2, side, bump);
     if (k == 0)
       for (dvec3& p : pts) p.y += 0.008 * H_ * std::clamp(side * (p.x - c.x) / at, -1.0, 1.0);  // tilt
     rings.push_back(b.ring(pts));
@@ -92,7 +92,7 @@ void BodyBuilder::build_leg(int side) {
       q.x += side * 0.003 * H_ * smoothstep(0.85, 1.0, t) * (lat > 0 ? 1 : -1) * gauss(fwd * fwd / 0.1) * std::abs(lat);
       return q;
     };
-    srings.push_back(b.ring(section_ring(c, knee - ac, nl, r * 0.97, r * 0.95, r * 0.95, r * 1.0, 2.1, side, bump)));
+    srings.push_back(b.ring(section_ring(c, knee - ac, nl, {r * 0.97, r * 0.95, r * 0.95, r * 1.0}, 2.1, side, bump)));
   }
   for (std::size_t k = 0; k + 1 < srings.size(); ++k) b.band(srings[k + 1], srings[k], sn);
 

@@ -16,12 +16,9 @@ namespace simhuman::io::bodygen_detail {
 
 using namespace meshkit;
 
-void BodyBuilder::build_shoulders(const Ring& rc) {
+std::vector<dvec3> BodyBuilder::armpit_ring_points(const Section& ts, double rx, double rz) const {
   const int ns = n_.shoulder;
   const double ya = d_.armpit_height;
-  const Section ts = trunk_section(ya);
-  const double ra = upper_arm_r() * 1.0;
-  const double rx = ra * 0.9, rz = ra * 1.1;
   // Polar outline about the trunk axis: outer envelope of the chest section
   // and the two arm sections, softly maxed so the armpit folds are rounded.
   const dvec3 c0(0, ya, torso_z_);
@@ -73,7 +70,7 @@ void BodyBuilder::build_shoulders(const Ring& rc) {
   }
   std::vector<double> acc(kFine + 1, 0.0);
   for (int i = 0; i < kFine; ++i)
-    acc[static_cast<std::size_t>(i + 1)] = acc[static_cast<std::size_t>(i)] +
+    acc[static_cast<std::size_t>(i) + 1] = acc[static_cast<std::size_t>(i)] +
                                            glm::length(fine[static_cast<std::size_t>((i + 1) % kFine)] -
                                                        fine[static_cast<std::size_t>(i)]);
   // Uniform in arc length over the front half (x axis to x axis through +z)
@@ -81,8 +78,9 @@ void BodyBuilder::build_shoulders(const Ring& rc) {
   // images (the front and back halves differ in length).
   std::vector<dvec3> ra_pts;
   const double half_front = acc[kFine / 2], half_back = acc.back() - half_front;
+  const int half_ns = ns / 2;  // samples per half (ns is even)
   for (int k = 0; k < ns; ++k) {
-    const double target = k < ns / 2 ? half_front * k / (ns / 2) : half_front + half_back * (k - ns / 2) / (ns / 2);
+    const double target = k < half_ns ? half_front * k / half_ns : half_front + half_back * (k - half_ns) / half_ns;
     std::size_t i = 0;
     while (acc[i + 1] < target) ++i;
     const double f = (target - acc[i]) / (acc[i + 1] - acc[i]);
@@ -90,7 +88,96 @@ void BodyBuilder::build_shoulders(const Ring& rc) {
   }
   for (dvec3& p : ra_pts) p.z += trunk_bump(p.x, p.y, p.z);  // the top of the bust
   symmetrise_ring(ra_pts);
-  Ring ra_ring = b.ring(ra_pts);
+  return ra_pts;
+}
+
+void BodyBuilder::build_neck_base() {
+  const int ns = n_.shoulder;
+  // Neck base ring (Chest/Neck seam): tilted ellipse, low at the front
+  // (suprasternale, [AN] 0.819 / 0.8165 H), high at the back (cervicale,
+  // [AN] 0.864 / 0.857 H).
+  // The neck widens at its base ([AN] 0.435 vs 0.398 m); the tilt of the ring
+  // adds about 6 % to its length.
+  const double nr = d_.neck_circumference * 1.03 / kTwoPi;
+  const double nb_a = nr * 1.05, nb_b = nr * 0.95;
+  const double nz = torso_z_ - 0.012 * H_;
+  const double y_front = (a_.female ? 0.8165 : 0.819) * H_ + 0.004 * H_;
+  const double y_back = (a_.female ? 0.857 : 0.864) * H_;
+  neck_base_centre_ = {0, 0.5 * (y_front + y_back), nz};
+  std::vector<dvec3> nb_pts;
+  for (int i = 0; i < ns; ++i) {
+    // Column i keeps the arc-length position of R_a's vertex i.
+    const double psi = kTwoPi * i / ns;
+    const double ca = std::cos(psi), sa = std::sin(psi);
+    dvec3 p(nb_a * ca, 0, nz + nb_b * sa);
+    p.y = mix(y_back, y_front, 0.5 + 0.5 * sa);
+    nb_pts.push_back(p);
+  }
+  symmetrise_ring(nb_pts);
+  neck_base_ = b.ring(nb_pts);
+
+  // Collar joints: the sternoclavicular joints, beside the suprasternal notch.
+  for (int side : {1, -1}) {
+    centre[side > 0 ? kLCollar : kRCollar] = {side * 0.018 * H_, y_front - 0.008 * H_, nz + nb_b * 0.6};
+    centre[side > 0 ? kLShoulder : kRShoulder] = {side * d_.shoulder_x, d_.shoulder_height, arm_z0()};
+  }
+}
+
+std::vector<Ring> BodyBuilder::shoulder_loft(const Ring& ra_ring, const Section& ts) {
+  const int ns = n_.shoulder;
+  const int m = n_.blob_levels;
+  const double nz = neck_base_centre_.z;
+  // Bézier loft from R_a to the neck base, column by column.
+  const double y_top = d_.shoulder_top_height;
+  std::vector<Ring> levels{ra_ring};
+  std::vector<std::array<dvec3, 4>> ctrl(static_cast<std::size_t>(ns));
+  for (int i = 0; i < ns; ++i) {
+    const dvec3 p0 = b.pos[ra_ring[static_cast<std::size_t>(i)]];
+    const dvec3 p3 = b.pos[neck_base_[static_cast<std::size_t>(i)]];
+    const double wl = smoothstep(ts.a * 0.95, ts.a * 1.3, std::abs(p0.x));
+    dvec3 out(p3.x, 0, p3.z - nz);
+    out = glm::length(out) > 1e-9 ? glm::normalize(out) : dvec3(1, 0, 0);
+    const double hd = glm::length(dvec3(p0.x - p3.x, 0, p0.z - p3.z));
+    // Trunk columns rise and curve in to the neck; arm columns rise over the
+    // deltoid to the acromion, then follow the trapezius slope up to the neck.
+    const dvec3 top_pt(p0.x * 0.93, y_top, mix(p0.z, p3.z, 0.3));
+    const dvec3 p1 = p0 + dvec3(0, mix(0.55 * (p3.y - p0.y), 1.05 * (y_top - p0.y), wl), 0);
+    const dvec3 p2_trunk = p3 + out * (0.4 * hd) - dvec3(0, 0.25 * (p3.y - p0.y), 0);
+    const dvec3 p2_arm = p3 + (top_pt - p3) * 0.7;
+    ctrl[static_cast<std::size_t>(i)] = {p0, p1, mix(p2_trunk, p2_arm, wl), p3};
+  }
+  for (int k = 1; k < m; ++k) {
+    const double t = static_cast<double>(k) / m;
+    std::vector<dvec3> pts;
+    for (int i = 0; i < ns; ++i) {
+      const auto& c = ctrl[static_cast<std::size_t>(i)];
+      const double s = 1 - t;
+      pts.push_back(s * s * s * c[0] + 3 * s * s * t * c[1] + 3 * s * t * t * c[2] + t * t * t * c[3]);
+    }
+    // Relax the ring along itself so the armpit folds of R_a fade out going
+    // up (more with height); the two end rings stay fixed.
+    const int iters = static_cast<int>(std::lround(16.0 * std::sqrt(std::sin(kPi * t)) * ns / 64.0));
+    for (int it = 0; it < iters; ++it) {
+      std::vector<dvec3> q = pts;
+      for (int i = 0; i < ns; ++i) {
+        const dvec3& pa = pts[static_cast<std::size_t>((i + ns - 1) % ns)];
+        const dvec3& pb = pts[static_cast<std::size_t>((i + 1) % ns)];
+        q[static_cast<std::size_t>(i)] = mix(pts[static_cast<std::size_t>(i)], 0.5 * (pa + pb), 0.5);
+      }
+      pts = q;
+    }
+    levels.push_back(b.ring(pts));
+  }
+  levels.push_back(neck_base_);
+  return levels;
+}
+
+void BodyBuilder::build_shoulders(const Ring& rc) {
+  const int ns = n_.shoulder;
+  const Section ts = trunk_section(d_.armpit_height);
+  const double ra = upper_arm_r() * 1.0;
+  const double rx = ra * 0.9, rz = ra * 1.1;  // the upper arm's ellipse
+  Ring ra_ring = b.ring(armpit_ring_points(ts, rx, rz));
 
   // Armpit bridges at x_pit, between the chest side and the arm's inner side.
   const double x_pit = 0.5 * (ts.a + (a_.upper_arm_x - rx));
@@ -141,92 +228,23 @@ void BodyBuilder::build_shoulders(const Ring& rc) {
   armpit_right_loop_ = right_arm;
   Ring chest_top = chest_loop;
   b.align(chest_top, dvec3(1, 0, 0), dvec3(0, 1, 0));
-  Ring rc_aligned = rc;
-  b.band(rc_aligned, chest_top, kChest);
+  b.band(rc, chest_top, kChest);
 
-  // Neck base ring (Chest/Neck seam): tilted ellipse, low at the front
-  // (suprasternale, [AN] 0.819 / 0.8165 H), high at the back (cervicale,
-  // [AN] 0.864 / 0.857 H).
-  // The neck widens at its base ([AN] 0.435 vs 0.398 m); the tilt of the ring
-  // adds about 6 % to its length.
-  const double nr = d_.neck_circumference * 1.03 / kTwoPi;
-  const double nb_a = nr * 1.05, nb_b = nr * 0.95;
-  const double nz = torso_z_ - 0.012 * H_;
-  const double y_front = (a_.female ? 0.8165 : 0.819) * H_ + 0.004 * H_;
-  const double y_back = (a_.female ? 0.857 : 0.864) * H_;
-  neck_base_centre_ = {0, 0.5 * (y_front + y_back), nz};
-  std::vector<dvec3> nb_pts;
-  for (int i = 0; i < ns; ++i) {
-    // Column i keeps the arc-length position of R_a's vertex i.
-    const double psi = kTwoPi * i / ns;
-    const double ca = std::cos(psi), sa = std::sin(psi);
-    dvec3 p(nb_a * ca, 0, nz + nb_b * sa);
-    p.y = mix(y_back, y_front, 0.5 + 0.5 * sa);
-    nb_pts.push_back(p);
-  }
-  symmetrise_ring(nb_pts);
-  neck_base_ = b.ring(nb_pts);
-
-  // Bézier loft from R_a to the neck base, column by column.
-  const int m = n_.blob_levels;
-  const double y_top = d_.shoulder_top_height;
-  std::vector<Ring> levels{ra_ring};
-  std::vector<std::array<dvec3, 4>> ctrl(static_cast<std::size_t>(ns));
-  for (int i = 0; i < ns; ++i) {
-    const dvec3 p0 = b.pos[ra_ring[static_cast<std::size_t>(i)]];
-    const dvec3 p3 = b.pos[neck_base_[static_cast<std::size_t>(i)]];
-    const double wl = smoothstep(ts.a * 0.95, ts.a * 1.3, std::abs(p0.x));
-    dvec3 out(p3.x, 0, p3.z - nz);
-    out = glm::length(out) > 1e-9 ? glm::normalize(out) : dvec3(1, 0, 0);
-    const double hd = glm::length(dvec3(p0.x - p3.x, 0, p0.z - p3.z));
-    // Trunk columns rise and curve in to the neck; arm columns rise over the
-    // deltoid to the acromion, then follow the trapezius slope up to the neck.
-    const dvec3 top_pt(p0.x * 0.93, y_top, mix(p0.z, p3.z, 0.3));
-    const dvec3 p1 = p0 + dvec3(0, mix(0.55 * (p3.y - p0.y), 1.05 * (y_top - p0.y), wl), 0);
-    const dvec3 p2_trunk = p3 + out * (0.4 * hd) - dvec3(0, 0.25 * (p3.y - p0.y), 0);
-    const dvec3 p2_arm = p3 + (top_pt - p3) * 0.7;
-    ctrl[static_cast<std::size_t>(i)] = {p0, p1, mix(p2_trunk, p2_arm, wl), p3};
-  }
-  for (int k = 1; k < m; ++k) {
-    const double t = static_cast<double>(k) / m;
-    std::vector<dvec3> pts;
-    for (int i = 0; i < ns; ++i) {
-      const auto& c = ctrl[static_cast<std::size_t>(i)];
-      const double s = 1 - t;
-      pts.push_back(s * s * s * c[0] + 3 * s * s * t * c[1] + 3 * s * t * t * c[2] + t * t * t * c[3]);
-    }
-    // Relax the ring along itself so the armpit folds of R_a fade out going
-    // up (more with height); the two end rings stay fixed.
-    const int iters = static_cast<int>(std::lround(16.0 * std::sqrt(std::sin(kPi * t)) * ns / 64.0));
-    for (int it = 0; it < iters; ++it) {
-      std::vector<dvec3> q = pts;
-      for (int i = 0; i < ns; ++i) {
-        const dvec3& pa = pts[static_cast<std::size_t>((i + ns - 1) % ns)];
-        const dvec3& pb = pts[static_cast<std::size_t>((i + 1) % ns)];
-        q[static_cast<std::size_t>(i)] = mix(pts[static_cast<std::size_t>(i)], 0.5 * (pa + pb), 0.5);
-      }
-      pts = q;
-    }
-    levels.push_back(b.ring(pts));
-  }
-  levels.push_back(neck_base_);
+  build_neck_base();
+  const std::vector<Ring> levels = shoulder_loft(ra_ring, ts);
   // Collar patches: the columns of the arm arcs, up to just past the shoulder top.
+  const int m = n_.blob_levels;
   const int k1 = std::max(1, static_cast<int>(std::lround(0.55 * m)));
   auto in_left_arc = [&](std::size_t i) {  // columns lb .. ns-1, 0 .. lf-1 (quads i..i+1)
     return i >= lb || i < lf;
   };
   auto in_right_arc = [&](std::size_t i) { return i >= rf && i < rb; };
   for (int k = 0; k < m; ++k) {
-    b.grid_band(levels[static_cast<std::size_t>(k)], levels[static_cast<std::size_t>(k + 1)], [&](std::size_t i) {
+    b.grid_band(levels[static_cast<std::size_t>(k)], levels[static_cast<std::size_t>(k) + 1], [&](std::size_t i) {
       if (k < k1 && in_left_arc(i)) return static_cast<int>(kLCollar);
       if (k < k1 && in_right_arc(i)) return static_cast<int>(kRCollar);
       return static_cast<int>(kChest);
     });
-  }
-  // Collar joints: the sternoclavicular joints, beside the suprasternal notch.
-  for (int side : {1, -1}) {
-    centre[side > 0 ? kLCollar : kRCollar] = {side * 0.018 * H_, y_front - 0.008 * H_, nz + nb_b * 0.6};
-    centre[side > 0 ? kLShoulder : kRShoulder] = {side * d_.shoulder_x, d_.shoulder_height, arm_z0()};
   }
 }
 

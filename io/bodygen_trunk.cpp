@@ -161,6 +161,7 @@ void BodyBuilder::build_trunk() {
   add_levels(d_.rib_height, y_rc(), n_.chest_levels, kChest);
   levels.push_back({y_rc(), kChest});
   std::vector<Ring> rings;
+  rings.reserve(levels.size());
   for (const auto& [y, seg] : levels) rings.push_back(b.ring(trunk_ring_points(y, nt)));
   for (std::size_t k = 0; k + 1 < rings.size(); ++k) b.band(rings[k], rings[k + 1], levels[k].second);
 

@@ -120,8 +120,8 @@ Frame frame_rising(const dvec3& rise) {
   return f;
 }
 
-std::vector<dvec3> section_ring(const dvec3& c, const dvec3& rise, int n, double rx_lat, double rx_med, double rz_f,
-                                double rz_b, double e, int side, const SectionBump& bump) {
+std::vector<dvec3> section_ring(const dvec3& c, const dvec3& rise, int n, const SectionRadii& r, double e, int side,
+                                const SectionBump& bump) {
   const Frame f = frame_rising(rise);
   std::vector<dvec3> pts;
   for (int i = 0; i < n; ++i) {
@@ -129,8 +129,8 @@ std::vector<dvec3> section_ring(const dvec3& c, const dvec3& rise, int n, double
     const double cu = std::cos(phi), sw = std::sin(phi);
     // Lateral is +u for the left side, -u for the right.
     const bool lateral = (cu * side) >= 0;
-    const double ax = lateral ? rx_lat : rx_med;
-    const double az = sw >= 0 ? rz_f : rz_b;
+    const double ax = lateral ? r.rx_lat : r.rx_med;
+    const double az = sw >= 0 ? r.rz_f : r.rz_b;
     dvec3 p = c + f.u * (ax * spow(cu, 2.0 / e)) + f.w * (az * spow(sw, 2.0 / e));
     if (bump) p = bump(p, cu * side, sw);
     pts.push_back(p);

@@ -95,13 +95,18 @@ Frame frame_rising(const dvec3& rise);
 /// Displacement of a section point: (point, lateral cosine, forward sine) -> point.
 using SectionBump = std::function<dvec3(const dvec3&, double, double)>;
 
+/// A section's half-axes: along u, rx_lat on the lateral side and rx_med on the
+/// medial side; along w, rz_f in front (+w) and rz_b behind.
+struct SectionRadii {
+  double rx_lat, rx_med, rz_f, rz_b;
+};
+
 /// n points of a superellipse section about centre c, rising along `rise`
-/// (frame_rising), at angles 2πi/n from u. Half-axes: along u, rx_lat on the
-/// lateral side and rx_med on the medial side, where lateral is +u for side > 0 and
-/// −u for side < 0; along w, rz_f in front (+w) and rz_b behind. bump (optional) is
-/// called with the point, cos(phi)·side and sin(phi).
-std::vector<dvec3> section_ring(const dvec3& c, const dvec3& rise, int n, double rx_lat, double rx_med, double rz_f,
-                                double rz_b, double e, int side, const SectionBump& bump = nullptr);
+/// (frame_rising), at angles 2πi/n from u, with half-axes r, where lateral is +u
+/// for side > 0 and −u for side < 0. bump (optional) is called with the point,
+/// cos(phi)·side and sin(phi).
+std::vector<dvec3> section_ring(const dvec3& c, const dvec3& rise, int n, const SectionRadii& r, double e, int side,
+                                const SectionBump& bump = nullptr);
 
 // ---- The surface builder ----------------------------------------------------------------
 

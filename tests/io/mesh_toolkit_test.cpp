@@ -25,7 +25,7 @@ namespace {
 /// n points of a circle of radius r at height y, in the standard sense for a sweep
 /// rising along +y (frame_rising((0, 1, 0)): from +x towards +z).
 std::vector<dvec3> circle(double y, double r, int n) {
-  return section_ring(dvec3(0, y, 0), dvec3(0, 1, 0), n, r, r, r, r, 2.0, 1);
+  return section_ring(dvec3(0, y, 0), dvec3(0, 1, 0), n, {r, r, r, r}, 2.0, 1);
 }
 
 /// True when every directed edge appears once and its reverse once (a closed,
@@ -130,14 +130,14 @@ TEST(MeshToolkit, FrameAndSectionRing) {
   EXPECT_NEAR(glm::length(glm::cross(f.w, f.u) - f.d), 0, 1e-12) << "d = w × u";
   // An ellipse 2 wide (lateral) / 1 medial, 3 in front / 0.5 behind, for either side.
   for (int side : {1, -1}) {
-    const auto r = section_ring(dvec3(0, 1, 0), dvec3(0, 1, 0), 4, 2, 1, 3, 0.5, 2, side);
+    const auto r = section_ring(dvec3(0, 1, 0), dvec3(0, 1, 0), 4, {2, 1, 3, 0.5}, 2, side);
     ASSERT_EQ(r.size(), 4u);
     EXPECT_NEAR(r[0].x, side > 0 ? 2 : 1, 1e-12);
     EXPECT_NEAR(r[2].x, side > 0 ? -1 : -2, 1e-12);
     EXPECT_NEAR(glm::dot(r[1] - dvec3(0, 1, 0), f.w), 3, 1e-12);
     EXPECT_NEAR(glm::dot(r[3] - dvec3(0, 1, 0), f.w), -0.5, 1e-12);
   }
-  const auto bumped = section_ring(dvec3(0), dvec3(0, 1, 0), 8, 1, 1, 1, 1, 2, 1,
+  const auto bumped = section_ring(dvec3(0), dvec3(0, 1, 0), 8, {1, 1, 1, 1}, 2, 1,
                                    [](const dvec3& p, double lat, double) { return p + dvec3(0, lat, 0); });
   EXPECT_NEAR(bumped[0].y, 1, 1e-12);
 }
