@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
 #include <map>
 #include <numbers>
 #include <stdexcept>
@@ -184,13 +185,28 @@ struct TexBuffer {
   }
 };
 
+// An indexed triangle mesh as built on the CPU: per vertex a position and a normal,
+// three indices per triangle, a colour per triangle.
+struct MeshData {
+  std::vector<float> pn;  // x y z nx ny nz per vertex
+  std::vector<std::uint32_t> idx;
+  std::vector<glm::vec3> fc;
+  void clear() {
+    pn.clear();
+    idx.clear();
+    fc.clear();
+  }
+};
+
 // An indexed triangle mesh with positions, normals and per-face colours.
 struct StaticMesh {
   GLuint vao = 0, vbo = 0, ebo = 0;
   GLsizei count = 0;
   TexBuffer faces;
-  void build(const std::vector<float>& pn, const std::vector<std::uint32_t>& idx,
-             const std::vector<glm::vec3>& face_colors) {
+  void build(const MeshData& data) {
+    const std::vector<float>& pn = data.pn;
+    const std::vector<std::uint32_t>& idx = data.idx;
+    const std::vector<glm::vec3>& face_colors = data.fc;
     glGenVertexArrays(1, &vao);
     glBindVertexArray(vao);
     glGenBuffers(1, &vbo);
@@ -227,13 +243,12 @@ struct BodyGpu {
   TexBuffer faces;
 };
 
-void add_quad(std::vector<float>& pn, std::vector<std::uint32_t>& idx, std::vector<glm::vec3>& fc, glm::vec3 a,
-              glm::vec3 b, glm::vec3 c, glm::vec3 d, glm::vec3 n, glm::vec3 col) {
-  const auto base = static_cast<std::uint32_t>(pn.size() / 6);
-  for (glm::vec3 p : {a, b, c, d}) pn.insert(pn.end(), {p.x, p.y, p.z, n.x, n.y, n.z});
-  idx.insert(idx.end(), {base, base + 1, base + 2, base, base + 2, base + 3});
-  fc.push_back(col);
-  fc.push_back(col);
+void add_quad(MeshData& m, glm::vec3 a, glm::vec3 b, glm::vec3 c, glm::vec3 d, glm::vec3 n, glm::vec3 col) {
+  const auto base = static_cast<std::uint32_t>(m.pn.size() / 6);
+  for (glm::vec3 p : {a, b, c, d}) m.pn.insert(m.pn.end(), {p.x, p.y, p.z, n.x, n.y, n.z});
+  m.idx.insert(m.idx.end(), {base, base + 1, base + 2, base, base + 2, base + 3});
+  m.fc.push_back(col);
+  m.fc.push_back(col);
 }
 
 glm::mat4 shadow_matrix(glm::vec3 light, float plane_y) {
@@ -326,32 +341,30 @@ struct Renderer::Impl {
     mesh.id = link(kMeshVS, kMeshFS, true);
     line.id = link(kLineVS, kLineFS, false);
     // Ball: a UV sphere of radius 1 with a football-like two-colour panel pattern.
-    std::vector<float> pn;
-    std::vector<std::uint32_t> idx;
-    std::vector<glm::vec3> fc;
+    MeshData ball;
     const int slices = 32, stacks = 18;
     const float pi = std::numbers::pi_v<float>;
     for (int i = 0; i <= stacks; ++i)
       for (int j = 0; j <= slices; ++j) {
-        const float th = pi * i / stacks, ph = 2 * pi * j / slices;
+        const float th = pi * static_cast<float>(i) / stacks, ph = 2 * pi * static_cast<float>(j) / slices;
         const glm::vec3 p(std::sin(th) * std::cos(ph), std::cos(th), std::sin(th) * std::sin(ph));
-        pn.insert(pn.end(), {p.x, p.y, p.z, p.x, p.y, p.z});
+        ball.pn.insert(ball.pn.end(), {p.x, p.y, p.z, p.x, p.y, p.z});
       }
     for (int i = 0; i < stacks; ++i)
       for (int j = 0; j < slices; ++j) {
         const std::uint32_t a = i * (slices + 1) + j, b = a + slices + 1;
-        idx.insert(idx.end(), {a, a + 1, b, a + 1, b + 1, b});
+        ball.idx.insert(ball.idx.end(), {a, a + 1, b, a + 1, b + 1, b});
         const bool dark = ((i / 3) + (j / 4)) % 3 == 0;
         const glm::vec3 col = dark ? glm::vec3(0.06f, 0.06f, 0.08f) : glm::vec3(0.92f, 0.92f, 0.88f);
-        fc.push_back(col);
-        fc.push_back(col);
+        ball.fc.push_back(col);
+        ball.fc.push_back(col);
       }
-    sphere.build(pn, idx, fc);
+    sphere.build(ball);
     // Unit cylinder wireframe along +y, y in [-0.5, 0.5], radius 1.
     std::vector<float> lines;
     const int seg = 24;
     for (int k = 0; k < seg; ++k) {
-      const float a0 = 2 * pi * k / seg, a1 = 2 * pi * (k + 1) / seg;
+      const float a0 = 2 * pi * static_cast<float>(k) / seg, a1 = 2 * pi * static_cast<float>(k + 1) / seg;
       for (float y : {-0.5f, 0.5f})
         lines.insert(lines.end(), {std::cos(a0), y, std::sin(a0), std::cos(a1), y, std::sin(a1)});
       if (k % 3 == 0) lines.insert(lines.end(), {std::cos(a0), -0.5f, std::sin(a0), std::cos(a0), 0.5f, std::sin(a0)});
@@ -382,31 +395,28 @@ struct Renderer::Impl {
       room.destroy();
       walls.destroy();
     }
-    std::vector<float> pn;
-    std::vector<std::uint32_t> idx;
-    std::vector<glm::vec3> fc;
+    MeshData m;
     // Floor tiles of about half a metre (the first quads: drawn alone for the stencil).
     const int nx = std::max(1, static_cast<int>(std::round(2 * s.half_x / 0.5f)));
     const int nz = std::max(1, static_cast<int>(std::round(2 * s.half_z / 0.5f)));
     for (int i = 0; i < nx; ++i)
       for (int k = 0; k < nz; ++k) {
-        const float x0 = -s.half_x + 2 * s.half_x * i / nx, x1 = -s.half_x + 2 * s.half_x * (i + 1) / nx;
-        const float z0 = -s.half_z + 2 * s.half_z * k / nz, z1 = -s.half_z + 2 * s.half_z * (k + 1) / nz;
-        add_quad(pn, idx, fc, {x0, 0, z0}, {x0, 0, z1}, {x1, 0, z1}, {x1, 0, z0}, {0, 1, 0},
-                 (i + k) % 2 ? s.floor_a : s.floor_b);
+        const float x0 = -s.half_x + 2 * s.half_x * static_cast<float>(i) / static_cast<float>(nx);
+        const float x1 = -s.half_x + 2 * s.half_x * static_cast<float>(i + 1) / static_cast<float>(nx);
+        const float z0 = -s.half_z + 2 * s.half_z * static_cast<float>(k) / static_cast<float>(nz);
+        const float z1 = -s.half_z + 2 * s.half_z * static_cast<float>(k + 1) / static_cast<float>(nz);
+        add_quad(m, {x0, 0, z0}, {x0, 0, z1}, {x1, 0, z1}, {x1, 0, z0}, {0, 1, 0}, (i + k) % 2 ? s.floor_a : s.floor_b);
       }
-    floor_count = static_cast<GLsizei>(idx.size());
-    room.build(pn, idx, fc);
-    pn.clear();
-    idx.clear();
-    fc.clear();
+    floor_count = static_cast<GLsizei>(m.idx.size());
+    room.build(m);
+    m.clear();
     const float X = s.half_x, Z = s.half_z, H = s.height;
     // Walls, facing into the room (counter-clockwise seen from inside).
-    add_quad(pn, idx, fc, {-X, 0, -Z}, {X, 0, -Z}, {X, H, -Z}, {-X, H, -Z}, {0, 0, 1}, s.wall);
-    add_quad(pn, idx, fc, {X, 0, Z}, {-X, 0, Z}, {-X, H, Z}, {X, H, Z}, {0, 0, -1}, s.wall);
-    add_quad(pn, idx, fc, {-X, 0, Z}, {-X, 0, -Z}, {-X, H, -Z}, {-X, H, Z}, {1, 0, 0}, s.wall * 0.92f);
-    add_quad(pn, idx, fc, {X, 0, -Z}, {X, 0, Z}, {X, H, Z}, {X, H, -Z}, {-1, 0, 0}, s.wall * 0.92f);
-    walls.build(pn, idx, fc);
+    add_quad(m, {-X, 0, -Z}, {X, 0, -Z}, {X, H, -Z}, {-X, H, -Z}, {0, 0, 1}, s.wall);
+    add_quad(m, {X, 0, Z}, {-X, 0, Z}, {-X, H, Z}, {X, H, Z}, {0, 0, -1}, s.wall);
+    add_quad(m, {-X, 0, Z}, {-X, 0, -Z}, {-X, H, -Z}, {-X, H, Z}, {1, 0, 0}, s.wall * 0.92f);
+    add_quad(m, {X, 0, -Z}, {X, 0, Z}, {X, H, Z}, {X, H, -Z}, {-1, 0, 0}, s.wall * 0.92f);
+    walls.build(m);
     has_room = true;
     room_key[0] = s.half_x, room_key[1] = s.half_z, room_key[2] = s.height;
     room_cols[0] = s.floor_a, room_cols[1] = s.floor_b, room_cols[2] = s.wall;
@@ -458,7 +468,7 @@ struct Renderer::Impl {
         joint_matrices(w, p, mats);
         SkinnedMesh sm;
         systems::skin_vertices(*b.skin, mats, sm);
-        scratch.resize(6 * sm.count);
+        scratch.resize(std::size_t{6} * sm.count);
         for (std::uint32_t i = 0; i < sm.count; ++i)
           for (int c = 0; c < 6; ++c) scratch[6 * i + c] = sm.data[c * sm.count + i];
         glBindBuffer(GL_ARRAY_BUFFER, b.cpu_vbo);
@@ -723,7 +733,7 @@ Image Renderer::render(const ecs::World& w, const Stage& stage, const View& view
   glReadPixels(0, 0, width, height, GL_RGBA, GL_UNSIGNED_BYTE, raw.data());
   glBindFramebuffer(GL_FRAMEBUFFER, 0);
   img.rgba.resize(raw.size());
-  const std::size_t row = static_cast<std::size_t>(width) * 4;
+  const std::ptrdiff_t row = static_cast<std::ptrdiff_t>(width) * 4;
   for (int y = 0; y < height; ++y)
     std::copy(raw.begin() + (height - 1 - y) * row, raw.begin() + (height - y) * row, img.rgba.begin() + y * row);
   const GLenum err = glGetError();
