@@ -118,6 +118,25 @@ Place locate(const KeyframeClip& clip, double total, double t) {
   return {pass * n + i, fraction, false};
 }
 
+// Where joint j leaves from on its way to key `key`: where the keys before left it,
+// the latest earlier key that sets it (wrapping round on a loop after the first
+// pass), else the start pose.
+glm::vec3 leaving_angles(const KeyframeClip& clip, std::size_t key, std::size_t j, bool first_pass,
+                         const glm::vec3& start) {
+  const auto& keys = clip.keys;
+  const std::size_t n = keys.size();
+  std::size_t k = key;
+  for (std::size_t step = 0; step < n; ++step) {
+    if (k == 0) {
+      if (first_pass) break;
+      k = n;
+    }
+    --k;
+    if (keys[k].pose->mask[j]) return keys[k].pose->angles[j];
+  }
+  return start;
+}
+
 }  // namespace
 
 float ease(Easing e, float t) {
@@ -304,23 +323,7 @@ void keyframe_system(ecs::Query<const Person, KeyframePlayer> players, ecs::Quer
         const float u = ease(keys[key].easing, now.fraction);
         for (std::size_t j = 0; j < nj; ++j) {
           if (!target.mask[j]) continue;
-          // The joint leaves from where the keys before left it: the latest earlier key
-          // that sets it (wrapping round on a loop), else the start pose.
-          glm::vec3 from = pl.start[j];
-          if (u < 1) {
-            std::size_t k = key;
-            for (std::size_t step = 0; step < n; ++step) {
-              if (k == 0) {
-                if (first_pass) break;
-                k = n;
-              }
-              --k;
-              if (keys[k].pose->mask[j]) {
-                from = keys[k].pose->angles[j];
-                break;
-              }
-            }
-          }
+          const glm::vec3 from = u < 1 ? leaving_angles(*clip, key, j, first_pass, pl.start[j]) : pl.start[j];
           const glm::vec3 a = interpolate_joint(from, target.angles[j], u, pl.interpolation);
           joints.get<Joint>(person.joints[j]).set_angles(a);
         }

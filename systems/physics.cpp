@@ -209,10 +209,16 @@ struct BallCounters {
 // ball touches its floor every step; that is not news).
 constexpr double kImpactSpeed = 0.1;  // m/s
 
+// A ball centre's parabola over a sub-step: at(p0, v0, a, t).
+struct Parabola {
+  glm::dvec3 p0, v0, a;
+};
+
 // Earliest limb contact on the parabola within [0, h] (conservative advancement on
 // the cylinder's distance function, which is 1-Lipschitz, so no contact is skipped).
-void limb_hits(const StepContext& c, const std::vector<std::uint32_t>& candidates, const glm::dvec3& p0,
-               const glm::dvec3& v0, const glm::dvec3& a, double r, double h, ecs::Entity ignore, Hit& best) {
+void limb_hits(const StepContext& c, const std::vector<std::uint32_t>& candidates, const Parabola& path, double r,
+               double h, ecs::Entity ignore, Hit& best) {
+  const glm::dvec3 &p0 = path.p0, &v0 = path.v0, &a = path.a;
   const double vmax = glm::length(v0) + glm::length(a) * h + 1e-12;
   for (std::uint32_t li : candidates) {
     const Limb& l = c.limbs[li];
@@ -304,7 +310,7 @@ void step_ball(const StepContext& c, BallState& b, const RigidBall& ball, ApexLo
       const glm::dvec3 lo = glm::min(b.position, p_end) - glm::dvec3(r),
                        hi = glm::max(b.position, p_end) + glm::dvec3(r);
       c.grid.query(lo, hi, c.limbs.size(), candidates);
-      limb_hits(c, candidates, b.position, b.velocity, a, r, h, ignore, best);
+      limb_hits(c, candidates, {b.position, b.velocity, a}, r, h, ignore, best);
     }
     const double t = std::min(best.t, h);
     // Apex of the flight within [0, t]: vertical speed crossing zero under gravity.
@@ -485,6 +491,7 @@ void follow_grasp_system(ecs::Query<BallState, const Grasped, const RigidBall> b
   });
 }
 
+// NOLINTNEXTLINE(readability-function-size): the parameters are the system's declared access, one per query
 void physics_system(ecs::Query<BallState, const RigidBall> balls, ecs::Query<ApexLog> apex,
                     ecs::Query<const IgnorePerson> ignore, ecs::Query<const PlaneCollider> planes,
                     ecs::Query<const LimbPose, const BoundingCylinder> limbs, ecs::Res<const PhysicsSettings> settings,

@@ -103,8 +103,18 @@ void SkeletonJob::validate() const {
 
 namespace {
 
-void run_flat(const std::int16_t* parents, const glm::vec3* centres, const glm::vec3* angles, const glm::vec3* lo,
-              const glm::vec3* hi, const glm::mat4& root, glm::mat4* world, std::size_t from, std::size_t to) {
+// The per-joint arrays run_flat reads: the limits are both given or both null (no clamping).
+struct FlatJoints {
+  const std::int16_t* parents;
+  const glm::vec3* centres;
+  const glm::vec3* angles;
+  const glm::vec3* lo = nullptr;
+  const glm::vec3* hi = nullptr;
+};
+
+void run_flat(const FlatJoints& joints, const glm::mat4& root, glm::mat4* world, std::size_t from, std::size_t to) {
+  const std::int16_t* parents = joints.parents;
+  const glm::vec3 *centres = joints.centres, *angles = joints.angles, *lo = joints.lo, *hi = joints.hi;
   const float* a = &angles[0].x;
   thread_local std::vector<float> clamped;
   if (lo) {
@@ -201,8 +211,9 @@ void SkeletonJob::run() const {
   validate();
   const std::size_t end = std::min(to, parents.size());
   if (from >= end) return;
-  run_flat(parents.data(), centres.data(), angles.data(), min.empty() ? nullptr : min.data(),
-           max.empty() ? nullptr : max.data(), root, world.data(), from, end);
+  run_flat({parents.data(), centres.data(), angles.data(), min.empty() ? nullptr : min.data(),
+            max.empty() ? nullptr : max.data()},
+           root, world.data(), from, end);
 }
 
 void compute_pose(const SkeletonLayout& l, SkeletonPose& pose, const glm::mat4& root, std::size_t from,
@@ -213,7 +224,7 @@ void compute_pose(const SkeletonLayout& l, SkeletonPose& pose, const glm::mat4& 
   to = std::min(to, n);
   if (from >= to) return;
   for (std::size_t i = from; i < to; ++i) pose.angles[i] = glm::clamp(pose.angles[i], l.min[i], l.max[i]);
-  run_flat(l.parents.data(), l.centres.data(), pose.angles.data(), nullptr, nullptr, root, pose.world.data(), from, to);
+  run_flat({l.parents.data(), l.centres.data(), pose.angles.data()}, root, pose.world.data(), from, to);
 }
 
 void attach_skeleton(ecs::World& w, ecs::Entity person) {

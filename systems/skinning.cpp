@@ -93,13 +93,18 @@ void run_skin(const kernels::SkinKernels& k, const SkinAsset& skin, std::span<co
   }
 }
 
-}  // namespace
+// Each joint's bone, and the blend band at its seam with its parent.
+struct Bones {
+  std::vector<int> mesh_joint;             // per mesh: its joint (the first that names it; 0 if none)
+  std::vector<bool> has_joint;             // per mesh: does a joint name it
+  std::vector<std::vector<int>> children;  // per joint
+  std::vector<glm::vec3> dir;              // per joint: bone direction
+  std::vector<float> len;                  // per joint: bone length (0: none)
+  std::vector<float> half, region;         // per joint: blend half-width with its parent, region of the seam
+};
 
-std::shared_ptr<const SkinAsset> make_skin(const BodyAsset& body, SkinMode mode, const SkinOptions& options) {
-  const BodyModel& m = body.model;
+Bones bones_of(const BodyModel& m, const SkinOptions& options) {
   const std::size_t nj = m.joints.size(), nm = m.meshes.size();
-  if (nj > 65535) throw std::invalid_argument("make_skin: more than 65535 joints");
-  if (nj == 0 && nm > 0) throw std::invalid_argument("make_skin: a body with meshes but no joints");
   std::vector<int> mesh_joint(nm, 0);
   std::vector<bool> has_joint(nm, false);
   for (std::size_t j = nj; j-- > 0;)
@@ -155,8 +160,20 @@ std::shared_ptr<const SkinAsset> make_skin(const BodyAsset& body, SkinMode mode,
       }
     region[j] = rho > 0 ? 1.2f * rho : half[j];
   }
+  return {.mesh_joint = std::move(mesh_joint),
+          .has_joint = std::move(has_joint),
+          .children = std::move(children),
+          .dir = std::move(dir),
+          .len = std::move(len),
+          .half = std::move(half),
+          .region = std::move(region)};
+}
 
-  // Per mesh vertex influences.
+// Per mesh vertex influences.
+std::vector<std::vector<Influences>> vertex_influences(const BodyAsset& body, const Bones& bones, SkinMode mode) {
+  const BodyModel& m = body.model;
+  const std::size_t nj = m.joints.size(), nm = m.meshes.size();
+  const auto& [mesh_joint, has_joint, children, dir, len, half, region] = bones;
   std::vector<std::vector<Influences>> inf(nm);
   for (std::size_t mi = 0; mi < nm; ++mi) {
     const Mesh& mesh = m.meshes[mi];
@@ -198,21 +215,102 @@ std::shared_ptr<const SkinAsset> make_skin(const BodyAsset& body, SkinMode mode,
         else
           inf[mi][s.vertex] = inf[s.owner_mesh][s.owner_vertex];
       }
+  return inf;
+}
 
-  // Order: one-influence vertices by joint, then 2, 3, 4 influences; stable.
-  struct Item {
-    std::uint32_t mesh, vertex;
-    const Influences* w;
-  };
+// A vertex in the skin's order.
+struct Item {
+  std::uint32_t mesh, vertex;
+  const Influences* w;
+};
+
+// Order: one-influence vertices by joint, then 2, 3, 4 influences.
+std::pair<std::size_t, int> order_key(const Item& i) {
+  const std::size_t k = i.w->size();
+  return std::pair<std::size_t, int>(k, k == 1 ? (*i.w)[0].joint : 0);
+}
+
+// The vertices in the skin's order (stable: by mesh and vertex within a key).
+std::vector<Item> skin_order(const std::vector<std::vector<Influences>>& inf) {
+  const std::size_t nm = inf.size();
   std::vector<Item> items;
   for (std::size_t mi = 0; mi < nm; ++mi)
     for (std::size_t v = 0; v < inf[mi].size(); ++v)
       items.push_back({static_cast<std::uint32_t>(mi), static_cast<std::uint32_t>(v), &inf[mi][v]});
-  auto key = [](const Item& i) {
-    const std::size_t k = i.w->size();
-    return std::pair<std::size_t, int>(k, k == 1 ? (*i.w)[0].joint : 0);
-  };
-  std::stable_sort(items.begin(), items.end(), [&](const Item& a, const Item& b) { return key(a) < key(b); });
+  std::stable_sort(items.begin(), items.end(),
+                   [](const Item& a, const Item& b) { return order_key(a) < order_key(b); });
+  return items;
+}
+
+// The skin's vertices in `items` order: rest positions and normals, influences, partitions.
+void fill_vertices(SkinAsset& skin, const BodyModel& m, const std::vector<Item>& items) {
+  const std::size_t n = items.size();
+  for (std::size_t i = 0; i < n; ++i) {
+    const Item& it = items[i];
+    const Mesh& mesh = m.meshes[it.mesh];
+    const glm::vec3 p = mesh.positions[it.vertex];
+    const glm::vec3 nn = it.vertex < mesh.normals.size() ? mesh.normals[it.vertex] : glm::vec3(0, 1, 0);
+    const float vals[6] = {p.x, p.y, p.z, nn.x, nn.y, nn.z};
+    for (int c = 0; c < 6; ++c) skin.rest[c * n + i] = vals[c];
+    skin.skin_index[it.mesh][it.vertex] = static_cast<std::uint32_t>(i);
+    skin.mesh_of[i] = it.mesh;
+    std::array<std::uint16_t, 4> js{0, 0, 0, 0};
+    std::array<float, 4> ws{0, 0, 0, 0};
+    for (std::size_t k = 0; k < it.w->size(); ++k) {
+      js[k] = (*it.w)[k].joint;
+      ws[k] = (*it.w)[k].weight;
+    }
+    skin.vertex_joints[i] = js;
+    skin.vertex_weights[i] = ws;
+    // Partitions.
+    const auto [k, joint] = order_key(it);
+    const bool extend = !skin.partitions.empty() && skin.partitions.back().influences == k &&
+                        (k != 1 || skin.partitions.back().joint == joint);
+    if (!extend) {
+      SkinPartition part;
+      part.begin = static_cast<std::uint32_t>(i);
+      part.influences = static_cast<std::uint8_t>(k);
+      part.joint = static_cast<std::uint16_t>(joint);
+      part.first_influence = static_cast<std::uint32_t>(skin.influence_joints.size());
+      skin.partitions.push_back(part);
+    }
+    skin.partitions.back().end = static_cast<std::uint32_t>(i + 1);
+    if (k > 1)
+      for (std::size_t q = 0; q < k; ++q) {
+        skin.influence_joints.push_back((*it.w)[q].joint);
+        skin.influence_weights.push_back((*it.w)[q].weight);
+      }
+  }
+}
+
+// The skin's triangles and face colours, mesh by mesh.
+void fill_triangles(SkinAsset& skin, const BodyModel& m) {
+  const std::size_t nm = m.meshes.size();
+  for (std::size_t mi = 0; mi < nm; ++mi) {
+    const Mesh& mesh = m.meshes[mi];
+    skin.mesh_first_triangle.push_back(static_cast<std::uint32_t>(skin.triangles.size()));
+    for (std::size_t t = 0; t < mesh.triangles.size(); ++t) {
+      const auto& tri = mesh.triangles[t];
+      skin.triangles.push_back({skin.skin_index[mi][tri[0]], skin.skin_index[mi][tri[1]], skin.skin_index[mi][tri[2]]});
+      glm::vec3 col = mesh.material.diffuse;
+      if (t < mesh.face_colors.size() && mesh.face_colors[t] < mesh.colors.size())
+        col = mesh.colors[mesh.face_colors[t]];
+      skin.face_colors.push_back(col);
+    }
+  }
+  skin.mesh_first_triangle.push_back(static_cast<std::uint32_t>(skin.triangles.size()));
+}
+
+}  // namespace
+
+std::shared_ptr<const SkinAsset> make_skin(const BodyAsset& body, SkinMode mode, const SkinOptions& options) {
+  const BodyModel& m = body.model;
+  const std::size_t nj = m.joints.size(), nm = m.meshes.size();
+  if (nj > 65535) throw std::invalid_argument("make_skin: more than 65535 joints");
+  if (nj == 0 && nm > 0) throw std::invalid_argument("make_skin: a body with meshes but no joints");
+  const Bones bones = bones_of(m, options);
+  const std::vector<std::vector<Influences>> inf = vertex_influences(body, bones, mode);
+  const std::vector<Item> items = skin_order(inf);
 
   auto skin = std::make_shared<SkinAsset>();
   skin->mode = mode;
@@ -225,56 +323,8 @@ std::shared_ptr<const SkinAsset> make_skin(const BodyAsset& body, SkinMode mode,
   skin->mesh_of.resize(n);
   skin->skin_index.resize(nm);
   for (std::size_t mi = 0; mi < nm; ++mi) skin->skin_index[mi].resize(m.meshes[mi].positions.size());
-  for (std::size_t i = 0; i < n; ++i) {
-    const Item& it = items[i];
-    const Mesh& mesh = m.meshes[it.mesh];
-    const glm::vec3 p = mesh.positions[it.vertex];
-    const glm::vec3 nn = it.vertex < mesh.normals.size() ? mesh.normals[it.vertex] : glm::vec3(0, 1, 0);
-    const float vals[6] = {p.x, p.y, p.z, nn.x, nn.y, nn.z};
-    for (int c = 0; c < 6; ++c) skin->rest[c * n + i] = vals[c];
-    skin->skin_index[it.mesh][it.vertex] = static_cast<std::uint32_t>(i);
-    skin->mesh_of[i] = it.mesh;
-    std::array<std::uint16_t, 4> js{0, 0, 0, 0};
-    std::array<float, 4> ws{0, 0, 0, 0};
-    for (std::size_t k = 0; k < it.w->size(); ++k) {
-      js[k] = (*it.w)[k].joint;
-      ws[k] = (*it.w)[k].weight;
-    }
-    skin->vertex_joints[i] = js;
-    skin->vertex_weights[i] = ws;
-    // Partitions.
-    const auto [k, joint] = key(it);
-    const bool extend = !skin->partitions.empty() && skin->partitions.back().influences == k &&
-                        (k != 1 || skin->partitions.back().joint == joint);
-    if (!extend) {
-      SkinPartition part;
-      part.begin = static_cast<std::uint32_t>(i);
-      part.influences = static_cast<std::uint8_t>(k);
-      part.joint = static_cast<std::uint16_t>(joint);
-      part.first_influence = static_cast<std::uint32_t>(skin->influence_joints.size());
-      skin->partitions.push_back(part);
-    }
-    skin->partitions.back().end = static_cast<std::uint32_t>(i + 1);
-    if (k > 1)
-      for (std::size_t q = 0; q < k; ++q) {
-        skin->influence_joints.push_back((*it.w)[q].joint);
-        skin->influence_weights.push_back((*it.w)[q].weight);
-      }
-  }
-  for (std::size_t mi = 0; mi < nm; ++mi) {
-    const Mesh& mesh = m.meshes[mi];
-    skin->mesh_first_triangle.push_back(static_cast<std::uint32_t>(skin->triangles.size()));
-    for (std::size_t t = 0; t < mesh.triangles.size(); ++t) {
-      const auto& tri = mesh.triangles[t];
-      skin->triangles.push_back(
-          {skin->skin_index[mi][tri[0]], skin->skin_index[mi][tri[1]], skin->skin_index[mi][tri[2]]});
-      glm::vec3 col = mesh.material.diffuse;
-      if (t < mesh.face_colors.size() && mesh.face_colors[t] < mesh.colors.size())
-        col = mesh.colors[mesh.face_colors[t]];
-      skin->face_colors.push_back(col);
-    }
-  }
-  skin->mesh_first_triangle.push_back(static_cast<std::uint32_t>(skin->triangles.size()));
+  fill_vertices(*skin, m, items);
+  fill_triangles(*skin, m);
   return skin;
 }
 

@@ -278,22 +278,34 @@ void fit_swing_slopes(Walker& wk) {
   s.twist_slope1 = f1.y;
 }
 
+// What begin_step plans: the step's kind, the foot planted through it, the state it
+// puts the walker in, the key it goes to (and through), the planted leg's time warp
+// and the swinging knee's lift.
+struct StepPlan {
+  Kind kind = Kind::none;
+  Foot planted = Foot::none;
+  WalkState state = WalkState::stationary;
+  Key to = Key::none;
+  Key mid = Key::none;
+  Easing stance = Easing::linear;
+  float lift = 0;
+};
+
 // Plans a step from the current pose (no pivot yet: begin_cycle / begin_pivot add it).
-void begin_step(Walker& wk, const RootTransform& root, Kind kind, Foot planted, WalkState state, Key to, Key mid,
-                Easing stance, float lift) {
+void begin_step(Walker& wk, const RootTransform& root, const StepPlan& plan) {
   WalkStep& s = wk.step;
-  s.kind = kind;
+  s.kind = plan.kind;
   s.from = wk.base;
-  s.to = to;
-  s.mid = mid;
-  s.stance = stance;
+  s.to = plan.to;
+  s.mid = plan.mid;
+  s.stance = plan.stance;
   s.duration = 1.0f / wk.cadence;
-  s.lift = lift;
+  s.lift = plan.lift;
   s.heading0 = root.heading;
   s.pivot = 0;
   s.twist0 = wk.twist;
-  wk.planted = planted;
-  wk.state = state;
+  wk.planted = plan.planted;
+  wk.state = plan.state;
   wk.phase = 0;
   fit_swing_slopes(wk);
 }
@@ -317,7 +329,7 @@ float take_pivot(Walker& wk, Foot planted, bool walking) {
     for (int tries = 0; tries < 12; ++tries) {
       bool ok = true;
       for (int i = 1; i <= 8 && ok; ++i) {
-        const float t = i / 8.0f;
+        const float t = static_cast<float>(i) / 8.0f;
         const glm::vec3 a = path_at(wk, ease(s.stance, t), thigh);
         ok = within_limits(g, thigh, twisted(a, s.twist0[st] - delta * smooth(t)));
       }
@@ -340,14 +352,25 @@ void begin_start(Walker& wk, const RootTransform& root, Foot planted) {
   // in which that foot is in front (behind).
   const bool swing_front_in_walk1 = other(planted) == wk.keys->front1;
   const bool to_walk1 = (wk.direction > 0) == swing_front_in_walk1;
-  begin_step(wk, root, Kind::start, planted, WalkState::starting, to_walk1 ? Key::walk1 : Key::walk2, Key::none,
-             Easing::ease_in, kLiftStartStop);
+  begin_step(wk, root,
+             {.kind = Kind::start,
+              .planted = planted,
+              .state = WalkState::starting,
+              .to = to_walk1 ? Key::walk1 : Key::walk2,
+              .stance = Easing::ease_in,
+              .lift = kLiftStartStop});
 }
 
 void begin_cycle(Walker& wk, const RootTransform& root, Foot planted) {
   const Key to = wk.step.to == Key::walk1 ? Key::walk2 : Key::walk1;
   // Plan without a pivot first so take_pivot can test the planted thigh's path.
-  begin_step(wk, root, Kind::cycle, planted, cycle_state(planted, false), to, Key::none, Easing::linear, kLiftWalk);
+  begin_step(wk, root,
+             {.kind = Kind::cycle,
+              .planted = planted,
+              .state = cycle_state(planted, false),
+              .to = to,
+              .stance = Easing::linear,
+              .lift = kLiftWalk});
   if (turn_pending(wk)) {
     wk.step.pivot = take_pivot(wk, planted, true);
     wk.state = cycle_state(planted, true);
@@ -356,29 +379,48 @@ void begin_cycle(Walker& wk, const RootTransform& root, Foot planted) {
 }
 
 void begin_stop(Walker& wk, const RootTransform& root, Foot planted) {
-  begin_step(wk, root, Kind::stop, planted, WalkState::stopping, Key::rest, Key::none, Easing::ease_out,
-             kLiftStartStop);
+  begin_step(wk, root,
+             {.kind = Kind::stop,
+              .planted = planted,
+              .state = WalkState::stopping,
+              .to = Key::rest,
+              .stance = Easing::ease_out,
+              .lift = kLiftStartStop});
 }
 
 void begin_pivot(Walker& wk, const RootTransform& root, Foot planted) {
-  begin_step(wk, root, Kind::pivot, planted,
-             planted == Foot::left ? WalkState::rotate_left_leg : WalkState::rotate_right_leg, Key::rest, Key::none,
-             Easing::ease_in_out, kLiftPivot);
+  begin_step(wk, root,
+             {.kind = Kind::pivot,
+              .planted = planted,
+              .state = planted == Foot::left ? WalkState::rotate_left_leg : WalkState::rotate_right_leg,
+              .to = Key::rest,
+              .stance = Easing::ease_in_out,
+              .lift = kLiftPivot});
   wk.step.pivot = take_pivot(wk, planted, false);
   fit_swing_slopes(wk);
 }
 
 void begin_side_out(Walker& wk, const RootTransform& root, bool to_right) {
   // The leading foot steps out; the trailing one is planted.
-  begin_step(wk, root, Kind::side_out, to_right ? Foot::left : Foot::right,
-             to_right ? WalkState::side_right : WalkState::side_left, to_right ? Key::side1_right : Key::side1,
-             Key::none, Easing::ease_in_out, kLiftSide);
+  begin_step(wk, root,
+             {.kind = Kind::side_out,
+              .planted = to_right ? Foot::left : Foot::right,
+              .state = to_right ? WalkState::side_right : WalkState::side_left,
+              .to = to_right ? Key::side1_right : Key::side1,
+              .stance = Easing::ease_in_out,
+              .lift = kLiftSide});
 }
 
 void begin_side_in(Walker& wk, const RootTransform& root, Foot planted) {
   const bool to_right = wk.state == WalkState::side_right;
-  begin_step(wk, root, Kind::side_in, planted, wk.state, Key::rest, to_right ? Key::side2_right : Key::side2,
-             Easing::ease_in_out, 0);
+  begin_step(wk, root,
+             {.kind = Kind::side_in,
+              .planted = planted,
+              .state = wk.state,
+              .to = Key::rest,
+              .mid = to_right ? Key::side2_right : Key::side2,
+              .stance = Easing::ease_in_out,
+              .lift = 0});
 }
 
 // Called when a step has ended (or the walker is stationary): begins the next step
@@ -651,19 +693,27 @@ std::shared_ptr<const GaitAsset> make_gait(const BodyModel& body, const Posture&
   for (int l = 0; l < 2; ++l) {
     const std::string side = l == 0 ? "Left_" : "Right_";
     GaitLeg& leg = g->legs[l];
-    leg.thigh = static_cast<std::uint16_t>(require_joint(body, side + "Thigh"));
-    leg.shin = static_cast<std::uint16_t>(require_joint(body, side + "Shin"));
-    leg.foot = static_cast<std::uint16_t>(require_joint(body, side + "Foot"));
+    const std::string thigh = side + "Thigh", shin = side + "Shin", foot = side + "Foot";
+    leg.thigh = static_cast<std::uint16_t>(require_joint(body, thigh));
+    leg.shin = static_cast<std::uint16_t>(require_joint(body, shin));
+    leg.foot = static_cast<std::uint16_t>(require_joint(body, foot));
     for (int j = leg.foot; j >= 0; j = body.joints[static_cast<std::size_t>(j)].parent)
       leg.chain.insert(leg.chain.begin(), static_cast<std::uint16_t>(j));
     if (leg.chain.front() != g->hip || std::find(leg.chain.begin(), leg.chain.end(), leg.thigh) == leg.chain.end() ||
         std::find(leg.chain.begin(), leg.chain.end(), leg.shin) == leg.chain.end())
-      throw std::invalid_argument("make_gait: expected " + side + "Foot below " + side + "Shin, " + side +
-                                  "Thigh and Hip in body '" + body.name + "'");
+      throw std::invalid_argument(std::string("make_gait: expected ")
+                                      .append(foot)
+                                      .append(" below ")
+                                      .append(shin)
+                                      .append(", ")
+                                      .append(thigh)
+                                      .append(" and Hip in body '")
+                                      .append(body.name)
+                                      .append("'"));
     for (std::uint16_t j : {leg.thigh, leg.shin, leg.foot}) g->leg_mask[j] = 1;
-    const int mesh = body.joints[leg.foot].mesh >= 0 ? body.joints[leg.foot].mesh : body.find_mesh(side + "Foot");
+    const int mesh = body.joints[leg.foot].mesh >= 0 ? body.joints[leg.foot].mesh : body.find_mesh(foot);
     if (mesh < 0 || body.meshes[static_cast<std::size_t>(mesh)].positions.empty())
-      throw std::invalid_argument("make_gait: expected a mesh for " + side + "Foot in body '" + body.name + "'");
+      throw std::invalid_argument("make_gait: expected a mesh for " + foot + " in body '" + body.name + "'");
     const Mesh& m = body.meshes[static_cast<std::size_t>(mesh)];
     float floor_y = INFINITY;
     for (glm::vec3 p : m.positions) floor_y = std::min(floor_y, p.y);
