@@ -755,6 +755,7 @@ void detach_agent(ecs::World& w, ecs::Entity person) {
   w.remove<Agent>(person);
 }
 
+// NOLINTNEXTLINE(readability-function-size): the parameters are the system's declared access, one per query
 void agent_system(AgentQuery agents, BallQuery balls, ecs::Query<Joint> joints, ecs::Query<JointTransform> transforms,
                   ecs::Query<const PlaneCollider> planes, ecs::OptRes<const PhysicsSettings> settings,
                   ecs::OptRes<const AgentTuning> tuning, ecs::Res<const ecs::Time> time,

@@ -55,6 +55,9 @@ namespace SIMHUMAN_CAT(skeleton_set_, SIMHUMAN_KERNEL_SET) {
 
   constexpr std::size_t kStack = 256;  // joints whose sin/cos fit the stack buffers
 
+  // One joint's matrix. Inlined into both loops of local_to_world, with the root's
+  // rows passed as vectors so they stay in registers.
+  // NOLINTNEXTLINE(readability-function-size): the parameters are the inlined loop's state
   [[gnu::always_inline]] inline void joint(const std::int16_t* parents, const float* centres, const float* s,
                                            const float* c, v4 r0, v4 r1, v4 r2, v4 r3, float* world, std::size_t i,
                                            std::size_t k) {

@@ -97,6 +97,7 @@ namespace SIMHUMAN_CAT(set_, SIMHUMAN_KERNEL_SET) {
     }
   }
 
+  // NOLINTNEXTLINE(readability-function-size): SkinKernels' flat-array signature, the same for every instruction set
   void blend(const float* mats, const std::uint16_t* joints, const float* weights, int k, const float* in, float* out,
              std::size_t stride, std::uint32_t begin, std::uint32_t end, bool normalize) {
     switch (k) {

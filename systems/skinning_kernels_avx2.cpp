@@ -1,5 +1,5 @@
 // The skinning kernels built for AVX2 + FMA (x86-64 only; see skinning_kernels.hpp).
 #if defined(__x86_64__)
 #define SIMHUMAN_KERNEL_SET avx2
-#include "systems/skinning_kernels.cpp"
+#include "systems/skinning_kernels.cpp"  // NOLINT(bugprone-suspicious-include): these kernels again, built for AVX2
 #endif
