@@ -727,10 +727,11 @@ void Scheduler::print_timings(std::ostream& os) const {
   for (int st = 0; st < kStageCount; ++st)
     for (std::size_t i : graphs_[st].order) {
       const System& s = *systems_[i];
+      const auto max_ns = static_cast<double>(s.stats.max_ns), total_ns = static_cast<double>(s.stats.total_ns);
       os << std::left << std::setw(static_cast<int>(width)) << s.name << "  " << std::setw(6) << stage_name(s.stage)
          << std::right << std::setw(9) << s.stats.calls << std::fixed << std::setprecision(2) << std::setw(12)
-         << s.stats.mean_us() << std::setw(12) << s.stats.max_ns / 1000.0 << std::setw(12) << s.stats.total_ns / 1e6
-         << std::setw(7) << std::setprecision(1) << (all ? 100.0 * s.stats.total_ns / all : 0.0) << "%\n";
+         << s.stats.mean_us() << std::setw(12) << max_ns / 1000.0 << std::setw(12) << total_ns / 1e6 << std::setw(7)
+         << std::setprecision(1) << (all ? 100.0 * total_ns / static_cast<double>(all) : 0.0) << "%\n";
     }
   os.flags(flags);
 }
