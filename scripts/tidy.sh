@@ -4,7 +4,8 @@
 # given source directories (default: the libraries and the app), then prints the
 # diagnostics per check, each counted once even when a header is seen by many files.
 # The full output is BUILD_DIR/tidy.log. Exit 0 unless TIDY_STRICT=1 and there are
-# diagnostics (the code is not clean yet; see README, Habits).
+# diagnostics, which are then printed too (the code is clean and CI runs it strict;
+# see README, Habits).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 build=${1:?usage: scripts/tidy.sh BUILD_DIR JOBS [DIR...]}
@@ -30,10 +31,15 @@ printf '%s\n' "${files[@]}" |
   xargs -P "$jobs" -I{} "$tidy" -p "$build" --quiet --extra-arg=-Wno-error {} >"$log" 2>/dev/null || true
 
 # "path:line:col: warning: text [check]" lines, unique, counted per check.
-summary=$(grep -E '^/.*:[0-9]+:[0-9]+: (warning|error): .*\[[a-z0-9.,-]+\]$' "$log" | sort -u |
-  sed -E 's/.*\[([a-z0-9.,-]+)\]$/\1/' | tr ',' '\n' | sort | uniq -c | sort -rn || true)
-total=$(grep -E '^/.*:[0-9]+:[0-9]+: (warning|error): .*\[[a-z0-9.,-]+\]$' "$log" | sort -u | wc -l || true)
+diagnostics=$(grep -E '^/.*:[0-9]+:[0-9]+: (warning|error): .*\[[a-z0-9.,-]+\]$' "$log" | sort -u || true)
+summary=$(printf '%s' "$diagnostics" | sed -E 's/.*\[([a-z0-9.,-]+)\]$/\1/' | tr ',' '\n' | sort | uniq -c |
+  sort -rn || true)
+total=$(printf '%s' "$diagnostics" | grep -c . || true)
 echo "tidy.sh: $total diagnostics"
 [[ -n $summary ]] && echo "$summary"
-if [[ ${TIDY_STRICT:-0} == 1 && $total -gt 0 ]]; then exit 1; fi
+if [[ ${TIDY_STRICT:-0} == 1 && $total -gt 0 ]]; then
+  echo "tidy.sh: TIDY_STRICT=1 and the code is not clean:"
+  printf '%s\n' "$diagnostics" | sed "s|^$root/||"
+  exit 1
+fi
 exit 0
