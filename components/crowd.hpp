@@ -100,10 +100,11 @@ struct PersonArrived {
 /// crowd alone): its root follows RequestedVelocity directly, with this acceleration
 /// limit, instead of through a Walker.
 struct PointMover {
-  /// m/s²: about what a walker can brake with over one step; lower, and the mover
-  /// lags the avoidance's velocities enough for bodies to touch (the evacuation
-  /// test overlapped 4 cm at 2 m/s²).
-  float max_acceleration = 10.0f;
+  /// m/s². The avoidance assumes its velocities are taken up at once, so a slower
+  /// mover lags it into contacts (the evacuation test overlapped 4 cm at 2 m/s²);
+  /// at 4 m/s² and more the circle of 100 jammed for some. The crowd's outcomes are
+  /// this sensitive (docs/crowds.md §8): 3 passes every shipped scene's test.
+  float max_acceleration = 3.0f;
   glm::vec2 velocity{0.0f};       ///< m/s, the velocity it moves with now
 };
 
