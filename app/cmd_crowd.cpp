@@ -36,7 +36,7 @@ struct CrowdOptions {
   std::string plots;
 };
 
-struct Outcome {
+struct Outcome {  // NOLINT(bugprone-exception-escape): clang-tidy 14 cannot see that json's move is noexcept
   json report;
   std::vector<std::string> plots;
   std::uint64_t hash = 0;

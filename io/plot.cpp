@@ -837,6 +837,23 @@ std::vector<PixelPoint> Chart::pixels(const Series& s, const ChartFrame& f) {
   return px;
 }
 
+namespace {
+// How many of a series' markers (or, for a line, its pixels sampled every 3 px)
+// fall inside r: what a legend placed there would hide.
+std::size_t hidden_pixels(const std::vector<PixelPoint>& v, bool markers_only, const PixelRect& r) {
+  const auto inside = [&](PixelPoint q) { return q.x >= r.x0 && q.x < r.x1 && q.y >= r.y0 && q.y < r.y1; };
+  std::size_t hits = 0;
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    hits += inside(v[i]);
+    if (markers_only || i + 1 == v.size()) continue;
+    const PixelPoint a = v[i], b = v[i + 1];
+    const int n = static_cast<int>(std::min(2000.0, std::hypot(b.x - a.x, b.y - a.y) / 3));
+    for (int j = 1; j < n; ++j) hits += inside({a.x + (b.x - a.x) * j / n, a.y + (b.y - a.y) * j / n});
+  }
+  return hits;
+}
+}  // namespace
+
 void Chart::place_legend(Canvas& c, const Layout& l) const {
   std::vector<LegendEntry> entries;
   for (const Series& s : series_)
@@ -877,18 +894,8 @@ void Chart::place_legend(Canvas& c, const Layout& l) const {
       std::size_t fewest = SIZE_MAX;
       for (const PixelPoint o : {at(2, true), at(0, true), at(1, true), at(2, false), at(0, false), at(1, false)}) {
         const PixelRect r{o.x - 4, o.y - 4, o.x + box.width + 4, o.y + box.height + 4};
-        const auto inside = [&](PixelPoint q) { return q.x >= r.x0 && q.x < r.x1 && q.y >= r.y0 && q.y < r.y1; };
         std::size_t hits = 0;
-        for (std::size_t k = 0; k < px.size(); ++k) {
-          const std::vector<PixelPoint>& v = px[k];
-          for (std::size_t i = 0; i < v.size(); ++i) {
-            hits += inside(v[i]);
-            if (series_[k].kind == Kind::points || i + 1 == v.size()) continue;
-            const PixelPoint a = v[i], b = v[i + 1];
-            const int n = static_cast<int>(std::min(2000.0, std::hypot(b.x - a.x, b.y - a.y) / 3));
-            for (int j = 1; j < n; ++j) hits += inside({a.x + (b.x - a.x) * j / n, a.y + (b.y - a.y) * j / n});
-          }
-        }
+        for (std::size_t k = 0; k < px.size(); ++k) hits += hidden_pixels(px[k], series_[k].kind == Kind::points, r);
         if (hits < fewest) {
           fewest = hits;
           place = o;

@@ -48,6 +48,7 @@ std::string describe(const json& v) {
 
 /// obj[key] as a number in [lo, hi] (lo excluded when lo_open); `expected` words the
 /// range for the message ("a thickness > 0 and <= 10 m").
+// NOLINTNEXTLINE(readability-function-size): each call states its key, fallback, range and the range's wording
 double number_in(const Reader& r, const json& o, const std::string& ptr, const char* key, double fallback, double lo,
                  double hi, const std::string& expected, bool lo_open = false) {
   if (!o.contains(key)) return fallback;
@@ -458,6 +459,8 @@ double free_area(const PlanPolygon& region, const std::vector<const PlanPolygon*
   return in > 0 ? area(region) * static_cast<double>(free) / static_cast<double>(in) : 0.0;
 }
 
+void check_capacity(const Reader& r, const FloorPlan& plan, const std::vector<bool>& region_counted);
+
 void check_plan(const Reader& r, const FloorPlan& plan, const std::vector<ShapeAt>& region_at,
                 const std::vector<bool>& region_counted) {
   for (std::size_t i = 0; i < plan.exits.size(); ++i) {
@@ -512,7 +515,11 @@ void check_plan(const Reader& r, const FloorPlan& plan, const std::vector<ShapeA
                                 "; exits: " + name_list(plan.exits) + ")");
     }
   }
-  // Capacity: people per m² of free floor in each region.
+  check_capacity(r, plan, region_counted);
+}
+
+// Capacity: people per m² of free floor in each region.
+void check_capacity(const Reader& r, const FloorPlan& plan, const std::vector<bool>& region_counted) {
   const std::vector<PlanPolygon> solid = solid_polygons(plan);
   std::vector<Box> solid_box, floor_box;
   for (const PlanPolygon& s : solid) solid_box.emplace_back(s);

@@ -463,11 +463,13 @@ void NavMesh::Impl::make_detour(BuildContext& ctx, rcPolyMesh& pmesh, NavSnapsho
   // The search's copy, in world coordinates.
   SearchMesh& m = out.search;
   for (int v = 0; v < pmesh.nverts; ++v)
-    m.verts.emplace_back(static_cast<double>(pmesh.bmin[0]) + pmesh.verts[v * 3] * static_cast<double>(pmesh.cs),
-                         static_cast<double>(pmesh.bmin[2]) + pmesh.verts[v * 3 + 2] * static_cast<double>(pmesh.cs));
+    m.verts.emplace_back(static_cast<double>(pmesh.bmin[0]) +
+                             pmesh.verts[static_cast<std::size_t>(v) * 3] * static_cast<double>(pmesh.cs),
+                         static_cast<double>(pmesh.bmin[2]) +
+                             pmesh.verts[static_cast<std::size_t>(v) * 3 + 2] * static_cast<double>(pmesh.cs));
   std::vector<std::int32_t> vs, ns;
   for (int i = 0; i < pmesh.npolys; ++i) {
-    const unsigned short* poly = &pmesh.polys[i * 2 * pmesh.nvp];
+    const unsigned short* poly = &pmesh.polys[static_cast<std::size_t>(i) * 2 * static_cast<std::size_t>(pmesh.nvp)];
     vs.clear();
     ns.clear();
     for (int j = 0; j < pmesh.nvp && poly[j] != RC_MESH_NULL_IDX; ++j) {
@@ -725,7 +727,8 @@ struct NavQuery::Impl {
                                                nullptr, nullptr, &m, static_cast<int>(cap + 2))) ||
         m == 0)
       return std::nullopt;
-    for (int i = 0; i < m; ++i) path.corners.emplace_back(straight[3 * i], straight[3 * i + 2]);
+    for (std::size_t i = 0; i < static_cast<std::size_t>(m); ++i)
+      path.corners.emplace_back(straight[3 * i], straight[3 * i + 2]);
     finish(path);
     return path;
   }

@@ -335,7 +335,8 @@ void orca_step(std::span<const OrcaAgent> agents, std::span<glm::vec2> out, cons
   // Chunks of agents, each with its own scratch: a few chunks per thread, so one
   // slow chunk (a dense spot) does not keep the others waiting.
   const unsigned threads = pool != nullptr ? pool->size() : 1;
-  const std::size_t grain = threads > 1 ? std::max<std::size_t>(64, (n + 8 * threads - 1) / (8 * threads))
+  const std::size_t parts = std::size_t{8} * threads;
+  const std::size_t grain = threads > 1 ? std::max<std::size_t>(64, (n + parts - 1) / parts)
                                         : std::max<std::size_t>(n, 1);
   const std::size_t chunks = n == 0 ? 0 : (n + grain - 1) / grain;
   if (scratch.chunks.size() < std::max<std::size_t>(chunks, 1)) scratch.chunks.resize(std::max<std::size_t>(chunks, 1));
