@@ -10,6 +10,7 @@
 #include <unordered_map>
 
 #include <glm/common.hpp>
+#include <glm/geometric.hpp>
 
 namespace simhuman {
 
@@ -178,6 +179,32 @@ std::shared_ptr<const BodyAsset> make_body_asset(BodyModel model, const BodyAsse
   a->roles.head = joint_index(model, "Head");
   if (a->roles.head < 0) a->roles.head = joint_index(model, "skullbase");
   a->model = std::move(model);
+  return a;
+}
+
+std::shared_ptr<const BodyAsset> with_mesh_lods(const BodyAsset& body,
+                                                std::vector<std::shared_ptr<const BodyAsset>> lods, float tolerance) {
+  const auto& joints = body.model.joints;
+  for (std::size_t l = 0; l < lods.size(); ++l) {
+    const std::string level = "mesh level of detail " + std::to_string(l + 1);
+    if (!lods[l]) throw std::invalid_argument(level + " is null");
+    if (!lods[l]->mesh_lods.empty()) throw std::invalid_argument(level + " has levels of detail of its own");
+    const auto& other = lods[l]->model.joints;
+    if (other.size() != joints.size())
+      throw std::invalid_argument(level + " has " + std::to_string(other.size()) + " joints, the body " +
+                                  std::to_string(joints.size()));
+    for (std::size_t j = 0; j < joints.size(); ++j) {
+      // The renderer skins a level with the full body's joint matrices, which turn
+      // about the full body's centres: they must be the same joints in the same places.
+      if (other[j].name != joints[j].name || other[j].parent != joints[j].parent)
+        throw std::invalid_argument(level + ": joint " + std::to_string(j) + " is '" + other[j].name +
+                                    "', the body's '" + joints[j].name + "'");
+      if (glm::length(other[j].centre - joints[j].centre) > tolerance)
+        throw std::invalid_argument(level + ": joint '" + joints[j].name + "' is not where the body's is");
+    }
+  }
+  auto a = std::make_shared<BodyAsset>(body);
+  a->mesh_lods = std::move(lods);
   return a;
 }
 

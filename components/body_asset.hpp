@@ -1,6 +1,7 @@
 // A BodyAsset is a BodyModel plus everything derived from it once at load time and
 // shared by every human of that body: the bounding cylinder of each segment, the
-// continuous-skin seams, and the joint levels of detail.
+// continuous-skin seams, the joint levels of detail, and optionally coarser meshes
+// of the same body for drawing it far away (mesh levels of detail).
 //
 // Continuous skin (Design §4.2): in the rest pose, a child segment's vertices that
 // coincide with vertices of its parent segment are the seam. They are recorded as
@@ -42,6 +43,11 @@ struct BodyAsset {
   /// Level 0 moves every joint; higher levels fix more.
   std::vector<std::vector<bool>> lod_fixed;
   std::vector<std::string> lod_names;  ///< e.g. "full", "reduced", "minimal"
+  /// Mesh levels of detail 1, 2, ... (coarsest last): bodies with this body's joints
+  /// (names, parents and rest centres, see with_mesh_lods) and fewer triangles, so
+  /// one human's joint matrices skin any of them. The renderer draws far humans
+  /// with them; simulation never looks at them. Empty: the full mesh only.
+  std::vector<std::shared_ptr<const BodyAsset>> mesh_lods;
 };
 
 /// The index of the joint of that name in the model, or -1. A linear search: for
@@ -55,6 +61,14 @@ struct BodyAssetOptions {
 /// Derives cylinders, seams and levels of detail. Throws std::invalid_argument for
 /// a model whose joints are not parents-first, name unknown meshes, or repeat names.
 std::shared_ptr<const BodyAsset> make_body_asset(BodyModel model, const BodyAssetOptions& options = {});
+
+/// A copy of `body` whose mesh levels of detail are `lods` (finest first). Throws
+/// std::invalid_argument when a level's joints differ from the body's in number,
+/// name or parent, or a rest centre by more than `tolerance` metres (the shipped
+/// reduced bodies match theirs within 2 micrometres), or a level has levels itself.
+std::shared_ptr<const BodyAsset> with_mesh_lods(const BodyAsset& body,
+                                                std::vector<std::shared_ptr<const BodyAsset>> lods,
+                                                float tolerance = 1e-3f);
 
 /// Finds the seam: for every joint, the vertices of its mesh that coincide (within
 /// tolerance) with vertices of its nearest ancestor's mesh, resolved to the vertex

@@ -1,6 +1,6 @@
 // Tests for components/body_asset.hpp and bounding_cylinder.hpp: cylinder fitting
 // (Design §6.1), seam detection for the continuous skin (Design §4.2), joint levels
-// of detail, and rejection of inconsistent models.
+// of detail, mesh levels of detail, and rejection of inconsistent models.
 #include "components/body_asset.hpp"
 
 #include <gtest/gtest.h>
@@ -121,4 +121,35 @@ TEST(BodyAsset, InconsistentModelsAreRejectedWithTheReason) {
   b = stacked_body();
   b.joints[2].parent = -1;
   expect_error(b, "second root");
+}
+
+TEST(BodyAsset, MeshLevelsOfDetailMustHaveTheBodysJoints) {
+  const auto full = make_body_asset(stacked_body());
+  BodyModel coarse = stacked_body();
+  for (glm::vec3& p : coarse.meshes[3].positions) p.x *= 0.9f;  // other vertices, same joints
+  const auto lod = make_body_asset(coarse);
+  const auto with = with_mesh_lods(*full, {lod});
+  ASSERT_EQ(with->mesh_lods.size(), 1u);
+  EXPECT_EQ(with->mesh_lods[0], lod);
+  EXPECT_EQ(with->model.joints.size(), full->model.joints.size());
+  EXPECT_TRUE(full->mesh_lods.empty()) << "the original is unchanged";
+  auto expect_error = [&](BodyModel b, const std::string& fragment) {
+    try {
+      with_mesh_lods(*full, {make_body_asset(std::move(b))});
+      ADD_FAILURE() << "expected an error containing '" << fragment << "'";
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << e.what();
+    }
+  };
+  BodyModel moved = stacked_body();
+  moved.joints[1].centre.y += 0.01f;
+  expect_error(moved, "is not where the body's is");
+  BodyModel renamed = stacked_body();
+  renamed.joints[2].name = "Elsewhere";
+  expect_error(renamed, "joint 2 is 'Elsewhere'");
+  BodyModel fewer = stacked_body();
+  fewer.joints.pop_back();
+  expect_error(fewer, "joints, the body");
+  EXPECT_THROW(with_mesh_lods(*full, {with}), std::invalid_argument) << "a level with levels of its own";
+  EXPECT_THROW(with_mesh_lods(*full, {nullptr}), std::invalid_argument);
 }
