@@ -4,8 +4,9 @@
 #include <epoxy/gl.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
-#include <map>
+#include <limits>
 #include <numbers>
 #include <stdexcept>
 #include <string>
@@ -14,11 +15,13 @@
 #include <glm/gtc/matrix_transform.hpp>
 #include <glm/gtc/type_ptr.hpp>
 
+#include "components/appearance.hpp"
 #include "components/bounding_cylinder.hpp"
 #include "components/joint.hpp"
 #include "components/person.hpp"
 #include "components/physics.hpp"
 #include "components/transform.hpp"
+#include "systems/render/lod.hpp"
 #include "systems/skinning.hpp"
 
 namespace simhuman::render {
@@ -26,37 +29,58 @@ namespace simhuman::render {
 namespace {
 
 constexpr int kMaxLights = 8;
+constexpr int kRowsPerJoint = 3;  // texels per joint in the palette: the affine matrix's rows
+// FrameOptions::max_triangles_in_flight's automatic value on a software rasteriser:
+// runs of 250,000 triangles bin to about 60 MB in llvmpipe.
+constexpr std::size_t kSoftwareTrianglesInFlight = 500'000;
+
+// One instance of a body mesh, as the instance buffer holds it (attributes 4 and 5).
+struct InstanceRecord {
+  std::uint32_t palette = 0;  // first texel of the human's joint rows
+  float tint[3] = {1, 1, 1};
+};
+static_assert(sizeof(InstanceRecord) == 16);
 
 const char* kMeshVS = R"(#version 330 core
 layout(location = 0) in vec3 a_pos;
 layout(location = 1) in vec3 a_normal;
 layout(location = 2) in vec4 a_joints;
 layout(location = 3) in vec4 a_weights;
-uniform samplerBuffer u_joint_mats;  // 4 texels (columns) per joint matrix
-uniform int u_skinning;              // 1: skin with the joint matrices; 0: u_model
+layout(location = 4) in uint a_palette;  // per instance: its first joint-row texel
+layout(location = 5) in vec3 a_tint;     // per instance: multiplies the face colours
+uniform samplerBuffer u_joint_mats;  // 3 texels per joint: the rows of its affine world matrix
+uniform int u_skinning;              // 1: skin with the instance's joint rows; 0: u_model
 uniform mat4 u_model;
+uniform vec3 u_tint;                 // the tint when not skinning (room, balls, CPU skin)
 uniform mat4 u_viewproj;
 uniform mat4 u_shadow;               // planar projection onto the floor, or identity
 out vec3 v_world;
 out vec3 v_normal;
-mat4 joint_matrix(float j) {
-  int b = 4 * int(j + 0.5);
-  return mat4(texelFetch(u_joint_mats, b), texelFetch(u_joint_mats, b + 1), texelFetch(u_joint_mats, b + 2),
-              texelFetch(u_joint_mats, b + 3));
+flat out vec3 v_tint;
+// Blends a joint's rows: sum_i w_i M_i applied once costs less than four products.
+void add_joint(inout vec4 r0, inout vec4 r1, inout vec4 r2, float joint, float w) {
+  int b = int(a_palette) + 3 * int(joint + 0.5);
+  r0 += w * texelFetch(u_joint_mats, b);
+  r1 += w * texelFetch(u_joint_mats, b + 1);
+  r2 += w * texelFetch(u_joint_mats, b + 2);
 }
 void main() {
   vec4 p;
   vec3 n;
   if (u_skinning == 1) {
-    mat4 m = a_weights.x * joint_matrix(a_joints.x);
-    if (a_weights.y > 0.0) m += a_weights.y * joint_matrix(a_joints.y);
-    if (a_weights.z > 0.0) m += a_weights.z * joint_matrix(a_joints.z);
-    if (a_weights.w > 0.0) m += a_weights.w * joint_matrix(a_joints.w);
-    p = m * vec4(a_pos, 1.0);
-    n = mat3(m) * a_normal;
+    vec4 r0 = vec4(0.0), r1 = vec4(0.0), r2 = vec4(0.0);
+    add_joint(r0, r1, r2, a_joints.x, a_weights.x);
+    if (a_weights.y > 0.0) add_joint(r0, r1, r2, a_joints.y, a_weights.y);
+    if (a_weights.z > 0.0) add_joint(r0, r1, r2, a_joints.z, a_weights.z);
+    if (a_weights.w > 0.0) add_joint(r0, r1, r2, a_joints.w, a_weights.w);
+    vec4 q = vec4(a_pos, 1.0);
+    p = vec4(dot(r0, q), dot(r1, q), dot(r2, q), 1.0);
+    n = vec3(dot(r0.xyz, a_normal), dot(r1.xyz, a_normal), dot(r2.xyz, a_normal));
+    v_tint = a_tint;
   } else {
     p = u_model * vec4(a_pos, 1.0);
     n = mat3(u_model) * a_normal;
+    v_tint = u_tint;
   }
   v_world = p.xyz;
   v_normal = n;
@@ -67,6 +91,7 @@ void main() {
 const char* kMeshFS = R"(#version 330 core
 in vec3 v_world;
 in vec3 v_normal;
+flat in vec3 v_tint;
 uniform samplerBuffer u_face_colors;  // one RGB texel per triangle
 uniform int u_face_mode;              // 1: colour from u_face_colors by primitive; 0: u_color
 uniform vec3 u_color;
@@ -86,6 +111,7 @@ void main() {
     o_color = vec4(pow(base, vec3(1.0 / 2.2)), u_alpha);
     return;
   }
+  base *= v_tint;
   vec3 N = normalize(v_normal);
   if (!gl_FrontFacing) N = -N;
   vec3 V = normalize(u_eye - v_world);
@@ -216,16 +242,80 @@ struct StaticMesh {
   }
 };
 
-// A body uploaded once: rest vertices with skinning attributes, indices, face colours.
+// A body mesh uploaded once: rest vertices with skinning attributes, indices, face
+// colours; its VAO also reads the per-instance records (divisor 1).
 struct BodyGpu {
   std::weak_ptr<const BodyAsset> body;
   SkinMode mode;
   std::shared_ptr<const SkinAsset> skin;
   GLuint vao = 0, vbo = 0, ebo = 0;
   GLuint cpu_vao = 0, cpu_vbo = 0;  // the CPU-skinned path's dynamic vertices
-  GLsizei count = 0;
+  GLsizei count = 0;                // indices
   TexBuffer faces;
+  std::size_t slot = 0;  // index into Renderer::Impl::bodies and batches
+  // Culling: the rest joint centres, and how far (metres) any vertex lies from the
+  // centre of a joint that moves it. Joint matrices are rigid, so every skinned
+  // vertex lies within `margin` of the box round the posed joint centres.
+  std::vector<glm::vec3> centres;
+  float margin = 0;
 };
+
+// A frame's view of one body as persons refer to it: the meshes of its levels of
+// detail (0 = the full mesh) and its culling data.
+struct BodyEntry {
+  const BodyAsset* asset = nullptr;  // held alive by the persons for the frame
+  std::vector<BodyGpu*> levels;
+  const std::vector<glm::vec3>* centres = nullptr;
+  float margin = 0;
+};
+
+// The instances of one body mesh this frame, lit pass and shadow pass, and where
+// each list starts in the instance buffer.
+struct Batch {
+  std::vector<InstanceRecord> lit, shadow;
+  std::size_t lit_first = 0, shadow_first = 0;
+};
+
+// The planes of a view-projection's frustum, (n, d) with n·p + d >= 0 inside and
+// |n| = 1 (Gribb and Hartmann's extraction from the matrix rows).
+std::array<glm::vec4, 6> frustum_planes(const glm::mat4& m) {
+  const glm::vec4 r0(m[0][0], m[1][0], m[2][0], m[3][0]), r1(m[0][1], m[1][1], m[2][1], m[3][1]);
+  const glm::vec4 r2(m[0][2], m[1][2], m[2][2], m[3][2]), r3(m[0][3], m[1][3], m[2][3], m[3][3]);
+  std::array<glm::vec4, 6> p{r3 + r0, r3 - r0, r3 + r1, r3 - r1, r3 + r2, r3 - r2};
+  for (glm::vec4& q : p) q /= std::max(glm::length(glm::vec3(q)), 1e-20f);
+  return p;
+}
+
+bool sphere_outside(const std::array<glm::vec4, 6>& planes, glm::vec3 c, float r) {
+  for (const glm::vec4& q : planes)
+    if (glm::dot(glm::vec3(q), c) + q.w < -r) return true;
+  return false;
+}
+
+bool box_outside(const std::array<glm::vec4, 6>& planes, glm::vec3 lo, glm::vec3 hi) {
+  for (const glm::vec4& q : planes) {
+    // The corner farthest along the plane's normal: if even it is outside, all are.
+    const glm::vec3 c(q.x >= 0 ? hi.x : lo.x, q.y >= 0 ? hi.y : lo.y, q.z >= 0 ? hi.z : lo.z);
+    if (glm::dot(glm::vec3(q), c) + q.w < 0) return true;
+  }
+  return false;
+}
+
+// Whether the planar shadow (from point light L onto y = 0) of anything inside the
+// box [lo, hi] can be in view. Below the light, the projection maps the box to the
+// convex hull of its projected corners; reaching the light's height, the shadow is
+// unbounded and counts as seen.
+bool shadow_in_view(const std::array<glm::vec4, 6>& planes, glm::vec3 L, glm::vec3 lo, glm::vec3 hi) {
+  if (hi.y >= L.y - 1e-3f) return true;
+  glm::vec3 slo(std::numeric_limits<float>::max()), shi(-std::numeric_limits<float>::max());
+  for (int i = 0; i < 8; ++i) {
+    const glm::vec3 p(i & 1 ? hi.x : lo.x, i & 2 ? hi.y : lo.y, i & 4 ? hi.z : lo.z);
+    const glm::vec3 q = L + (p - L) * (L.y / (L.y - p.y));
+    slo = glm::min(slo, q), shi = glm::max(shi, q);
+  }
+  slo.y = shi.y = 0;
+  return !box_outside(planes, slo, shi);
+}
 
 void add_quad(std::vector<float>& pn, std::vector<std::uint32_t>& idx, std::vector<glm::vec3>& fc, glm::vec3 a,
               glm::vec3 b, glm::vec3 c, glm::vec3 d, glm::vec3 n, glm::vec3 col) {
@@ -254,8 +344,23 @@ struct Renderer::Impl {
   GLuint cyl_vao = 0, cyl_vbo = 0;
   GLsizei cyl_count = 0;
   GLuint line_vao = 0, line_vbo = 0;
-  TexBuffer joints;
+  TexBuffer joints;          // the palette: every drawn human's joint rows
+  GLuint instance_vbo = 0;   // the frame's InstanceRecords, batch after batch
+  GLint max_tbo_texels = 0;  // GL_MAX_TEXTURE_BUFFER_SIZE
   std::vector<std::unique_ptr<BodyGpu>> bodies;
+  // Per frame, reused (their capacity is what the renderer keeps per human).
+  std::vector<glm::vec4> palette;         // joint rows of the humans drawn or casting a seen shadow
+  std::vector<InstanceRecord> instances;  // all batches' records, as uploaded
+  std::vector<Batch> batches;             // per body mesh (BodyGpu::slot)
+  std::vector<BodyEntry> entries;         // bodies met this frame
+  std::vector<glm::vec4> chunk_palette;   // the split path's uploads
+  std::vector<InstanceRecord> chunk_records;
+  bool split = false;               // this frame's palette exceeds one upload
+  std::size_t palette_limit = 0;    // texels per upload this frame
+  bool software = false;            // the driver rasterises on the CPU (llvmpipe, softpipe)
+  std::size_t in_flight_limit = 0;  // this frame's budget of queued triangles; 0: none
+  std::vector<GLsync> fences;
+  FrameStats stats;
   // Room geometry is rebuilt when the stage changes.
   StaticMesh room, walls;  // room: the floor tiles
   bool has_room = false;
@@ -299,6 +404,14 @@ struct Renderer::Impl {
     glVertexAttribPointer(2, 4, GL_FLOAT, GL_FALSE, stride, reinterpret_cast<void*>(24));
     glEnableVertexAttribArray(3);
     glVertexAttribPointer(3, 4, GL_FLOAT, GL_FALSE, stride, reinterpret_cast<void*>(40));
+    // Per instance: the palette offset (an integer attribute) and the tint.
+    glBindBuffer(GL_ARRAY_BUFFER, instance_vbo);
+    glEnableVertexAttribArray(4);
+    glVertexAttribIPointer(4, 1, GL_UNSIGNED_INT, sizeof(InstanceRecord), nullptr);
+    glVertexAttribDivisor(4, 1);
+    glEnableVertexAttribArray(5);
+    glVertexAttribPointer(5, 3, GL_FLOAT, GL_FALSE, sizeof(InstanceRecord), reinterpret_cast<void*>(4));
+    glVertexAttribDivisor(5, 1);
     glGenBuffers(1, &b->ebo);
     glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, b->ebo);
     glBufferData(GL_ELEMENT_ARRAY_BUFFER, static_cast<GLsizeiptr>(s.triangles.size() * 12), s.triangles.data(),
@@ -318,8 +431,32 @@ struct Renderer::Impl {
     b->count = static_cast<GLsizei>(3 * s.triangles.size());
     b->faces.create(GL_RGB32F);
     b->faces.upload(s.face_colors.data(), s.face_colors.size() * sizeof(glm::vec3), GL_STATIC_DRAW);
+    for (const JointDef& j : asset->model.joints) b->centres.push_back(j.centre);
+    for (std::size_t i = 0; i < n; ++i) {
+      const glm::vec3 p(s.rest[i], s.rest[n + i], s.rest[2 * n + i]);
+      for (int k = 0; k < 4; ++k)
+        if (s.vertex_weights[i][k] > 0 && s.vertex_joints[i][k] < b->centres.size())
+          b->margin = std::max(b->margin, glm::length(p - b->centres[s.vertex_joints[i][k]]));
+    }
+    b->slot = bodies.size();
     bodies.push_back(std::move(b));
+    batches.resize(bodies.size());
     return *bodies.back();
+  }
+
+  // The levels of a person's body for this frame (found once per body per frame).
+  BodyEntry& entry(const std::shared_ptr<const BodyAsset>& asset, SkinMode mode) {
+    for (BodyEntry& e : entries)
+      if (e.asset == asset.get()) return e;
+    BodyEntry e;
+    e.asset = asset.get();
+    e.levels.push_back(&body(asset, mode));
+    for (const auto& l : asset->mesh_lods)
+      if (l && l->model.joints.size() == asset->model.joints.size()) e.levels.push_back(&body(l, mode));
+    e.centres = &e.levels[0]->centres;
+    for (const BodyGpu* g : e.levels) e.margin = std::max(e.margin, g->margin);
+    entries.push_back(std::move(e));
+    return entries.back();
   }
 
   void build_static() {
@@ -372,6 +509,15 @@ struct Renderer::Impl {
     glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, 12, nullptr);
     glBindVertexArray(0);
     joints.create(GL_RGBA32F);
+    glGenBuffers(1, &instance_vbo);
+    glBindBuffer(GL_ARRAY_BUFFER, instance_vbo);
+    glBufferData(GL_ARRAY_BUFFER, sizeof(InstanceRecord), nullptr, GL_STREAM_DRAW);
+    glBindBuffer(GL_ARRAY_BUFFER, 0);
+    glGetIntegerv(GL_MAX_TEXTURE_BUFFER_SIZE, &max_tbo_texels);
+    const auto* r = reinterpret_cast<const char*>(glGetString(GL_RENDERER));
+    const std::string name = r ? r : "";
+    software = name.find("llvmpipe") != std::string::npos || name.find("softpipe") != std::string::npos ||
+               name.find("swrast") != std::string::npos;
   }
 
   void build_room(const Stage& s) {
@@ -422,9 +568,106 @@ struct Renderer::Impl {
     }
   }
 
-  void upload_joints(const ecs::World& w, const Person& p) {
-    joint_matrices(w, p, mats);
-    joints.upload(mats.data(), mats.size() * sizeof(glm::mat4), GL_STREAM_DRAW);
+  // A joint's world matrix as its three palette rows (the last row of an affine
+  // matrix is 0 0 0 1), and back.
+  static void put_rows(const glm::mat4& m, glm::vec4* rows) {
+    for (int r = 0; r < kRowsPerJoint; ++r) rows[r] = glm::vec4(m[0][r], m[1][r], m[2][r], m[3][r]);
+  }
+  static glm::mat4 from_rows(const glm::vec4* rows) {
+    glm::mat4 m(1.0f);
+    for (int r = 0; r < kRowsPerJoint; ++r)
+      for (int c = 0; c < 4; ++c) m[c][r] = rows[r][c];
+    return m;
+  }
+
+  void upload_instances(const InstanceRecord* records, std::size_t count) {
+    glBindBuffer(GL_ARRAY_BUFFER, instance_vbo);
+    const auto bytes = static_cast<GLsizeiptr>(std::max<std::size_t>(count, 1) * sizeof(InstanceRecord));
+    glBufferData(GL_ARRAY_BUFFER, bytes, nullptr, GL_STREAM_DRAW);  // orphan: no wait on the last frame
+    if (count) glBufferSubData(GL_ARRAY_BUFFER, 0, static_cast<GLsizeiptr>(count * sizeof(InstanceRecord)), records);
+    glBindBuffer(GL_ARRAY_BUFFER, 0);
+  }
+
+  // Culls every human and its shadow, picks its mesh level, stages its joint rows
+  // and sorts it into its mesh's batch; then uploads the palette and the instance
+  // records once (or leaves them to draw_batch when they exceed one upload).
+  void gather(const ecs::World& w, const Stage& stage, const View& view, const FrameOptions& o, bool shadows) {
+    const auto start = std::chrono::steady_clock::now();
+    stats = FrameStats{};
+    palette.clear();
+    entries.clear();
+    for (Batch& b : batches) b.lit.clear(), b.shadow.clear();
+    const std::array<glm::vec4, 6> planes = frustum_planes(view.projection * view.view);
+    const glm::vec3 light = shadows ? stage.lights[0].position : glm::vec3(0.0f);
+    w.each<const Person>([&](ecs::Entity e, const Person& p) {
+      if (!p.body || p.joints.empty()) return;
+      ++stats.humans;
+      BodyEntry& be = entry(p.body, o.skin_mode);
+      const std::vector<glm::vec3>& centres = *be.centres;
+      if (centres.size() != p.joints.size()) return;  // not spawned from this body
+      const std::size_t base = palette.size();
+      palette.resize(base + kRowsPerJoint * p.joints.size());
+      glm::vec3 lo(std::numeric_limits<float>::max()), hi(-std::numeric_limits<float>::max());
+      for (std::size_t k = 0; k < p.joints.size(); ++k) {
+        const JointTransform* t = w.try_get<JointTransform>(p.joints[k]);
+        const glm::mat4 m = t ? t->world : glm::mat4(1.0f);
+        put_rows(m, &palette[base + kRowsPerJoint * k]);
+        const glm::vec3 c(m * glm::vec4(centres[k], 1.0f));
+        lo = glm::min(lo, c), hi = glm::max(hi, c);
+      }
+      lo -= glm::vec3(be.margin), hi += glm::vec3(be.margin);
+      const glm::vec3 centre = 0.5f * (lo + hi);
+      const bool seen = !o.culling || !sphere_outside(planes, centre, 0.5f * glm::length(hi - lo));
+      const bool shadow_seen = shadows && (!o.culling || shadow_in_view(planes, light, lo, hi));
+      if (!seen) ++stats.culled;
+      if (!seen && !shadow_seen) {
+        palette.resize(base);
+        return;
+      }
+      const std::size_t level = level_for_distance(o.lod_distances, glm::length(centre - view.eye),
+                                                   be.levels.size() - 1);
+      InstanceRecord r;
+      r.palette = static_cast<std::uint32_t>(base);
+      if (const Appearance* a = w.try_get<Appearance>(e))
+        r.tint[0] = a->tint.r, r.tint[1] = a->tint.g, r.tint[2] = a->tint.b;
+      Batch& b = batches[be.levels[level]->slot];
+      if (seen) {
+        b.lit.push_back(r);
+        ++stats.drawn;
+        ++stats.drawn_per_lod[std::min<std::size_t>(level, FrameStats::kMaxLods - 1)];
+      }
+      if (shadow_seen) {
+        b.shadow.push_back(r);
+        ++stats.shadows_drawn;
+      }
+    });
+    instances.clear();
+    for (Batch& b : batches) {
+      b.lit_first = instances.size();
+      instances.insert(instances.end(), b.lit.begin(), b.lit.end());
+    }
+    for (Batch& b : batches) {
+      b.shadow_first = instances.size();
+      instances.insert(instances.end(), b.shadow.begin(), b.shadow.end());
+    }
+    palette_limit = o.max_palette_texels ? o.max_palette_texels : static_cast<std::size_t>(std::max(max_tbo_texels, 0));
+    in_flight_limit = o.max_triangles_in_flight == 0          ? (software ? kSoftwareTrianglesInFlight : 0)
+                      : o.max_triangles_in_flight == SIZE_MAX ? 0
+                                                              : o.max_triangles_in_flight;
+    split = palette.size() > palette_limit;
+    if (o.gpu_skinning && !split && !instances.empty()) {
+      joints.upload(palette.data(), palette.size() * sizeof(glm::vec4), GL_STREAM_DRAW);
+      upload_instances(instances.data(), instances.size());
+      ++stats.uploads;
+      stats.upload_bytes += palette.size() * sizeof(glm::vec4) + instances.size() * sizeof(InstanceRecord);
+    }
+    stats.staging_bytes = palette.capacity() * sizeof(glm::vec4) + instances.capacity() * sizeof(InstanceRecord) +
+                          chunk_palette.capacity() * sizeof(glm::vec4) +
+                          chunk_records.capacity() * sizeof(InstanceRecord) + entries.capacity() * sizeof(BodyEntry) +
+                          batches.capacity() * sizeof(Batch);
+    for (const Batch& b : batches)
+      stats.staging_bytes += (b.lit.capacity() + b.shadow.capacity()) * sizeof(InstanceRecord);
+    stats.gather_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
   }
 
   void set_lighting(const Stage& s, const View& v) {
@@ -440,35 +683,118 @@ struct Renderer::Impl {
     glUniform1f(mesh.loc("u_ambient"), s.ambient);
   }
 
-  // Draws every human with the mesh program as currently configured (lit or shadow).
-  void draw_humans(const ecs::World& w, const FrameOptions& o, bool lit) {
-    w.each<const Person>([&](const Person& p) {
-      if (!p.body || p.joints.empty()) return;
-      BodyGpu& b = body(p.body, o.skin_mode);
-      glActiveTexture(GL_TEXTURE1);
-      glBindTexture(GL_TEXTURE_BUFFER, b.faces.tex);
-      glUniform1i(mesh.loc("u_face_mode"), lit ? 1 : 0);
-      if (o.gpu_skinning) {
-        upload_joints(w, p);
-        glActiveTexture(GL_TEXTURE0);
-        glBindTexture(GL_TEXTURE_BUFFER, joints.tex);
-        glUniform1i(mesh.loc("u_skinning"), 1);
-        glBindVertexArray(b.vao);
+  // Points a mesh's per-instance attributes at record `first` of the instance buffer
+  // (GL 3.3 has no base instance).
+  void bind_instances(const BodyGpu& g, std::size_t first) {
+    glBindVertexArray(g.vao);
+    glBindBuffer(GL_ARRAY_BUFFER, instance_vbo);
+    const std::size_t at = first * sizeof(InstanceRecord);
+    glVertexAttribIPointer(4, 1, GL_UNSIGNED_INT, sizeof(InstanceRecord), reinterpret_cast<void*>(at));
+    glVertexAttribPointer(5, 3, GL_FLOAT, GL_FALSE, sizeof(InstanceRecord), reinterpret_cast<void*>(at + 4));
+  }
+
+  // One instanced draw of a mesh's records, or several: in runs whose joint rows fit
+  // one upload when the frame's palette exceeds it (each run uploaded before its
+  // draw), and in runs of at most half the in-flight budget of triangles, each
+  // followed by a fence, when the driver is throttled (see throttle()).
+  void draw_batch(const BodyGpu& g, const std::vector<InstanceRecord>& records, std::size_t first, bool lit) {
+    if (records.empty()) return;
+    const auto triangles = static_cast<std::size_t>(g.count / 3);
+    std::size_t per_run = records.size();
+    if (in_flight_limit) per_run = std::max<std::size_t>(1, in_flight_limit / 2 / std::max<std::size_t>(triangles, 1));
+    const std::size_t rows = kRowsPerJoint * g.centres.size();
+    if (split) {
+      if (rows == 0 || palette_limit < rows)
+        throw std::runtime_error("renderer: one human's joint matrices exceed a texture buffer");
+      per_run = std::min(per_run, palette_limit / rows);
+    }
+    for (std::size_t begin = 0; begin < records.size(); begin += per_run) {
+      const std::size_t end = std::min(records.size(), begin + per_run);
+      if (split) {
+        chunk_palette.clear();
+        chunk_records.clear();
+        for (std::size_t i = begin; i < end; ++i) {
+          InstanceRecord r = records[i];
+          const auto* src = &palette[r.palette];
+          r.palette = static_cast<std::uint32_t>(chunk_palette.size());
+          chunk_palette.insert(chunk_palette.end(), src, src + rows);
+          chunk_records.push_back(r);
+        }
+        joints.upload(chunk_palette.data(), chunk_palette.size() * sizeof(glm::vec4), GL_STREAM_DRAW);
+        upload_instances(chunk_records.data(), chunk_records.size());
+        ++stats.uploads;
+        stats.upload_bytes += chunk_palette.size() * sizeof(glm::vec4) + chunk_records.size() * sizeof(InstanceRecord);
+        bind_instances(g, 0);
       } else {
-        joint_matrices(w, p, mats);
-        SkinnedMesh sm;
-        systems::skin_vertices(*b.skin, mats, sm);
-        scratch.resize(6 * sm.count);
-        for (std::uint32_t i = 0; i < sm.count; ++i)
-          for (int c = 0; c < 6; ++c) scratch[6 * i + c] = sm.data[c * sm.count + i];
-        glBindBuffer(GL_ARRAY_BUFFER, b.cpu_vbo);
-        glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(scratch.size() * 4), scratch.data(), GL_STREAM_DRAW);
-        glUniform1i(mesh.loc("u_skinning"), 0);
-        glUniformMatrix4fv(mesh.loc("u_model"), 1, GL_FALSE, glm::value_ptr(glm::mat4(1.0f)));
-        glBindVertexArray(b.cpu_vao);
+        bind_instances(g, first + begin);
       }
-      glDrawElements(GL_TRIANGLES, b.count, GL_UNSIGNED_INT, nullptr);
-    });
+      glDrawElementsInstanced(GL_TRIANGLES, g.count, GL_UNSIGNED_INT, nullptr, static_cast<GLsizei>(end - begin));
+      ++(lit ? stats.draws : stats.shadow_draws);
+      stats.triangles += (end - begin) * triangles;
+      if (in_flight_limit) throttle();
+    }
+  }
+
+  // A software rasteriser (llvmpipe) bins every queued triangle in memory before
+  // its threads draw it, and queues up to 64 scenes of 36 MB when they fall behind:
+  // hundreds of megabytes for a crowd. A fence after each run, and a wait for the
+  // one before the last, keeps about two runs in flight.
+  void throttle() {
+    fences.push_back(glFenceSync(GL_SYNC_GPU_COMMANDS_COMPLETE, 0));
+    while (fences.size() > 2) {
+      glClientWaitSync(fences.front(), GL_SYNC_FLUSH_COMMANDS_BIT, 60'000'000'000ull);  // ns: a minute at most
+      glDeleteSync(fences.front());
+      fences.erase(fences.begin());
+      ++stats.waits;
+    }
+  }
+
+  void release_fences() {
+    for (GLsync f : fences) glDeleteSync(f);
+    fences.clear();
+  }
+
+  // The CPU reference path: each instance skinned by systems::skin_vertices and drawn alone.
+  void draw_cpu_skinned(BodyGpu& g, const std::vector<InstanceRecord>& records, bool lit) {
+    glUniform1i(mesh.loc("u_skinning"), 0);
+    glUniformMatrix4fv(mesh.loc("u_model"), 1, GL_FALSE, glm::value_ptr(glm::mat4(1.0f)));
+    glBindVertexArray(g.cpu_vao);
+    for (const InstanceRecord& r : records) {
+      mats.resize(g.centres.size());
+      for (std::size_t k = 0; k < mats.size(); ++k) mats[k] = from_rows(&palette[r.palette + kRowsPerJoint * k]);
+      SkinnedMesh sm;
+      systems::skin_vertices(*g.skin, mats, sm);
+      scratch.resize(6 * sm.count);
+      for (std::uint32_t i = 0; i < sm.count; ++i)
+        for (int c = 0; c < 6; ++c) scratch[6 * i + c] = sm.data[c * sm.count + i];
+      glBindBuffer(GL_ARRAY_BUFFER, g.cpu_vbo);
+      glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(scratch.size() * 4), scratch.data(), GL_STREAM_DRAW);
+      glUniform3fv(mesh.loc("u_tint"), 1, r.tint);
+      glDrawElements(GL_TRIANGLES, g.count, GL_UNSIGNED_INT, nullptr);
+      ++(lit ? stats.draws : stats.shadow_draws);
+      stats.triangles += static_cast<std::size_t>(g.count / 3);
+    }
+    glUniform3f(mesh.loc("u_tint"), 1.0f, 1.0f, 1.0f);
+  }
+
+  // Every gathered human with the mesh program as currently configured (lit or shadow).
+  void draw_humans(const FrameOptions& o, bool lit) {
+    glUniform1i(mesh.loc("u_face_mode"), lit ? 1 : 0);
+    glUniform1i(mesh.loc("u_skinning"), 1);
+    glActiveTexture(GL_TEXTURE0);
+    glBindTexture(GL_TEXTURE_BUFFER, joints.tex);
+    for (std::size_t i = 0; i < batches.size(); ++i) {
+      const Batch& b = batches[i];
+      const std::vector<InstanceRecord>& records = lit ? b.lit : b.shadow;
+      if (records.empty()) continue;
+      BodyGpu& g = *bodies[i];
+      glActiveTexture(GL_TEXTURE1);
+      glBindTexture(GL_TEXTURE_BUFFER, g.faces.tex);
+      if (o.gpu_skinning)
+        draw_batch(g, records, lit ? b.lit_first : b.shadow_first, lit);
+      else
+        draw_cpu_skinned(g, records, lit);
+    }
     glBindVertexArray(0);
   }
 
@@ -524,6 +850,7 @@ struct Renderer::Impl {
     glUniform1f(mesh.loc("u_specular"), 0.15f);
     glUniform1f(mesh.loc("u_shininess"), 24.0f);
     glUniform1i(mesh.loc("u_lit"), 1);
+    glUniform3f(mesh.loc("u_tint"), 1.0f, 1.0f, 1.0f);
     set_lighting(stage, view);
   }
 
@@ -537,14 +864,22 @@ struct Renderer::Impl {
 
   // Humans and balls flattened onto the floor from the first light, each floor
   // pixel darkened at most once (stencil 1 -> 2).
+  static bool casts_shadows(const Stage& stage, const FrameOptions& o) {
+    return o.shadows && !stage.lights.empty() && stage.lights[0].position.y > 0.05f;
+  }
+
   void shadow_pass(const ecs::World& w, const Stage& stage, const FrameOptions& o) {
-    if (o.shadows && !stage.lights.empty() && stage.lights[0].position.y > 0.05f) {
+    if (casts_shadows(stage, o)) {
       glStencilFunc(GL_EQUAL, 1, 0xFF);
       glStencilOp(GL_KEEP, GL_KEEP, GL_INCR);
       glEnable(GL_BLEND);
       glBlendFunc(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
       glDepthMask(GL_FALSE);
-      glDisable(GL_CULL_FACE);
+      // Back faces stay culled: flattened from a light above the floor and seen from
+      // above it, the triangles that face the light keep their winding and those
+      // facing away reverse theirs, and a closed body's light-facing triangles alone
+      // cover its whole shadow. Half the triangles never reach the rasteriser.
+      glEnable(GL_CULL_FACE);
       glEnable(GL_POLYGON_OFFSET_FILL);
       glPolygonOffset(-2.0f, -2.0f);
       const glm::mat4 sm = shadow_matrix(stage.lights[0].position, 0.0f);
@@ -552,7 +887,7 @@ struct Renderer::Impl {
       glUniform1i(mesh.loc("u_lit"), 0);
       glUniform3f(mesh.loc("u_color"), 0.0f, 0.0f, 0.0f);
       glUniform1f(mesh.loc("u_alpha"), 0.55f);
-      draw_humans(w, o, false);
+      draw_humans(o, false);
       draw_balls(w, false);
       glUniformMatrix4fv(mesh.loc("u_shadow"), 1, GL_FALSE, glm::value_ptr(glm::mat4(1.0f)));
       glUniform1i(mesh.loc("u_lit"), 1);
@@ -659,6 +994,7 @@ struct Renderer::Impl {
     }
     sphere.destroy();
     joints.destroy();
+    glDeleteBuffers(1, &instance_vbo);
     glDeleteVertexArrays(1, &cyl_vao);
     glDeleteBuffers(1, &cyl_vbo);
     glDeleteVertexArrays(1, &line_vao);
@@ -672,6 +1008,7 @@ struct Renderer::Impl {
     }
     glDeleteProgram(mesh.id);
     glDeleteProgram(line.id);
+    release_fences();
   }
 };
 
@@ -684,6 +1021,8 @@ Renderer::~Renderer() = default;
 
 std::size_t Renderer::bodies_uploaded() const { return impl_->bodies.size(); }
 
+const FrameStats& Renderer::stats() const { return impl_->stats; }
+
 std::shared_ptr<const SkinAsset> Renderer::skin_for(const std::shared_ptr<const BodyAsset>& body, SkinMode mode) {
   return impl_->body(body, mode).skin;
 }
@@ -693,13 +1032,15 @@ void Renderer::draw(const ecs::World& w, const Stage& stage, const View& view, c
   Impl& im = *impl_;
   const glm::mat4 vp = view.projection * view.view;
   im.begin_frame(stage, view, width, height, vp);
+  im.gather(w, stage, view, o, Impl::casts_shadows(stage, o));
   im.floor_pass();
   im.shadow_pass(w, stage, o);
   im.draw_static(im.walls, im.walls.count);  // their backs are culled: the camera sees in from outside
-  im.draw_humans(w, o, true);
+  im.draw_humans(o, true);
   im.draw_balls(w, true);
   if (o.cylinders || view.show_cylinders) im.cylinder_pass(w, vp);
   if (o.normals) im.normal_pass(w, o, vp);
+  im.release_fences();
   glUseProgram(0);
 }
 
@@ -749,10 +1090,15 @@ std::vector<glm::vec3> Renderer::gpu_skinned_positions(const ecs::World& w, ecs:
   glUniform1i(im.mesh.loc("u_skinning"), 1);
   glUniformMatrix4fv(im.mesh.loc("u_shadow"), 1, GL_FALSE, glm::value_ptr(glm::mat4(1.0f)));
   glUniformMatrix4fv(im.mesh.loc("u_viewproj"), 1, GL_FALSE, glm::value_ptr(glm::mat4(1.0f)));
-  im.upload_joints(w, p);
+  Impl::joint_matrices(w, p, im.mats);
+  std::vector<glm::vec4> rows(kRowsPerJoint * im.mats.size());
+  for (std::size_t k = 0; k < im.mats.size(); ++k) Impl::put_rows(im.mats[k], &rows[kRowsPerJoint * k]);
+  im.joints.upload(rows.data(), rows.size() * sizeof(glm::vec4), GL_STREAM_DRAW);
+  const InstanceRecord one;
+  im.upload_instances(&one, 1);
   glActiveTexture(GL_TEXTURE0);
   glBindTexture(GL_TEXTURE_BUFFER, im.joints.tex);
-  glBindVertexArray(b.vao);
+  im.bind_instances(b, 0);
   glEnable(GL_RASTERIZER_DISCARD);
   glBindBufferBase(GL_TRANSFORM_FEEDBACK_BUFFER, 0, tf);
   glBeginTransformFeedback(GL_POINTS);

@@ -4,17 +4,29 @@
 // humans and balls on the floor (the dissertation's projection, from the first
 // light), and, on request, the bounding cylinders in wireframe and the normals.
 //
-// Each body is uploaded once (rest positions, normals, skinning weights, indices,
-// face colours) and shared by every human of that body; per human only its joint
-// matrices go to the GPU (a texture buffer), and the vertex shader skins with the
-// same linear-blend weights as systems::skin_vertices. FrameOptions::gpu_skinning
-// = false skins on the CPU instead (the reference path).
+// Built for crowds of thousands. Each body mesh (and each of its mesh levels of
+// detail, BodyAsset::mesh_lods) is uploaded once (rest positions, normals, skinning
+// weights, indices, face colours) and shared by every human of that body. A frame
+// culls every human against the view frustum (a bounding sphere from its joints),
+// and its shadow against the frustum too, picks a mesh level by distance to the
+// eye (FrameOptions::lod_distances), stages the joint matrices of the humans that
+// are seen (three rows, 48 bytes per joint) in one texture buffer, uploaded once,
+// and draws each body and level with one instanced draw for the lit pass and one
+// for the shadows; per instance only a palette offset and a colour tint
+// (Appearance) travel, in an instance buffer. No GL object is made per human, and
+// the renderer keeps about a kilobyte per human on the CPU (Renderer::stats). The
+// vertex shader skins with the same linear-blend weights as systems::skin_vertices;
+// FrameOptions::gpu_skinning = false skins on the CPU instead (the reference path,
+// one draw per human).
 //
 //   render::HeadlessContext gl;        // or a window's context
 //   render::Renderer r;
 //   render::Image img = r.render(world, stage, view, {}, 1280, 720);
 //   render::write_png(img, "out.png");
 #pragma once
+#include <array>
+#include <cstddef>
+#include <cstdint>
 #include <memory>
 #include <vector>
 
@@ -50,12 +62,54 @@ struct FrameOptions {
   bool normals = false;      ///< short lines along the skinned vertex normals
   bool gpu_skinning = true;  ///< false: skin on the CPU (systems::skin_vertices) and upload
   SkinMode skin_mode = SkinMode::linear_blend;
+  /// Mesh levels of detail by distance (metres, ascending): a human whose centre is
+  /// farther than lod_distances[i] from the eye is drawn, shadow included, with its
+  /// body's mesh_lods[i] (or the coarsest level it has). At 12 m a standing human is
+  /// about 120 pixels tall in a 720-pixel image with the default field of view, where
+  /// the reduced bodies (a fifth of the triangles) look the same. Empty: full meshes.
+  std::vector<float> lod_distances{12.0f};
+  /// false: draw every human (and shadow) whether or not it is in view.
+  bool culling = true;
+  /// Most joint-matrix texels (RGBA32F) one upload may hold; 0: the driver's
+  /// GL_MAX_TEXTURE_BUFFER_SIZE. Beyond it the frame is drawn in several uploads
+  /// (for drivers with small limits; the tests use it to exercise that path).
+  std::uint32_t max_palette_texels = 0;
+  /// Most human triangles queued to the driver before the renderer waits for the
+  /// oldest to be drawn (instanced draws are split in runs of half as many, each
+  /// followed by a fence). A software rasteriser such as Mesa's llvmpipe bins every
+  /// queued triangle in memory, up to 64 scenes of 36 MB when its threads fall
+  /// behind, so there this bounds the memory a crowd takes; a GPU needs no bound.
+  /// 0: automatic (500,000 on a software rasteriser, none on a GPU); SIZE_MAX: none.
+  std::size_t max_triangles_in_flight = 0;
+};
+
+/// What the last frame did with the humans (Renderer::stats).
+struct FrameStats {
+  static constexpr int kMaxLods = 4;  ///< levels counted separately in `drawn_per_lod` (deeper ones in the last)
+  std::size_t humans = 0;             ///< persons with a body and joints in the world
+  std::size_t drawn = 0;              ///< humans drawn (lit pass)
+  std::size_t culled = 0;             ///< humans outside the view frustum, not drawn
+  std::size_t shadows_drawn = 0;      ///< shadows drawn (some of humans out of view)
+  std::array<std::size_t, kMaxLods> drawn_per_lod{};  ///< drawn humans by mesh level (0 = full)
+  std::size_t draws = 0;         ///< draw calls for the humans' lit pass (instanced: bodies x levels seen)
+  std::size_t shadow_draws = 0;  ///< draw calls for their shadows
+  std::size_t triangles = 0;     ///< human triangles submitted, lit and shadow passes
+  std::size_t uploads = 0;       ///< joint-matrix uploads (1 unless max_palette_texels splits the frame)
+  std::size_t waits = 0;         ///< waits for queued triangles (max_triangles_in_flight)
+  std::size_t upload_bytes = 0;  ///< bytes of joint matrices and instance data sent to the GPU
+  /// Bytes of CPU memory the renderer holds for its per-frame staging (capacity of
+  /// the joint rows, instance records and lists): what it keeps per human.
+  std::size_t staging_bytes = 0;
+  /// Milliseconds of CPU spent on the humans before any is drawn: culling, levels of
+  /// detail, staging and handing the upload to the driver (what a frame costs the
+  /// CPU whatever the GPU).
+  double gather_ms = 0;
 };
 
 class Renderer {
  public:
-  /// Needs a current OpenGL 3.3 core context; throws std::runtime_error if the
-  /// shaders do not build.
+  /// Needs a current OpenGL 3.3 core context (instanced arrays, texture buffers);
+  /// throws std::runtime_error if the shaders do not build.
   Renderer();
   ~Renderer();
   Renderer(const Renderer&) = delete;
@@ -74,8 +128,10 @@ class Renderer {
                                                SkinMode mode = SkinMode::linear_blend);
   /// The skin the renderer uses for a body (made once per body and mode).
   std::shared_ptr<const SkinAsset> skin_for(const std::shared_ptr<const BodyAsset>& body, SkinMode mode);
-  /// Bodies uploaded so far (one per distinct body and skin mode).
+  /// Bodies uploaded so far (one per distinct body mesh, level of detail and skin mode).
   std::size_t bodies_uploaded() const;
+  /// What the last draw() or render() did with the humans.
+  const FrameStats& stats() const;
 
  private:
   struct Impl;

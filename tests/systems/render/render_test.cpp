@@ -1,13 +1,16 @@
 // Tests for systems/render/: real headless renders (EGL) with assertions on pixels:
 // the human's silhouette covers its projected region, its shadow is darker than the
 // floor around it, the debug camera shows the cylinders, GPU skinning matches the
-// CPU skin, bodies are uploaded once, the shipped scene renders, and the
-// `simhuman render` command writes a PNG. No EGL is a failure, never a skip.
+// CPU skin, bodies are uploaded once, the shipped scene renders, a crowd is drawn
+// with one instanced draw per body mesh and level of detail, culled and levelled by
+// distance, and the `simhuman render` command writes a PNG. No EGL is a failure,
+// never a skip.
 #include <gtest/gtest.h>
 
 #include <array>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -15,11 +18,13 @@
 #include <glm/gtc/matrix_transform.hpp>
 
 #include "../tube_body.hpp"
+#include "components/appearance.hpp"
 #include "components/physics.hpp"
 #include "io/joint_file.hpp"
 #include "io/scene.hpp"
 #include "systems/physics.hpp"
 #include "systems/render/context.hpp"
+#include "systems/render/lod.hpp"
 #include "systems/render/renderer.hpp"
 #include "systems/skeleton.hpp"
 #include "systems/skinning.hpp"
@@ -306,6 +311,229 @@ TEST_F(RenderTest, ShippedSceneRenders) {
   }
   const glm::vec2 ball = project(v, glm::vec3(scene.balls[0].position));
   EXPECT_GT(glm::length(mean_around(a, ball, 0) - mean_around(b, ball, 0)), 0.05f) << "the ball is drawn";
+}
+
+namespace {
+
+// Two bodies of the same joints (a finer and a coarser tube man), each with a
+// coarse mesh level of detail.
+const std::shared_ptr<const BodyAsset>& crowd_body(int which) {
+  static const std::shared_ptr<const BodyAsset> bodies[2] = {
+      with_mesh_lods(*tube_body(), {make_body_asset(test_bodies::tube_man(6, 3))}),
+      with_mesh_lods(*make_body_asset(test_bodies::tube_man(14, 8)), {make_body_asset(test_bodies::tube_man(5, 2))})};
+  return bodies[which];
+}
+
+// A generated crowd scene: `rows` x `cols` humans 1.5 m apart, centred on the
+// origin, alternating bodies, some tinted, a few posed; the room fits round them.
+struct Crowd {
+  ecs::World w;
+  std::vector<ecs::Entity> people;
+  render::Stage stage;
+};
+
+std::unique_ptr<Crowd> make_crowd(int rows, int cols) {
+  auto c = std::make_unique<Crowd>();
+  for (int i = 0; i < rows; ++i)
+    for (int k = 0; k < cols; ++k) {
+      const glm::vec3 at(1.5f * (k - (cols - 1) * 0.5f), 0, 1.5f * (i - (rows - 1) * 0.5f));
+      const int n = static_cast<int>(c->people.size());
+      const ecs::Entity p = systems::spawn_person(c->w, crowd_body(n % 2), RootTransform{at, 0.3f * n});
+      if (n % 3 == 0) c->w.add<Appearance>(p, Appearance{glm::vec3(0.6f, 1.2f, 0.7f)});
+      const Person& person = c->w.get<Person>(p);
+      if (n % 5 == 0) c->w.get<Joint>(person.joints[6]).angles = glm::vec3(-1.2f, 0, 0);  // an arm up
+      c->people.push_back(p);
+    }
+  systems::attach_skeletons(c->w);
+  systems::update_skeletons(c->w);
+  c->stage.half_x = 1.5f * cols * 0.5f + 2, c->stage.half_z = 1.5f * rows * 0.5f + 2;
+  // A dark green floor, unlike the tube men's skin and blue, so a far human's few
+  // pixels differ from the floor behind them.
+  c->stage.floor_a = {0.25f, 0.3f, 0.22f}, c->stage.floor_b = {0.2f, 0.24f, 0.18f};
+  c->stage.lights = {render::Light{{0.0f, 8.0f, 1.0f}, glm::vec3(1.0f), 1.6f},
+                     render::Light{{-6.0f, 5.0f, 6.0f}, glm::vec3(0.6f), 1.0f}};
+  return c;
+}
+
+render::View look(glm::vec3 eye, glm::vec3 at) {
+  render::View v;
+  v.eye = eye;
+  v.view = glm::lookAt(eye, at, glm::vec3(0, 1, 0));
+  v.projection = glm::perspective(0.8f, float(W) / H, 0.05f, 200.0f);
+  return v;
+}
+
+// With SIMHUMAN_TEST_IMAGES set to a folder, the crowd tests leave their images
+// there, to be looked at.
+void keep(const render::Image& img, const std::string& name) {
+  if (const char* dir = std::getenv("SIMHUMAN_TEST_IMAGES")) render::write_png(img, fs::path(dir) / (name + ".png"));
+}
+
+double mean_abs_diff(const render::Image& a, const render::Image& b) {
+  double d = 0;
+  for (std::size_t i = 0; i < a.rgba.size(); ++i) d += std::abs(int(a.rgba[i]) - int(b.rgba[i]));
+  return d / static_cast<double>(a.rgba.size());
+}
+
+}  // namespace
+
+TEST_F(RenderTest, CrowdIsDrawnInstancedPerBodyAndLevel) {
+  const auto crowd = make_crowd(10, 20);  // 200 humans, 30 m x 15 m
+  ASSERT_EQ(crowd->people.size(), 200u);
+  const ecs::World& w = crowd->w;
+  ecs::World empty;
+  // From the front edge, looking across: near rows full meshes, far rows coarse.
+  const render::View v = look({0, 6, 16}, {0, 0, -2});
+  render::FrameOptions o;                // lod_distances {12}
+  o.max_triangles_in_flight = SIZE_MAX;  // as on a GPU: no runs, no waits
+  const render::Image img = r().render(w, crowd->stage, v, o, W, H);
+  const render::FrameStats s = r().stats();
+  const render::Image none = r().render(empty, crowd->stage, v, o, W, H);
+  EXPECT_EQ(s.humans, 200u);
+  EXPECT_EQ(s.drawn + s.culled, 200u);
+  EXPECT_GT(s.drawn, 100u) << "most of the crowd is in view";
+  EXPECT_GT(s.drawn_per_lod[0], 0u) << "near humans are drawn in full";
+  EXPECT_GT(s.drawn_per_lod[1], 0u) << "far humans are drawn with the coarse mesh";
+  EXPECT_EQ(s.drawn_per_lod[0] + s.drawn_per_lod[1], s.drawn);
+  // One draw per body and level seen, not per human: 2 bodies x 2 levels, for the
+  // lit pass and for the shadows, and one upload of all the joint matrices.
+  EXPECT_EQ(s.draws, 4u);
+  EXPECT_EQ(s.shadow_draws, 4u);
+  EXPECT_EQ(s.uploads, 1u);
+  EXPECT_LT(s.staging_bytes, 2048u * 200) << "about a kilobyte per human";
+  // Every human whose chest projects into the image changed its pixels (it, or
+  // one standing in front of it, is drawn there).
+  keep(img, "crowd");
+  keep(none, "crowd_empty");
+  int inside = 0, shown = 0;
+  for (ecs::Entity p : crowd->people) {
+    const glm::vec2 q = project(v, w.get<RootTransform>(p).translation + glm::vec3(0, 1.2f, 0));
+    if (q.x < 2 || q.y < 2 || q.x > W - 3 || q.y > H - 3) continue;
+    ++inside;
+    shown += glm::length(mean_around(img, q, 0) - mean_around(none, q, 0)) > 0.05f;
+  }
+  EXPECT_GT(inside, 100);
+  EXPECT_EQ(shown, inside);
+  // The instanced path draws what one draw per human on the CPU skin draws: each
+  // instance reads its own joints, tint and (per instance) face colours.
+  render::FrameOptions cpu = o;
+  cpu.gpu_skinning = false;
+  const render::Image ref = r().render(w, crowd->stage, v, cpu, W, H);
+  EXPECT_EQ(r().stats().draws, s.drawn) << "the reference path draws each human alone";
+  EXPECT_LT(mean_abs_diff(img, ref), 0.5) << "mean absolute difference per channel, out of 255";
+  // Without levels of detail every human is a full mesh: one draw per body.
+  render::FrameOptions full = o;
+  full.lod_distances.clear();
+  const render::Image all_full = r().render(w, crowd->stage, v, full, W, H);
+  EXPECT_EQ(r().stats().draws, 2u);
+  EXPECT_EQ(r().stats().drawn_per_lod[0], s.drawn);
+  EXPECT_GT(r().stats().triangles, s.triangles);
+  const double lod_change = mean_abs_diff(img, all_full);
+  EXPECT_GT(lod_change, 0.0) << "far humans are other meshes";
+  EXPECT_LT(lod_change, 1.0) << "that look about the same";
+  // A budget of triangles in flight (automatic on llvmpipe) splits the draws into
+  // runs with waits between them, and draws the same picture.
+  full.max_triangles_in_flight = 100'000;
+  const render::Image throttled = r().render(w, crowd->stage, v, full, W, H);
+  EXPECT_GT(r().stats().draws, 4u);
+  EXPECT_GT(r().stats().waits, 0u);
+  EXPECT_LT(mean_abs_diff(all_full, throttled), 0.05);
+}
+
+TEST_F(RenderTest, CrowdOutOfViewIsCulledWithItsShadows) {
+  const auto crowd = make_crowd(10, 20);
+  const ecs::World& w = crowd->w;
+  // From beyond the crowd's edge, looking away from it (and from its shadows).
+  r().render(w, crowd->stage, look({0, 1.6f, -14}, {0, 1.6f, -40}), {}, W, H);
+  EXPECT_EQ(r().stats().drawn, 0u);
+  EXPECT_EQ(r().stats().culled, 200u);
+  EXPECT_EQ(r().stats().shadows_drawn, 0u);
+  EXPECT_EQ(r().stats().draws + r().stats().shadow_draws, 0u);
+  EXPECT_EQ(r().stats().triangles, 0u);
+  // Culling off: all of them go to the GPU anyway.
+  render::FrameOptions all;
+  all.culling = false;
+  r().render(w, crowd->stage, look({0, 1.6f, -14}, {0, 1.6f, -40}), all, W, H);
+  EXPECT_EQ(r().stats().drawn, 200u);
+  // Looking along the crowd's edge: some in view, the rest culled.
+  r().render(w, crowd->stage, look({-16, 1.6f, 9}, {16, 1.6f, 9}), {}, W, H);
+  const render::FrameStats s = r().stats();
+  EXPECT_GT(s.drawn, 0u);
+  EXPECT_GT(s.culled, 0u);
+  EXPECT_EQ(s.drawn + s.culled, 200u);
+  EXPECT_GT(s.shadows_drawn, 0u);
+}
+
+TEST_F(RenderTest, ShadowOfAHumanOutOfViewIsStillDrawn) {
+  // A low light at +x throws the human's shadow ten metres towards -x; the camera
+  // looks straight down at the floor 7 m away, where only the head's shadow is.
+  ecs::World w;
+  add_human(w);
+  render::Stage stage;
+  stage.half_x = stage.half_z = 12;
+  stage.lights = {render::Light{{4.0f, 2.5f, 0.0f}, glm::vec3(1.0f), 1.5f}};
+  render::View v;
+  v.eye = {-7.0f, 2.0f, 0.0f};
+  v.view = glm::lookAt(v.eye, glm::vec3(-7.0f, 0.0f, 0.0f), glm::vec3(1, 0, 0));
+  v.projection = glm::perspective(0.8f, float(W) / H, 0.05f, 200.0f);
+  render::FrameOptions off;
+  off.shadows = false;
+  const render::Image lit = r().render(w, stage, v, off, W, H);
+  const render::Image shadowed = r().render(w, stage, v, {}, W, H);
+  EXPECT_EQ(r().stats().drawn, 0u);
+  EXPECT_EQ(r().stats().shadows_drawn, 1u);
+  EXPECT_LT(lum(mean_around(shadowed, {W / 2.0f, H / 2.0f}, 2)), 0.8f * lum(mean_around(lit, {W / 2.0f, H / 2.0f}, 2)));
+}
+
+TEST_F(RenderTest, CrowdDrawnInSeveralUploadsLooksTheSame) {
+  // A driver whose texture buffers hold 16 humans' joints: the frame is split into
+  // runs, each uploaded before its draw, and draws the same picture.
+  const auto crowd = make_crowd(6, 10);
+  const render::View v = look({0, 5, 12}, {0, 0, -1});
+  const render::Image one = r().render(crowd->w, crowd->stage, v, {}, W, H);
+  EXPECT_EQ(r().stats().uploads, 1u);
+  render::FrameOptions small;
+  small.max_palette_texels = 3 * 19 * 16;
+  const render::Image split = r().render(crowd->w, crowd->stage, v, small, W, H);
+  EXPECT_GT(r().stats().uploads, 4u);
+  EXPECT_GT(r().stats().draws, 4u);
+  EXPECT_LT(mean_abs_diff(one, split), 0.05);
+}
+
+TEST_F(RenderTest, AppearanceTintsOneHuman) {
+  ecs::World w;
+  const ecs::Entity a = add_human(w, {-0.5f, 0, 0}), b = add_human(w, {0.5f, 0, 0});
+  w.add<Appearance>(b, Appearance{glm::vec3(1.0f, 0.25f, 0.25f)});
+  render::OrbitCamera cam = front_camera();
+  cam.target = {0, 1.0f, 0};
+  const render::View v = render::camera_view(render::CameraMode::standard, cam, w, a, float(W) / H);
+  render::FrameOptions o;
+  o.shadows = false;
+  const render::Image img = r().render(w, side_lit_stage(), v, o, W, H);
+  const glm::vec3 plain = mean_around(img, project(v, {-0.5f, 1.1f, 0.15f}), 2);
+  const glm::vec3 red = mean_around(img, project(v, {0.5f, 1.1f, 0.15f}), 2);
+  EXPECT_GT(red.r / std::max(red.g, 1e-3f), 1.5f * plain.r / std::max(plain.g, 1e-3f)) << "the tinted one is redder";
+}
+
+TEST(RenderLod, JointLevelsFollowTheDistanceToTheEye) {
+  ecs::World w;
+  std::vector<ecs::Entity> people;
+  for (float z : {0.0f, 20.0f, 60.0f})
+    people.push_back(systems::spawn_person(w, tube_body(), RootTransform{{0, 0, z}}));
+  EXPECT_EQ(render::level_for_distance(render::kJointLodDistances, 10, 2), 0u);
+  EXPECT_EQ(render::level_for_distance(render::kJointLodDistances, 20, 2), 1u);
+  EXPECT_EQ(render::level_for_distance(render::kJointLodDistances, 99, 1), 1u) << "capped at the coarsest";
+  EXPECT_EQ(render::update_joint_lods(w, glm::vec3(0, 1.6f, -5)), 2u);
+  EXPECT_EQ(w.get<Person>(people[0]).joint_lod, 0);
+  EXPECT_EQ(w.get<Person>(people[1]).joint_lod, 1);
+  EXPECT_EQ(w.get<Person>(people[2]).joint_lod, 2);
+  EXPECT_TRUE(w.get<Joint>(systems::find_joint(w, people[2], "Left_Hand")).fixed);
+  EXPECT_EQ(render::update_joint_lods(w, glm::vec3(0, 1.6f, -5)), 0u) << "nothing changes twice";
+  // The camera walks to the far one: it is near now, the others far.
+  EXPECT_EQ(render::update_joint_lods(w, glm::vec3(0, 1.6f, 65)), 3u);
+  EXPECT_EQ(w.get<Person>(people[0]).joint_lod, 2);
+  EXPECT_EQ(w.get<Person>(people[2]).joint_lod, 0);
+  EXPECT_FALSE(w.get<Joint>(systems::find_joint(w, people[2], "Left_Hand")).fixed);
 }
 
 namespace {
