@@ -1,7 +1,9 @@
 // `simhuman render [MODEL or SCENE] --out image.png` renders one frame headless (EGL,
 // no display needed); `--video out.mp4 --seconds N --fps F` renders an animation
 // (the balls' physics running, the standard camera slowly orbiting) and pipes the
-// frames to ffmpeg, with a progress bar on the terminal.
+// frames to ffmpeg, with a progress bar on the terminal. `--follow N` puts the Trace
+// camera on the scene's human N (a crowd's chosen person). The PNG's line says what
+// the renderer drew: humans by mesh level of detail, culled, draw calls.
 #include <unistd.h>
 #include <cmath>
 #include <cstdio>
@@ -26,6 +28,8 @@ struct Options {
   std::string camera;
   std::string posture;
   int human = 0;
+  int follow = -1;
+  float lod_distance = -1;
   bool cylinders = false, normals = false, no_shadows = false, cpu_skinning = false;
   std::string skin = "linear";
   double seconds = 4, fps = 25;
@@ -54,13 +58,16 @@ void run(const Options& o) {
     if (!m) throw CLI::ValidationError("--camera", "expected standard, trace, eye or debug, got '" + o.camera + "'");
     rs.mode = *m;
   }
+  // --follow N is --human N with the Trace camera (unless --camera says eye).
+  const int chosen = o.follow >= 0 ? o.follow : o.human;
+  if (o.follow >= 0 && rs.mode != render::CameraMode::eye) rs.mode = render::CameraMode::trace;
   if ((rs.mode == render::CameraMode::trace || rs.mode == render::CameraMode::eye) &&
-      (o.human < 0 || o.human >= static_cast<int>(rs.humans.size())))
-    throw std::runtime_error("--human " + std::to_string(o.human) + ": the scene has " +
-                             std::to_string(rs.humans.size()) + " humans");
-  const ecs::Entity human = rs.humans.empty() || o.human < 0 || o.human >= static_cast<int>(rs.humans.size())
+      (chosen < 0 || chosen >= static_cast<int>(rs.humans.size())))
+    throw std::runtime_error(std::string(o.follow >= 0 ? "--follow " : "--human ") + std::to_string(chosen) +
+                             ": the scene has " + std::to_string(rs.humans.size()) + " humans");
+  const ecs::Entity human = rs.humans.empty() || chosen < 0 || chosen >= static_cast<int>(rs.humans.size())
                                 ? ecs::null_entity
-                                : rs.humans[o.human];
+                                : rs.humans[chosen];
   render::HeadlessContext gl;
   render::Renderer renderer;
   render::FrameOptions fo;
@@ -69,12 +76,20 @@ void run(const Options& o) {
   fo.shadows = !o.no_shadows;
   fo.gpu_skinning = !o.cpu_skinning;
   fo.skin_mode = o.skin == "continuous" ? SkinMode::continuous : SkinMode::linear_blend;
+  if (o.lod_distance == 0) fo.lod_distances.clear();
+  if (o.lod_distance > 0) fo.lod_distances = {o.lod_distance};
   const float aspect = static_cast<float>(o.width) / static_cast<float>(o.height);
   if (!o.out.empty()) {
     const render::View v = render::camera_view(rs.mode, rs.camera, *rs.world, human, aspect);
     render::write_png(renderer.render(*rs.world, rs.stage, v, fo, o.width, o.height), o.out);
+    const render::FrameStats& st = renderer.stats();
     std::printf("%s: %dx%d, %s camera, %zu humans, %zu balls (%s)\n", o.out.c_str(), o.width, o.height,
                 render::camera_mode_name(rs.mode), rs.humans.size(), rs.balls.size(), gl.description().c_str());
+    std::printf(
+        "  drawn %zu (full mesh %zu, reduced %zu), culled %zu, shadows %zu; %zu + %zu shadow draw calls, "
+        "%zu triangles\n",
+        st.drawn, st.drawn_per_lod[0], st.drawn - st.drawn_per_lod[0], st.culled, st.shadows_drawn, st.draws,
+        st.shadow_draws, st.triangles);
   }
   if (!o.video.empty()) {
     if (o.fps <= 0 || o.fps > 240 || o.seconds <= 0 || o.seconds > 3600)
@@ -123,6 +138,11 @@ void setup(CLI::App& root) {
   cmd->add_option("--camera", o->camera, "standard | trace | eye | debug (default: the scene's)");
   cmd->add_option("--posture", o->posture, "Posture file (.pos) applied to every human");
   cmd->add_option("--human", o->human, "Which human trace/eye follow (scene order)")->capture_default_str();
+  cmd->add_option("--follow", o->follow, "Follow human N (scene order, from 0) with the Trace camera")
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--lod-distance", o->lod_distance,
+                  "Metres beyond which humans are drawn with their reduced mesh (default 12; 0: always the full mesh)")
+      ->check(CLI::NonNegativeNumber);
   cmd->add_flag("--cylinders", o->cylinders, "Draw the bounding cylinders (as the debug camera does)");
   cmd->add_flag("--normals", o->normals, "Draw the skinned vertex normals");
   cmd->add_flag("--no-shadows", o->no_shadows, "Do not draw shadows");

@@ -7,7 +7,8 @@
 // Shadows, Normals), Help (About, which lists the keys). Keys: see viewer.hpp; the
 // cursor keys act on press and on release (walking lasts while they are held).
 // `--frames N` closes after N frames, `--screenshot FILE` saves the last one and
-// `--demo` starts Edit | Demo at once (for smoke tests under xvfb-run).
+// `--demo` starts Edit | Demo at once (for smoke tests under xvfb-run); `--follow N`
+// makes human N the active one and puts the Trace camera on it (a crowd's chosen person).
 #include <epoxy/gl.h>
 // GLFW after the GL loader.
 #include <GLFW/glfw3.h>
@@ -36,6 +37,7 @@ struct Options {
   int frames = 0;
   std::string screenshot;
   bool demo = false;
+  int follow = -1;
 };
 
 struct Ui {
@@ -200,6 +202,10 @@ void menus(Ui& ui, GLFWwindow* win) {
 void run(const Options& o) {
   app::Viewer viewer = app::make_viewer(o.input.empty() ? app::data_dir() / "scenes" / "room.json"
                                                         : std::filesystem::path(o.input));
+  if (o.follow >= 0) {
+    app::set_active_human(viewer, o.follow);  // throws for a human the scene lacks
+    app::set_camera_mode(viewer, render::CameraMode::trace);
+  }
   if (o.demo) app::start_demo(viewer);  // a scene that cannot play is an error here, not a status line
   if (!glfwInit()) throw std::runtime_error("cannot initialise GLFW (is there a display? try xvfb-run)");
   struct GlfwGuard {
@@ -301,6 +307,9 @@ void setup(CLI::App& root) {
   cmd->add_option("--frames", o->frames, "Close after this many frames (0: run until closed)");
   cmd->add_option("--screenshot", o->screenshot, "With --frames: save the last frame as PNG");
   cmd->add_flag("--demo", o->demo, "Start Edit | Demo: the first two humans play catch with the first ball");
+  cmd->add_option("--follow", o->follow,
+                  "Make human N (scene order, from 0) active and follow it with the Trace camera")
+      ->check(CLI::NonNegativeNumber);
   cmd->callback([o] { run(*o); });
 }
 

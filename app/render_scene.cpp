@@ -4,6 +4,7 @@
 #include <cstdlib>
 #include <map>
 #include <stdexcept>
+#include <string_view>
 
 #include "app/sim/scene_world.hpp"
 #include "components/physics.hpp"
@@ -30,6 +31,39 @@ fs::path data_dir() {
   return SIMHUMAN_DATA_DIR;
 }
 
+namespace {
+
+constexpr std::string_view kReduced = "_reduced";
+
+/// The body's reduced mesh as its level of detail 1: the file beside it with
+/// "_reduced" after the stem (data/man.dat -> data/man_reduced.dat), or, for a
+/// generated body, the generator's reduced level. The body unchanged when there is none.
+std::shared_ptr<const BodyAsset> with_reduced_mesh(std::shared_ptr<const BodyAsset> body, const fs::path& model,
+                                                   bool generated) {
+  const std::string stem = model.stem().string();
+  if (stem.ends_with(kReduced)) return body;
+  std::shared_ptr<const BodyAsset> reduced;
+  const fs::path file = model.parent_path() / (stem + std::string(kReduced) + model.extension().string());
+  try {
+    if (!generated && fs::exists(file)) reduced = make_body_asset(io::load_model_with_joints(file));
+#ifdef SIMHUMAN_RENDER_HAS_BODYGEN
+    if (generated) {
+      io::BodyParams p;
+      p.sex = stem == "man" ? io::Sex::male : io::Sex::female;
+      p.lod = io::BodyLod::reduced;
+      reduced = make_body_asset(io::generate_body(p));
+    }
+#endif
+    if (!reduced) return body;
+    return with_mesh_lods(*body, {reduced});
+  } catch (const std::exception& e) {
+    throw std::runtime_error("level of detail '" + file.generic_string() + "' of '" + model.generic_string() +
+                             "': " + e.what());
+  }
+}
+
+}  // namespace
+
 std::shared_ptr<const BodyAsset> load_render_body(const fs::path& model) {
   static std::map<fs::path, std::shared_ptr<const BodyAsset>> cache;
   std::error_code ec;
@@ -37,6 +71,7 @@ std::shared_ptr<const BodyAsset> load_render_body(const fs::path& model) {
   if (ec) key = model;
   if (auto it = cache.find(key); it != cache.end()) return it->second;
   std::shared_ptr<const BodyAsset> body;
+  bool generated = false;
   if (fs::exists(model)) {
     body = make_body_asset(io::load_model_with_joints(model));
   } else {
@@ -46,10 +81,12 @@ std::shared_ptr<const BodyAsset> load_render_body(const fs::path& model) {
       io::BodyParams p;
       p.sex = stem == "man" ? io::Sex::male : io::Sex::female;
       body = make_body_asset(io::generate_body(p));
+      generated = true;
     }
 #endif
     if (!body) throw std::runtime_error("cannot open model '" + model.generic_string() + "'");
   }
+  body = with_reduced_mesh(std::move(body), model, generated);
   cache.emplace(key, body);
   return body;
 }

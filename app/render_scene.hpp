@@ -7,6 +7,9 @@
 // does not exist and its stem is "man" or "woman", and the body generator
 // (io/bodygen.hpp) is part of the build, the body is generated instead; likewise a
 // missing posture file whose stem names a keyframe ("walk1", "bend", ...).
+// A body gets its reduced mesh as its mesh level of detail (BodyAsset::mesh_lods,
+// drawn for far humans): the file beside it with "_reduced" after the stem
+// (data/man.dat -> data/man_reduced.dat), or the generator's reduced body.
 #pragma once
 #include <filesystem>
 #include <memory>
@@ -31,7 +34,8 @@ struct RenderScene {
   std::vector<ecs::Entity> balls;
 };
 
-/// Loads a body (with the man/woman fallback above). Throws with the path named.
+/// Loads a body (with the man/woman fallback and the reduced level above), once per
+/// file. Throws with the path named.
 std::shared_ptr<const BodyAsset> load_render_body(const std::filesystem::path& model);
 /// Reads a posture for a body (with the keyframe fallback above).
 Posture load_render_posture(const std::filesystem::path& file, const BodyModel& body);
