@@ -599,17 +599,26 @@ struct Renderer::Impl {
     for (Batch& b : batches) b.lit.clear(), b.shadow.clear();
     const std::array<glm::vec4, 6> planes = frustum_planes(view.projection * view.view);
     const glm::vec3 light = shadows ? stage.lights[0].position : glm::vec3(0.0f);
+    const ecs::Storage<JointTransform>* transforms = w.find_storage<JointTransform>();
     w.each<const Person>([&](ecs::Entity e, const Person& p) {
       if (!p.body || p.joints.empty()) return;
       ++stats.humans;
       BodyEntry& be = entry(p.body, o.skin_mode);
       const std::vector<glm::vec3>& centres = *be.centres;
       if (centres.size() != p.joints.size()) return;  // not spawned from this body
-      const std::size_t base = palette.size();
-      palette.resize(base + kRowsPerJoint * p.joints.size());
+      const std::size_t n = p.joints.size(), base = palette.size();
+      palette.resize(base + kRowsPerJoint * n);
+      // The skeleton system notes where a person's JointTransforms lie in their
+      // storage when they are contiguous: read them in one run instead of a lookup
+      // per joint (which, for a crowd, misses the cache most of the time).
+      const JointTransform* run = nullptr;
+      if (const Skeleton* sk = transforms ? w.try_get<Skeleton>(e) : nullptr;
+          sk && sk->contiguous && sk->transform_version == transforms->version() &&
+          sk->transform_base + n <= transforms->size())
+        run = transforms->values() + sk->transform_base;
       glm::vec3 lo(std::numeric_limits<float>::max()), hi(-std::numeric_limits<float>::max());
-      for (std::size_t k = 0; k < p.joints.size(); ++k) {
-        const JointTransform* t = w.try_get<JointTransform>(p.joints[k]);
+      for (std::size_t k = 0; k < n; ++k) {
+        const JointTransform* t = run ? run + k : transforms ? transforms->try_get(p.joints[k]) : nullptr;
         const glm::mat4 m = t ? t->world : glm::mat4(1.0f);
         put_rows(m, &palette[base + kRowsPerJoint * k]);
         const glm::vec3 c(m * glm::vec4(centres[k], 1.0f));
