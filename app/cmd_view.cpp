@@ -20,6 +20,7 @@
 #include <cstring>
 #include <functional>
 #include <memory>
+#include <stdexcept>
 #include <string>
 
 #include "app/command.hpp"
@@ -203,7 +204,10 @@ void run(const Options& o) {
   app::Viewer viewer = app::make_viewer(o.input.empty() ? app::data_dir() / "scenes" / "room.json"
                                                         : std::filesystem::path(o.input));
   if (o.follow >= 0) {
-    app::set_active_human(viewer, o.follow);  // throws for a human the scene lacks
+    if (o.follow >= static_cast<int>(viewer.scene.humans.size()))
+      throw std::runtime_error("--follow " + std::to_string(o.follow) + ": the scene has " +
+                               std::to_string(viewer.scene.humans.size()) + " humans");
+    app::set_active_human(viewer, o.follow);
     app::set_camera_mode(viewer, render::CameraMode::trace);
   }
   if (o.demo) app::start_demo(viewer);  // a scene that cannot play is an error here, not a status line
