@@ -4,10 +4,13 @@
 //                             shadows, read back) of a grid of shipped men and women,
 //                             1.2 m apart, seen from 6 m up at the crowd's front edge
 // Counters: humans drawn, at the full and the reduced mesh, culled; draw calls (lit and
-// shadow); triangles and bytes uploaded per frame; gather_ms, the CPU's share of a
-// frame (culling, levels, staging); and memory per human: the renderer's staging,
+// shadow); triangles, vertices and bytes uploaded per frame; gather_ms and
+// gather_cpu_ms, the CPU's share of a frame (culling, levels, staging) in wall-clock
+// and thread CPU time; and memory per human: the renderer's staging,
 // and the process's resident-set peak while rendering over what the world took
-// (llvmpipe's buffers and binning included).
+// (llvmpipe's buffers and binning included). Run one size per process for the
+// memory figures: the first benchmark of a process also pays the driver's
+// one-time costs, and later ones reuse memory earlier ones freed.
 #include <benchmark/benchmark.h>
 
 #include <cmath>
@@ -104,9 +107,15 @@ void BM_RenderCrowd(benchmark::State& state) {
   state.counters["draws"] = static_cast<double>(stats.draws + stats.shadow_draws);
   state.counters["triangles"] = static_cast<double>(stats.triangles);
   state.counters["upload_bytes"] = static_cast<double>(stats.upload_bytes);
+  state.counters["vertices"] = static_cast<double>(stats.vertices);
   state.counters["gather_ms"] = stats.gather_ms;
+  state.counters["gather_cpu_ms"] = stats.gather_cpu_ms;
   state.counters["staging_B_per_human"] = static_cast<double>(stats.staging_bytes) / n;
-  state.counters["peak_rss_B_per_human"] = 1024.0 * static_cast<double>(status_kb("VmHWM") - rss_world) / n;
+  // Most of the resident-set growth is the driver's, whatever the crowd (shaders,
+  // the multisampled framebuffer, binned scenes): the total says how much.
+  const double grown = 1024.0 * static_cast<double>(status_kb("VmHWM") - rss_world);
+  state.counters["render_peak_rss_MB"] = grown / (1024.0 * 1024.0);
+  state.counters["peak_rss_B_per_human"] = grown / n;
 }
 
 }  // namespace

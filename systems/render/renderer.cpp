@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <ctime>
 #include <limits>
 #include <numbers>
 #include <stdexcept>
@@ -275,6 +276,13 @@ struct Batch {
   std::vector<InstanceRecord> lit, shadow;
   std::size_t lit_first = 0, shadow_first = 0;
 };
+
+// CPU time of the calling thread, milliseconds.
+double thread_cpu_ms() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return 1e3 * static_cast<double>(t.tv_sec) + 1e-6 * static_cast<double>(t.tv_nsec);
+}
 
 // The planes of a view-projection's frustum, (n, d) with n·p + d >= 0 inside and
 // |n| = 1 (Gribb and Hartmann's extraction from the matrix rows).
@@ -593,6 +601,7 @@ struct Renderer::Impl {
   // records once (or leaves them to draw_batch when they exceed one upload).
   void gather(const ecs::World& w, const Stage& stage, const View& view, const FrameOptions& o, bool shadows) {
     const auto start = std::chrono::steady_clock::now();
+    const double cpu_start = thread_cpu_ms();
     stats = FrameStats{};
     palette.clear();
     entries.clear();
@@ -677,6 +686,7 @@ struct Renderer::Impl {
     for (const Batch& b : batches)
       stats.staging_bytes += (b.lit.capacity() + b.shadow.capacity()) * sizeof(InstanceRecord);
     stats.gather_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+    stats.gather_cpu_ms = thread_cpu_ms() - cpu_start;
   }
 
   void set_lighting(const Stage& s, const View& v) {
@@ -740,6 +750,7 @@ struct Renderer::Impl {
       glDrawElementsInstanced(GL_TRIANGLES, g.count, GL_UNSIGNED_INT, nullptr, static_cast<GLsizei>(end - begin));
       ++(lit ? stats.draws : stats.shadow_draws);
       stats.triangles += (end - begin) * triangles;
+      stats.vertices += (end - begin) * g.skin->vertex_count;
       if (in_flight_limit) throttle();
     }
   }
@@ -782,6 +793,7 @@ struct Renderer::Impl {
       glDrawElements(GL_TRIANGLES, g.count, GL_UNSIGNED_INT, nullptr);
       ++(lit ? stats.draws : stats.shadow_draws);
       stats.triangles += static_cast<std::size_t>(g.count / 3);
+      stats.vertices += g.skin->vertex_count;
     }
     glUniform3f(mesh.loc("u_tint"), 1.0f, 1.0f, 1.0f);
   }

@@ -94,16 +94,17 @@ struct FrameStats {
   std::size_t draws = 0;         ///< draw calls for the humans' lit pass (instanced: bodies x levels seen)
   std::size_t shadow_draws = 0;  ///< draw calls for their shadows
   std::size_t triangles = 0;     ///< human triangles submitted, lit and shadow passes
+  std::size_t vertices = 0;      ///< human vertices submitted (vertex shader runs), lit and shadow passes
   std::size_t uploads = 0;       ///< joint-matrix uploads (1 unless max_palette_texels splits the frame)
   std::size_t waits = 0;         ///< waits for queued triangles (max_triangles_in_flight)
   std::size_t upload_bytes = 0;  ///< bytes of joint matrices and instance data sent to the GPU
   /// Bytes of CPU memory the renderer holds for its per-frame staging (capacity of
   /// the joint rows, instance records and lists): what it keeps per human.
   std::size_t staging_bytes = 0;
-  /// Milliseconds of CPU spent on the humans before any is drawn: culling, levels of
-  /// detail, staging and handing the upload to the driver (what a frame costs the
-  /// CPU whatever the GPU).
-  double gather_ms = 0;
+  /// What the humans cost the CPU before any is drawn: culling, levels of detail,
+  /// staging and handing the upload to the driver, whatever the GPU. Wall-clock
+  /// milliseconds, and the thread's CPU milliseconds (less on a loaded machine).
+  double gather_ms = 0, gather_cpu_ms = 0;
 };
 
 class Renderer {
