@@ -31,9 +31,11 @@ namespace {
 
 constexpr int kMaxLights = 8;
 constexpr int kRowsPerJoint = 3;  // texels per joint in the palette: the affine matrix's rows
-// FrameOptions::max_triangles_in_flight's automatic value on a software rasteriser:
-// runs of 250,000 triangles bin to about 60 MB in llvmpipe.
-constexpr std::size_t kSoftwareTrianglesInFlight = 500'000;
+// FrameOptions::max_triangles_in_flight's automatic value on a software rasteriser.
+// Measured with llvmpipe on 2 cores, one 1280x720 frame of 10,000 humans: unbounded
+// 1.3 GB peak and 59 s; 2,000,000: 0.67 GB, 47 s; 100,000: 0.32 GB, 36 s (fewer
+// binned scenes stay in the caches); 50,000: 0.31 GB, 42 s (the waits start to cost).
+constexpr std::size_t kSoftwareTrianglesInFlight = 100'000;
 
 // One instance of a body mesh, as the instance buffer holds it (attributes 4 and 5).
 struct InstanceRecord {

@@ -79,7 +79,7 @@ struct FrameOptions {
   /// followed by a fence). A software rasteriser such as Mesa's llvmpipe bins every
   /// queued triangle in memory, up to 64 scenes of 36 MB when its threads fall
   /// behind, so there this bounds the memory a crowd takes; a GPU needs no bound.
-  /// 0: automatic (500,000 on a software rasteriser, none on a GPU); SIZE_MAX: none.
+  /// 0: automatic (100,000 on a software rasteriser, none on a GPU); SIZE_MAX: none.
   std::size_t max_triangles_in_flight = 0;
 };
 
