@@ -82,14 +82,16 @@ void run(const Options& o) {
   if (!o.out.empty()) {
     const render::View v = render::camera_view(rs.mode, rs.camera, *rs.world, human, aspect);
     render::write_png(renderer.render(*rs.world, rs.stage, v, fo, o.width, o.height), o.out);
+    // On a software rasteriser the instanced draws go in runs (FrameOptions::
+    // max_triangles_in_flight): more calls than bodies x levels.
     const render::FrameStats& st = renderer.stats();
     std::printf("%s: %dx%d, %s camera, %zu humans, %zu balls (%s)\n", o.out.c_str(), o.width, o.height,
                 render::camera_mode_name(rs.mode), rs.humans.size(), rs.balls.size(), gl.description().c_str());
     std::printf(
-        "  drawn %zu (full mesh %zu, reduced %zu), culled %zu, shadows %zu; %zu + %zu shadow draw calls, "
-        "%zu triangles\n",
-        st.drawn, st.drawn_per_lod[0], st.drawn - st.drawn_per_lod[0], st.culled, st.shadows_drawn, st.draws,
-        st.shadow_draws, st.triangles);
+        "  drawn %zu (full mesh %zu, reduced %zu), culled %zu, shadows %zu; %zu body meshes in %zu + %zu shadow draw "
+        "calls%s, %zu triangles\n",
+        st.drawn, st.drawn_per_lod[0], st.drawn - st.drawn_per_lod[0], st.culled, st.shadows_drawn, st.meshes, st.draws,
+        st.shadow_draws, st.draws > st.meshes ? " (in runs, for the software rasteriser)" : "", st.triangles);
   }
   if (!o.video.empty()) {
     if (o.fps <= 0 || o.fps > 240 || o.seconds <= 0 || o.seconds > 3600)

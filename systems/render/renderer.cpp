@@ -665,6 +665,7 @@ struct Renderer::Impl {
     for (Batch& b : batches) {
       b.lit_first = instances.size();
       instances.insert(instances.end(), b.lit.begin(), b.lit.end());
+      stats.meshes += !b.lit.empty();
     }
     for (Batch& b : batches) {
       b.shadow_first = instances.size();

@@ -91,7 +91,8 @@ struct FrameStats {
   std::size_t culled = 0;             ///< humans outside the view frustum, not drawn
   std::size_t shadows_drawn = 0;      ///< shadows drawn (some of humans out of view)
   std::array<std::size_t, kMaxLods> drawn_per_lod{};  ///< drawn humans by mesh level (0 = full)
-  std::size_t draws = 0;         ///< draw calls for the humans' lit pass (instanced: bodies x levels seen)
+  std::size_t meshes = 0;        ///< body meshes drawn (bodies x levels seen): a GPU's lit draw calls
+  std::size_t draws = 0;         ///< draw calls for the humans' lit pass (meshes, or more in runs)
   std::size_t shadow_draws = 0;  ///< draw calls for their shadows
   std::size_t triangles = 0;     ///< human triangles submitted, lit and shadow passes
   std::size_t vertices = 0;      ///< human vertices submitted (vertex shader runs), lit and shadow passes

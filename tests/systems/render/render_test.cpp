@@ -397,6 +397,7 @@ TEST_F(RenderTest, CrowdIsDrawnInstancedPerBodyAndLevel) {
   EXPECT_EQ(s.drawn_per_lod[0] + s.drawn_per_lod[1], s.drawn);
   // One draw per body and level seen, not per human: 2 bodies x 2 levels, for the
   // lit pass and for the shadows, and one upload of all the joint matrices.
+  EXPECT_EQ(s.meshes, 4u);
   EXPECT_EQ(s.draws, 4u);
   EXPECT_EQ(s.shadow_draws, 4u);
   EXPECT_EQ(s.uploads, 1u);
@@ -435,6 +436,7 @@ TEST_F(RenderTest, CrowdIsDrawnInstancedPerBodyAndLevel) {
   // runs with waits between them, and draws the same picture.
   full.max_triangles_in_flight = 100'000;
   const render::Image throttled = r().render(w, crowd->stage, v, full, W, H);
+  EXPECT_EQ(r().stats().meshes, 2u);
   EXPECT_GT(r().stats().draws, 4u);
   EXPECT_GT(r().stats().waits, 0u);
   EXPECT_LT(mean_abs_diff(all_full, throttled), 0.05);
