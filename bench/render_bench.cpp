@@ -4,7 +4,8 @@
 //                             shadows, read back) of a grid of shipped men and women,
 //                             1.2 m apart, seen from 6 m up at the crowd's front edge
 // Counters: humans drawn, at the full and the reduced mesh, culled; draw calls (lit and
-// shadow); triangles, vertices and bytes uploaded per frame; gather_ms and
+// shadow: `draws` as made, in llvmpipe's runs, `gpu_draws` as a GPU makes them, one
+// per body mesh and pass); triangles, vertices and bytes uploaded per frame; gather_ms and
 // gather_cpu_ms, the CPU's share of a frame (culling, levels, staging) in wall-clock
 // and thread CPU time; and memory per human: the renderer's staging,
 // and the process's resident-set peak while rendering over what the world took
@@ -104,7 +105,8 @@ void BM_RenderCrowd(benchmark::State& state) {
   state.counters["drawn_full"] = static_cast<double>(stats.drawn_per_lod[0]);
   state.counters["drawn_reduced"] = static_cast<double>(stats.drawn - stats.drawn_per_lod[0]);
   state.counters["culled"] = static_cast<double>(stats.culled);
-  state.counters["draws"] = static_cast<double>(stats.draws + stats.shadow_draws);
+  state.counters["draws"] = static_cast<double>(stats.draws + stats.shadow_draws);        // llvmpipe's runs
+  state.counters["gpu_draws"] = static_cast<double>(stats.meshes + stats.shadow_meshes);  // without them
   state.counters["triangles"] = static_cast<double>(stats.triangles);
   state.counters["upload_bytes"] = static_cast<double>(stats.upload_bytes);
   state.counters["vertices"] = static_cast<double>(stats.vertices);

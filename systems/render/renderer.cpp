@@ -670,6 +670,7 @@ struct Renderer::Impl {
     for (Batch& b : batches) {
       b.shadow_first = instances.size();
       instances.insert(instances.end(), b.shadow.begin(), b.shadow.end());
+      stats.shadow_meshes += !b.shadow.empty();
     }
     palette_limit = o.max_palette_texels ? o.max_palette_texels : static_cast<std::size_t>(std::max(max_tbo_texels, 0));
     in_flight_limit = o.max_triangles_in_flight == 0          ? (software ? kSoftwareTrianglesInFlight : 0)

@@ -91,14 +91,15 @@ struct FrameStats {
   std::size_t culled = 0;             ///< humans outside the view frustum, not drawn
   std::size_t shadows_drawn = 0;      ///< shadows drawn (some of humans out of view)
   std::array<std::size_t, kMaxLods> drawn_per_lod{};  ///< drawn humans by mesh level (0 = full)
-  std::size_t meshes = 0;        ///< body meshes drawn (bodies x levels seen): a GPU's lit draw calls
-  std::size_t draws = 0;         ///< draw calls for the humans' lit pass (meshes, or more in runs)
-  std::size_t shadow_draws = 0;  ///< draw calls for their shadows
-  std::size_t triangles = 0;     ///< human triangles submitted, lit and shadow passes
-  std::size_t vertices = 0;      ///< human vertices submitted (vertex shader runs), lit and shadow passes
-  std::size_t uploads = 0;       ///< joint-matrix uploads (1 unless max_palette_texels splits the frame)
-  std::size_t waits = 0;         ///< waits for queued triangles (max_triangles_in_flight)
-  std::size_t upload_bytes = 0;  ///< bytes of joint matrices and instance data sent to the GPU
+  std::size_t meshes = 0;         ///< body meshes drawn (bodies x levels seen): a GPU's lit draw calls
+  std::size_t shadow_meshes = 0;  ///< body meshes whose shadows are drawn: a GPU's shadow draw calls
+  std::size_t draws = 0;          ///< draw calls for the humans' lit pass (meshes, or more in runs)
+  std::size_t shadow_draws = 0;   ///< draw calls for their shadows
+  std::size_t triangles = 0;      ///< human triangles submitted, lit and shadow passes
+  std::size_t vertices = 0;       ///< human vertices submitted (vertex shader runs), lit and shadow passes
+  std::size_t uploads = 0;        ///< joint-matrix uploads (1 unless max_palette_texels splits the frame)
+  std::size_t waits = 0;          ///< waits for queued triangles (max_triangles_in_flight)
+  std::size_t upload_bytes = 0;   ///< bytes of joint matrices and instance data sent to the GPU
   /// Bytes of CPU memory the renderer holds for its per-frame staging (capacity of
   /// the joint rows, instance records and lists): what it keeps per human.
   std::size_t staging_bytes = 0;

@@ -398,6 +398,7 @@ TEST_F(RenderTest, CrowdIsDrawnInstancedPerBodyAndLevel) {
   // One draw per body and level seen, not per human: 2 bodies x 2 levels, for the
   // lit pass and for the shadows, and one upload of all the joint matrices.
   EXPECT_EQ(s.meshes, 4u);
+  EXPECT_EQ(s.shadow_meshes, 4u);
   EXPECT_EQ(s.draws, 4u);
   EXPECT_EQ(s.shadow_draws, 4u);
   EXPECT_EQ(s.uploads, 1u);
