@@ -30,6 +30,7 @@ struct Options {
   int human = 0;
   int follow = -1;
   float lod_distance = -1;
+  float distance = 0;
   bool cylinders = false, normals = false, no_shadows = false, cpu_skinning = false;
   std::string skin = "linear";
   double seconds = 4, fps = 25;
@@ -58,6 +59,7 @@ void run(const Options& o) {
     if (!m) throw CLI::ValidationError("--camera", "expected standard, trace, eye or debug, got '" + o.camera + "'");
     rs.mode = *m;
   }
+  if (o.distance > 0) rs.camera.distance = o.distance;
   // --follow N is --human N with the Trace camera (unless --camera says eye).
   const int chosen = o.follow >= 0 ? o.follow : o.human;
   if (o.follow >= 0 && rs.mode != render::CameraMode::eye) rs.mode = render::CameraMode::trace;
@@ -142,6 +144,8 @@ void setup(CLI::App& root) {
   cmd->add_option("--human", o->human, "Which human trace/eye follow (scene order)")->capture_default_str();
   cmd->add_option("--follow", o->follow, "Follow human N (scene order, from 0) with the Trace camera")
       ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--distance", o->distance, "Camera distance from its focus in metres (default: the scene's)")
+      ->check(CLI::PositiveNumber);
   cmd->add_option("--lod-distance", o->lod_distance,
                   "Metres beyond which humans are drawn with their reduced mesh (default 12; 0: always the full mesh)")
       ->check(CLI::NonNegativeNumber);

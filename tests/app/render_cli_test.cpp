@@ -79,6 +79,11 @@ TEST(RenderCommand, FarHumansGetTheReducedMeshAndFollowPicksWhoTheCameraTraces) 
   EXPECT_EQ(rc3, 0) << text3;
   EXPECT_NE(text3.find("trace camera"), std::string::npos) << text3;
   EXPECT_NE(text3.find("drawn 2 (full mesh 1, reduced 1), culled 1"), std::string::npos) << text3;
+  // 30 m behind it instead: all three ahead, the first within 12 m.
+  const auto [rc5, text5] = run_simhuman("render " + q(dir / "line.json") + " -o " + q(png) +
+                                         " --width 160 --height 90 --follow 1 --distance 30");
+  EXPECT_EQ(rc5, 0) << text5;
+  EXPECT_NE(text5.find("drawn 3 (full mesh 1, reduced 2), culled 0"), std::string::npos) << text5;
   const auto [rc4, text4] = run_simhuman("render " + q(dir / "line.json") + " -o " + q(png) + " --follow 3");
   EXPECT_EQ(rc4, 1) << text4;
   EXPECT_NE(text4.find("--follow 3: the scene has 3 humans"), std::string::npos) << text4;
