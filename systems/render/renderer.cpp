@@ -723,8 +723,11 @@ struct Renderer::Impl {
     glBindVertexArray(g.vao);
     glBindBuffer(GL_ARRAY_BUFFER, instance_vbo);
     const std::size_t at = first * sizeof(InstanceRecord);
-    glVertexAttribIPointer(4, 1, GL_UNSIGNED_INT, sizeof(InstanceRecord), reinterpret_cast<void*>(at));
-    glVertexAttribPointer(5, 3, GL_FLOAT, GL_FALSE, sizeof(InstanceRecord), reinterpret_cast<void*>(at + 4));
+    // OpenGL takes a buffer offset as a pointer.
+    glVertexAttribIPointer(4, 1, GL_UNSIGNED_INT, sizeof(InstanceRecord),
+                           reinterpret_cast<void*>(at));  // NOLINT(performance-no-int-to-ptr)
+    glVertexAttribPointer(5, 3, GL_FLOAT, GL_FALSE, sizeof(InstanceRecord),
+                          reinterpret_cast<void*>(at + 4));  // NOLINT(performance-no-int-to-ptr)
   }
 
   // One instanced draw of a mesh's records, or several: in runs whose joint rows fit
@@ -799,7 +802,7 @@ struct Renderer::Impl {
       for (std::size_t k = 0; k < mats.size(); ++k) mats[k] = from_rows(&palette[r.palette + kRowsPerJoint * k]);
       SkinnedMesh sm;
       systems::skin_vertices(*g.skin, mats, sm);
-      scratch.resize(6 * sm.count);
+      scratch.resize(std::size_t{6} * sm.count);
       for (std::uint32_t i = 0; i < sm.count; ++i)
         for (int c = 0; c < 6; ++c) scratch[6 * i + c] = sm.data[c * sm.count + i];
       glBindBuffer(GL_ARRAY_BUFFER, g.cpu_vbo);
