@@ -7,7 +7,7 @@
 // BM_Orca/<agents>/<threads>; counters: ns_per_agent, wall-clock time per
 // agent-step; core_ns_per_agent, the same times the threads; dense_share, the
 // agents whose 2-D program is infeasible. The target is ≤ 1 µs per agent-step per
-// core (RVO2: 1.7–3.0 µs on one core of a 2-core VM, CROWDS.md). On a shared
+// core (RVO2: 1.7–3.0 µs on one core of a 2-core VM, docs/crowds.md §3.5). On a shared
 // machine wall-clock time includes waiting for a core: compare CPU time for one
 // thread.
 #include <benchmark/benchmark.h>

@@ -105,7 +105,7 @@ struct PointMover {
   /// at 4 m/s² and more the circle of 100 jammed for some. The crowd's outcomes are
   /// this sensitive (docs/crowds.md §8): 3 passes every shipped scene's test.
   float max_acceleration = 3.0f;
-  glm::vec2 velocity{0.0f};       ///< m/s, the velocity it moves with now
+  glm::vec2 velocity{0.0f};  ///< m/s, the velocity it moves with now
 };
 
 }  // namespace simhuman
