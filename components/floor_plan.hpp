@@ -11,9 +11,11 @@
 #pragma once
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <optional>
 #include <span>
 #include <string>
+#include <string_view>
 #include <utility>
 #include <vector>
 
@@ -143,6 +145,30 @@ inline int region_people(const PlanRegion& r) {
   if (r.density <= 0) return r.count;
   const double n = std::round(static_cast<double>(r.density) * area(r.polygon));
   return n >= 2147483647.0 ? 2147483647 : static_cast<int>(n);
+}
+
+/// The index of the element of `list` (doors, exits, goals, ...) called `name`, or −1.
+template <class List>
+int find_named(const List& list, std::string_view name) {
+  for (std::size_t i = 0; i < list.size(); ++i)
+    if (list[i].name == name) return static_cast<int>(i);
+  return -1;
+}
+
+/// The axis-aligned box around points: lo, hi (floor m). Empty input: lo > hi.
+struct PlanBounds {
+  glm::vec2 lo{std::numeric_limits<float>::max()}, hi{std::numeric_limits<float>::lowest()};
+  void add(std::span<const glm::vec2> points) {
+    for (glm::vec2 p : points) {
+      lo = glm::min(lo, p);
+      hi = glm::max(hi, p);
+    }
+  }
+};
+inline PlanBounds bounds(std::span<const glm::vec2> points) {
+  PlanBounds b;
+  b.add(points);
+  return b;
 }
 
 /// Whether `q` is inside the polygon (even-odd rule; a point on an edge may go either way).

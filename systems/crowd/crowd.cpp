@@ -15,12 +15,6 @@ namespace {
 
 float length(glm::vec2 v) { return std::hypot(v.x, v.y); }
 
-int find_named(const auto& list, const std::string& name) {
-  for (std::size_t i = 0; i < list.size(); ++i)
-    if (list[i].name == name) return static_cast<int>(i);
-  return -1;
-}
-
 void rebuild_obstacles(CrowdScene& s) {
   const FloorPlan& plan = *s.plan;
   s.solids = solid_polygons(
@@ -506,12 +500,9 @@ void sample(const MeasureScratch& sc, const FloorPlan& plan, double now, double 
   st.inside.emplace_back(now, static_cast<std::uint32_t>(sc.position.size()));
   DensityMap& m = st.density;
   if (m.width == 0) {
-    glm::vec2 lo(std::numeric_limits<float>::max()), hi(std::numeric_limits<float>::lowest());
-    for (const PlanPolygon& f : plan.floor)
-      for (glm::vec2 p : f) {
-        lo = glm::min(lo, p);
-        hi = glm::max(hi, p);
-      }
+    PlanBounds b;
+    for (const PlanPolygon& f : plan.floor) b.add(f);
+    const glm::vec2 lo = b.lo, hi = b.hi;
     m.origin = lo;
     m.width = std::max(1, static_cast<int>(std::ceil((hi.x - lo.x) / m.cell)));
     m.height = std::max(1, static_cast<int>(std::ceil((hi.y - lo.y) / m.cell)));

@@ -79,11 +79,7 @@ struct FreeFloor {
 // clear of the people already placed.
 std::vector<glm::vec2> lattice(const PlanPolygon& r, float s, glm::vec2 offset, const FreeFloor& floor,
                                const std::vector<glm::vec2>& placed, float min_gap) {
-  glm::vec2 lo(std::numeric_limits<float>::max()), hi(std::numeric_limits<float>::lowest());
-  for (glm::vec2 p : r) {
-    lo = glm::min(lo, p);
-    hi = glm::max(hi, p);
-  }
+  const auto [lo, hi] = bounds(r);
   const float row = s * 0.8660254f;  // √3/2
   std::vector<glm::vec2> out;
   int j = 0;
@@ -176,11 +172,7 @@ std::vector<Placement> place_people(const FloorPlan& plan, std::span<const BodyT
     if (pts.size() < n) {
       // A region too narrow for the lattice (a thin wedge): points drawn at random
       // over it, each kept when it is free and clear of those kept before.
-      glm::vec2 lo(std::numeric_limits<float>::max()), hi(std::numeric_limits<float>::lowest());
-      for (glm::vec2 q : reg.polygon) {
-        lo = glm::min(lo, q);
-        hi = glm::max(hi, q);
-      }
+      const auto [lo, hi] = bounds(reg.polygon);
       std::vector<glm::vec2> drawn;
       std::vector<glm::vec2> taken = placed;
       for (std::size_t tries = 0; tries < 400 * n && drawn.size() < n; ++tries) {
@@ -275,11 +267,10 @@ std::vector<ecs::Entity> spawn_people(ecs::World& w, const FloorPlan& plan, std:
     const PlanRegion& reg = plan.regions[pl.region];
     std::uint16_t goal = CrowdMember::kNoGoal;
     if (!reg.goal.empty()) {
-      auto it = std::find_if(plan.goals.begin(), plan.goals.end(),
-                             [&](const PlanGoal& g) { return g.name == reg.goal; });
-      if (it == plan.goals.end())
+      const int g = find_named(plan.goals, reg.goal);
+      if (g < 0)
         throw CrowdError("crowd: region '" + reg.name + "' names goal '" + reg.goal + "', which the plan lacks");
-      goal = static_cast<std::uint16_t>(it - plan.goals.begin());
+      goal = static_cast<std::uint16_t>(g);
     }
     const BodyTemplate& t = templates[pl.body];
     RootTransform root;

@@ -25,9 +25,9 @@ void check_reachable(const CrowdScene& s, const std::vector<Placement>& people, 
     const PlanRegion& r = plan.regions[p.region];
     std::string where;
     bool ok = false;
-    const auto g = std::find_if(plan.goals.begin(), plan.goals.end(),
-                                [&](const PlanGoal& x) { return x.name == r.goal; });
-    if (g != plan.goals.end() && !g->waypoints.empty()) {
+    const int gi = r.goal.empty() ? -1 : find_named(plan.goals, r.goal);
+    const PlanGoal* g = gi >= 0 ? &plan.goals[static_cast<std::size_t>(gi)] : nullptr;
+    if (g && !g->waypoints.empty()) {
       const auto path = q.find_path(p.position, g->waypoints.front());
       ok = path && path->reached;
       where = "goal '" + g->name + "'";
