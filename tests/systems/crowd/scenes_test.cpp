@@ -23,9 +23,12 @@ io::Scene scene(const std::string& name) {
   return io::read_scene(std::filesystem::path(SIMHUMAN_SOURCE_DIR) / "data" / "scenes" / name);
 }
 
-CrowdRunOptions points(unsigned threads = 1) {
+// One thread: the crowd is the same on any number (SameWorldOnOneAndTwoThreads checks
+// it), ctest already runs two tests at once, and a test that starts no threads stays
+// out of the ThreadSanitizer run, where a 1000-person room takes minutes.
+CrowdRunOptions points() {
   CrowdRunOptions o;
-  o.threads = threads;
+  o.threads = 1;
   o.walkers = false;
   return o;
 }
@@ -92,7 +95,7 @@ TEST(CrowdScenes, Rimea6CornerNobodyInsideTheWallAllArrive) {
 
 TEST(CrowdScenes, CrossingAtRightAnglesAndTheTwoWayHallway) {
   for (const char* name : {"crowd/crossing_90.json", "crowd/hallway_200.json"}) {
-    CrowdRun r(scene(name), points(2));
+    CrowdRun r(scene(name), points());
     r.run_for(300);
     EXPECT_EQ(r.stats().left, r.people().size()) << name;
     EXPECT_EQ(r.stats().overlaps_deeper_than_1cm, 0u) << name;
@@ -101,16 +104,16 @@ TEST(CrowdScenes, CrossingAtRightAnglesAndTheTwoWayHallway) {
 }
 
 TEST(CrowdScenes, CircleOfHundredSwapsSides) {
-  CrowdRun r(scene("crowd/circle_100.json"), points(2));
+  CrowdRun r(scene("crowd/circle_100.json"), points());
   r.run_for(120);
   expect_clean(r.stats(), "circle");
   expect_arrived_in_time(r, "circle", 1);  // one of the 100 takes 2.04 times (docs/crowds.md §7)
 }
 
 TEST(CrowdScenes, Rimea9TwoExitsTakeAboutTwiceAsLongAsFour) {
-  CrowdRun four(scene("crowd/rimea9_room_4exits.json"), points(2));
+  CrowdRun four(scene("crowd/rimea9_room_4exits.json"), points());
   four.run_for(600);
-  CrowdRun two(scene("crowd/rimea9_room_2exits.json"), points(2));
+  CrowdRun two(scene("crowd/rimea9_room_2exits.json"), points());
   two.run_for(900);
   ASSERT_EQ(four.stats().left, 1000u);
   ASSERT_EQ(two.stats().left, 1000u);
@@ -121,7 +124,7 @@ TEST(CrowdScenes, Rimea9TwoExitsTakeAboutTwiceAsLongAsFour) {
 }
 
 TEST(CrowdScenes, Rimea12CongestionOnlyInTheFirstRoom) {
-  CrowdRun r(scene("crowd/rimea12_rooms.json"), points(2));
+  CrowdRun r(scene("crowd/rimea12_rooms.json"), points());
   r.run_for(600);
   const CrowdStats& st = r.stats();
   const FloorPlan& plan = *r.scene().plan;
@@ -145,7 +148,7 @@ TEST(CrowdScenes, Rimea15ShortBeforeCornerBeforeLong) {
   double t[3];
   const char* names[3] = {"crowd/rimea15_short.json", "crowd/rimea15_corner.json", "crowd/rimea15_long.json"};
   for (int i = 0; i < 3; ++i) {
-    CrowdRun r(scene(names[i]), points(2));
+    CrowdRun r(scene(names[i]), points());
     r.run_for(600);
     ASSERT_EQ(r.stats().left, 500u) << names[i];
     t[i] = evacuation_time(r.stats());
@@ -155,7 +158,7 @@ TEST(CrowdScenes, Rimea15ShortBeforeCornerBeforeLong) {
 }
 
 TEST(CrowdScenes, EvacuationNorthExitOpensOnlyAtItsEventAndTheFireIsAvoided) {
-  CrowdRun r(scene("evacuation.json"), points(2));
+  CrowdRun r(scene("evacuation.json"), points());
   r.run_for(300);
   const CrowdStats& st = r.stats();
   const FloorPlan& plan = *r.scene().plan;
