@@ -103,6 +103,7 @@ struct SceneCrowd {
   int max_neighbours = 10;             ///< the most neighbours avoidance considers, 0..128
   float time_horizon = 2.0f;           ///< s, avoidance of other people looks this far ahead
   float obstacle_time_horizon = 0.5f;  ///< s, avoidance of walls and obstacles looks this far ahead
+  float density_radius = 1.0f;         ///< m, local density slows people over this (docs/crowds.md §3.7); 0: off
   Locomotion locomotion = Locomotion::walker;
   /// The person the trace camera follows (people are numbered region by region in
   /// the plan's order, 0 first); none: the camera does not follow anyone.

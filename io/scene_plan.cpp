@@ -614,7 +614,7 @@ void read_crowd(const Reader& r, const json& o, Scene& s) {
   const std::string p = "/crowd";
   r.keys(o, p,
          {"seed", "body_templates", "agent_radius", "neighbour_distance", "max_neighbours", "time_horizon",
-          "obstacle_time_horizon", "locomotion", "camera_follow"});
+          "obstacle_time_horizon", "density_radius", "locomotion", "camera_follow"});
   SceneCrowd& c = s.crowd;
   if (o.contains("seed")) {
     const json& v = o["seed"];
@@ -635,6 +635,8 @@ void read_crowd(const Reader& r, const json& o, Scene& s) {
       number_in(r, o, p, "time_horizon", c.time_horizon, 0, 60, "a time > 0 and <= 60 s", true));
   c.obstacle_time_horizon = static_cast<float>(
       number_in(r, o, p, "obstacle_time_horizon", c.obstacle_time_horizon, 0, 60, "a time > 0 and <= 60 s", true));
+  c.density_radius = static_cast<float>(
+      number_in(r, o, p, "density_radius", c.density_radius, 0, 5, "a radius in [0, 5] m (0: off)"));
   const std::string loco = r.string(o, p, "locomotion", "walker");
   if (loco == "walker")
     c.locomotion = SceneCrowd::Locomotion::walker;

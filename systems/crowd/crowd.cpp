@@ -14,6 +14,7 @@ namespace simhuman::crowd {
 namespace {
 
 float length(glm::vec2 v) { return std::hypot(v.x, v.y); }
+float cross2(glm::vec2 a, glm::vec2 b) { return a.x * b.y - a.y * b.x; }
 
 void rebuild_obstacles(CrowdScene& s) {
   const FloorPlan& plan = *s.plan;
@@ -158,6 +159,88 @@ struct NavContext {
   std::uint64_t version;
 };
 
+// How far a ray from p along the unit u goes before it meets an obstacle edge (at
+// most `range`).
+float ray_to_wall(const ObstacleSet& obstacles, glm::vec2 p, glm::vec2 u, float range) {
+  thread_local std::vector<std::uint32_t> edges;
+  obstacles.edges_near(p + u * (0.5f * range), 0.5f * range, edges);
+  float best = range;
+  for (const std::uint32_t k : edges) {
+    const ObstacleSet::Edge& e = obstacles.edges()[k];
+    const glm::vec2 d = e.b - e.a;
+    const float den = u.x * d.y - u.y * d.x;
+    if (std::abs(den) < 1e-9f) continue;
+    const glm::vec2 w = e.a - p;
+    const float t = (w.x * d.y - w.y * d.x) / den, s = (w.x * u.y - w.y * u.x) / den;
+    if (t > 1e-3f && s >= 0 && s <= 1) best = std::min(best, t);
+  }
+  return best;
+}
+
+// Spreads a crowd over the width of the corners it turns (the navigation mesh's
+// shortest paths all hug the same inner edge, where a crowd would jam): each inner
+// corner of a path moves away from the wall corner it turns round, into the open,
+// by at most three quarters of the room there (less a body width) and at most
+// corner_spread. The first corner keeps the person's lane: it moves as far as the
+// person now is from the wall it walks along, so the crowd turns over its width
+// without crossing; later corners move by the person's own fraction (a hash of its
+// id) of the room.
+void spread_corners(const CrowdScene& s, std::uint32_t id, std::vector<glm::vec2>& corners) {
+  const float most = s.settings.corner_spread;
+  if (!(most > 0) || corners.size() < 3) return;
+  const float body = 2 * s.settings.agent_radius;
+  // The mesh rounds a wall's corner with a few vertices close together: one corner
+  // each, to move as one.
+  std::size_t kept = 1;
+  for (std::size_t k = 1; k + 1 < corners.size(); ++k) {
+    if (kept > 1 && glm::distance(corners[kept - 1], corners[k]) < body)
+      corners[kept - 1] = 0.5f * (corners[kept - 1] + corners[k]);
+    else
+      corners[kept++] = corners[k];
+  }
+  corners[kept++] = corners.back();
+  corners.resize(kept);
+  const float share = static_cast<float>((id * 2654435761u) >> 16 & 0xffffu) / 65536.0f;
+  const glm::vec2 from = corners[0];
+  thread_local std::vector<std::uint32_t> near;
+  for (std::size_t k = 1; k + 1 < corners.size(); ++k) {
+    const glm::vec2 at = corners[k];
+    // The wall corner it turns round: the nearest wall point.
+    s.obstacles.edges_near(at, body + 0.1f, near);
+    float nearest = std::numeric_limits<float>::max();
+    glm::vec2 q{0.0f};
+    for (const std::uint32_t e : near) {
+      const ObstacleSet::Edge& w = s.obstacles.edges()[e];
+      const glm::vec2 c = closest_on_segment(w.a, w.b, at);
+      if (const float d = glm::distance(c, at); d < nearest) {
+        nearest = d;
+        q = c;
+      }
+    }
+    if (near.empty() || nearest < 1e-4f) continue;
+    const glm::vec2 u = (at - q) / nearest;
+    // Only outwards of the turn (the way in and the way on both bend round q).
+    const glm::vec2 bend = (corners[k - 1] - at) + (corners[k + 1] - at);
+    if (glm::dot(u, bend) >= 0) continue;
+    const float room = ray_to_wall(s.obstacles, at, u, 2 * most + body);
+    const float cap = std::min(most, 0.75f * std::max(0.0f, room - body));
+    float move = share * cap;
+    if (k == 1) {
+      // The wall it walks along: the one beside q that it is level with.
+      for (const std::uint32_t e : near) {
+        const ObstacleSet::Edge& w = s.obstacles.edges()[e];
+        const float t = glm::dot(from - w.a, w.direction);
+        if (distance_to_segment(w.a, w.b, q) > 1e-3f || t < 0 || t > w.length) continue;
+        const float lane = std::abs(cross2(w.direction, from - w.a)) - std::abs(cross2(w.direction, at - w.a));
+        const float slant = std::max(0.3f, std::abs(cross2(w.direction, u)));
+        move = std::clamp(lane / slant, 0.0f, cap);
+        break;
+      }
+    }
+    corners[k] = at + u * move;
+  }
+}
+
 // Plans m's path to where it goes next: its goal's next waypoint, the goal's exit,
 // or the nearest open exit.
 void plan_path(const NavContext& c, const CrowdMember& m, glm::vec2 at, NavPath& path) {
@@ -199,6 +282,7 @@ void plan_path(const NavContext& c, const CrowdMember& m, glm::vec2 at, NavPath&
     return;
   }
   path.corners = std::move(p->corners);
+  spread_corners(c.scene, m.id, path.corners);
   path.next = path.corners.size() > 1 ? 1u : 0u;
   path.reaches = p->reached;
   path.valid = true;
@@ -270,12 +354,14 @@ void navigate(const NavContext& c, CrowdMember& m, const CrowdMotion& mo, NavPat
   float speed = m.free_speed;
   const bool last_leg = path.next >= last;
   if (last_leg && heading_out(c.scene, m)) {
-    // The path ends inside the mesh next to the exit: walk on through its line.
+    // The path ends inside the mesh next to the exit's middle: once there, walk on
+    // through its line. (Heading for the exit's point nearest to where one is
+    // instead packs a wide exit's crowd against its near end: RiMEA test 15's
+    // corner then takes longer than its long channel, and a two-way hallway's
+    // flows cross.)
     if (const int x = nearest_open_exit(c.scene, aim); x >= 0) {
       const PlanExit& e = plan.exits[static_cast<std::size_t>(x)];
-      aim = closest_on_segment(e.a, e.b, at);
-      const glm::vec2 mid = 0.5f * (e.a + e.b);
-      if (glm::distance(aim, at) < 1e-3f) aim = mid;
+      if (glm::distance(aim, at) < 1e-3f) aim = 0.5f * (e.a + e.b);
     }
   } else if (last_leg && goal && goal->stay) {
     speed *= std::min(1.0f, glm::distance(at, aim) / cs.arrive_slow_radius);

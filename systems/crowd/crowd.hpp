@@ -41,14 +41,19 @@ namespace simhuman::crowd {
 
 /// How the crowd behaves (docs/crowds.md).
 struct CrowdSettings {
-  OrcaSettings orca{.neighbour_distance = 6.0f};  ///< 6 m, not ORCA's usual 3: docs/crowds.md §3.5
+  OrcaSettings orca{.neighbour_distance = 6.0f,
+                    .density_radius = 1.0f};  ///< 6 m, not ORCA's usual 3: docs/crowds.md §3.5; density §3.7
   /// m: the disc a person takes on the floor for the avoidance and the navigation
   /// mesh's clearance from walls (the scene's crowd.agent_radius). It is wider than
   /// the body itself (CrowdMember::radius, against which overlaps are measured):
   /// people keep a little space, and the walker, which realises a velocity over a
   /// step, has room to lag. A body wider than this uses its own radius plus 2 cm.
   float agent_radius = 0.25f;
-  float corner_radius = 0.35f;      ///< m: a path corner closer than this is passed
+  float corner_radius = 0.35f;  ///< m: a path corner closer than this is passed
+  /// m: the most a person's path corner is moved off the wall it turns round, into
+  /// the open (each person by its own fraction of the room there), so a crowd takes
+  /// a corner or a door over its width rather than all at its inner edge.
+  float corner_spread = 10.0f;
   float replan_interval = 3.0f;     ///< s between periodic re-plans of a path (staggered by id)
   float replan_spread = 1.0f;       ///< s over which people replan after the mesh changes (staggered by id)
   float arrive_slow_radius = 1.0f;  ///< m: people slow down within this of a goal they stay at

@@ -9,10 +9,13 @@
 #include <algorithm>
 #include <bit>
 #include <cmath>
+
 #include <stdexcept>
 
 #include <glm/geometric.hpp>
+#include <glm/gtc/constants.hpp>
 
+#include "components/floor_plan.hpp"
 #include "ecs/thread_pool.hpp"
 
 namespace simhuman::crowd {
@@ -154,6 +157,10 @@ glm::vec2 unstick_turn(std::size_t i, glm::vec2 position) {
 // goal, which should wait for room) is stuck below stuck_fraction of that speed.
 constexpr float stuck_walk = 0.5f, stuck_fraction = 0.25f;
 
+// A neighbour goes the agent's way when its velocity is within 45° of the agent's
+// preferred one (cos 45° ≈ 0.7); under `standing` m/s it stands.
+constexpr float same_way = 0.7f, standing = 0.1f;
+
 }  // namespace
 
 std::size_t orca_linear_program2(std::span<const OrcaLine> lines, float max_speed, glm::vec2 target,
@@ -291,18 +298,74 @@ std::size_t orca_lines(std::size_t i, std::span<const OrcaAgent> agents, const S
   return hard;
 }
 
+float weidmann_fraction(float rho) {
+  if (!(rho > 0)) return 1.0f;
+  if (rho >= 5.4f) return 0.0f;
+  return 1.0f - std::exp(-1.913f * (1.0f / rho - 1.0f / 5.4f));
+}
+
+float orca_local_density(std::size_t i, std::span<const OrcaAgent> agents, const SpatialGrid& grid,
+                         const ObstacleSet& obstacles, const OrcaSettings& settings,
+                         std::vector<std::uint32_t>& edges) {
+  const float r = settings.density_radius;
+  if (!(r > 0)) return 0.0f;
+  const OrcaAgent& self = agents[i];
+  const float p2 = glm::dot(self.preferred, self.preferred);
+  const glm::vec2 c = p2 > 1e-8f ? self.position + self.preferred * (0.5f * r / std::sqrt(p2)) : self.position;
+  std::size_t count = 0;
+  // Those going its way (within 45°, or standing): the diagram is a one-way flow's,
+  // and people crossing or coming towards it are ORCA's to avoid, not a queue.
+  const float pl = std::sqrt(p2);
+  grid.for_each_near(c, r, [&](std::size_t j, float) {
+    const glm::vec2 v = agents[j].velocity;
+    if (j != i && glm::dot(v, self.preferred) >= same_way * glm::length(v) * pl) ++count;
+  });
+  // The disc's part on the open side of the nearest wall: the people are spread
+  // over that, not over the wall (a corridor's edge would otherwise look half empty).
+  float h = r;
+  obstacles.edges_near(c, r, edges);
+  for (const std::uint32_t k : edges) {
+    const ObstacleSet::Edge& e = obstacles.edges()[k];
+    // Only edges facing the centre: a wall's far side, and the back of a wall
+    // segment solid on both sides, bound the same solid nearer.
+    if (cross(e.direction, c - e.a) > 0) continue;
+    h = std::min(h, distance_to_segment(e.a, e.b, c));
+  }
+  const float cut = r * r * std::acos(h / r) - h * std::sqrt(std::max(0.0f, r * r - h * h));
+  const float disc = glm::pi<float>() * r * r;
+  const float open = std::max(disc - cut, 0.25f * disc);
+  return static_cast<float>(count) / open;
+}
+
 glm::vec2 orca_velocity(std::size_t i, std::span<const OrcaAgent> agents, const SpatialGrid& grid,
                         const ObstacleSet& obstacles, const OrcaSettings& settings, float dt, OrcaScratch& scratch) {
   const std::size_t hard = orca_lines(i, agents, grid, obstacles, settings, dt, scratch);
   const std::span<const OrcaLine> lines = scratch.lines;
   const OrcaAgent& self = agents[i];
   glm::vec2 preferred = self.preferred;
-  if (glm::dot(preferred, preferred) > self.max_speed * self.max_speed)
-    preferred = glm::normalize(preferred) * self.max_speed;
+  // The density filter: where it is crowded people walk as slowly as Weidmann's
+  // diagram says, each in proportion to its own free speed.
+  const float limit = self.max_speed *
+                      weidmann_fraction(orca_local_density(i, agents, grid, obstacles, settings, scratch.edges));
+  if (glm::dot(preferred, preferred) > limit * limit) preferred = glm::normalize(preferred) * limit;
   if (std::all_of(lines.begin(), lines.end(), [&](const OrcaLine& l) { return violation(l, preferred) <= 0; }))
     return preferred;
+  // Keep right only when someone ahead does not go its way (comes towards it,
+  // crosses, stands): turning right in a flow that goes one way herds everyone
+  // against the right-hand wall.
+  bool oncoming = false;
+  for (const GridNeighbour& nb : std::span(scratch.neighbours).first(scratch.neighbour_count)) {
+    const OrcaAgent& other = agents[nb.index];
+    const float vj = glm::length(other.velocity);
+    if (glm::dot(other.position - self.position, preferred) > 0 &&
+        (glm::dot(other.velocity, preferred) < same_way * vj * glm::length(preferred) || vj < standing)) {
+      oncoming = true;
+      break;
+    }
+  }
+  const glm::vec2 aim = oncoming ? keep_right(preferred, i) : preferred;
   glm::vec2 result;
-  const std::size_t failed = orca_linear_program2(lines, self.max_speed, keep_right(preferred, i), false, result);
+  const std::size_t failed = orca_linear_program2(lines, self.max_speed, aim, false, result);
   // Stuck (well under the preferred speed although the program is feasible) among
   // others: wedged, typically where two flows meet, so aim somewhere else instead.
   // (Alone against a wall there is nothing to shuffle.)
@@ -310,7 +373,7 @@ glm::vec2 orca_velocity(std::size_t i, std::span<const OrcaAgent> agents, const 
   if (failed == lines.size() && scratch.neighbour_count > 0 && preferred2 > stuck_walk * stuck_walk &&
       glm::dot(result, result) < stuck_fraction * stuck_fraction * preferred2) {
     glm::vec2 other;
-    const glm::vec2 turn = unstick_turn(i, self.position), t = keep_right(preferred, i);
+    const glm::vec2 turn = unstick_turn(i, self.position), t = aim;
     if (orca_linear_program2(lines, self.max_speed, {turn.x * t.x - turn.y * t.y, turn.y * t.x + turn.x * t.y}, false,
                              other) == lines.size())
       return other;

@@ -76,6 +76,10 @@ struct OrcaSettings {
   float obstacle_time_horizon = 0.5;
   /// At most this many neighbours (the nearest; ties by index) constrain an agent.
   int max_neighbours = 10;
+  /// Radius of the disc, half of it ahead of the agent, over which the local density
+  /// is taken that slows it down (the density filter, docs/crowds.md §3.7), m.
+  /// 0: off (pure ORCA; agents walk at their preferred speed wherever they can).
+  float density_radius = 0;
 };
 
 /// How far two agents may press into each other, m (a body's give, and what lets
@@ -130,11 +134,22 @@ float orca_obstacle_range(const OrcaAgent& a, const OrcaSettings& settings);
 std::size_t orca_lines(std::size_t i, std::span<const OrcaAgent> agents, const SpatialGrid& grid,
                        const ObstacleSet& obstacles, const OrcaSettings& settings, float dt, OrcaScratch& scratch);
 
+/// Weidmann's fundamental diagram as a fraction of the free speed at density rho
+/// (people / m²): 1 − exp(−1.913 (1/ρ − 1/5.4)), 0 from 5.4 /m² on, 1 at 0.
+float weidmann_fraction(float rho);
+
+/// The local density around agent i, people / m²: the other agents inside a disc of settings.density_radius centred half a radius ahead of it
+/// along its preferred direction, over the part of the disc on the open side of
+/// the nearest wall edge. 0 when the filter is off.
+float orca_local_density(std::size_t i, std::span<const OrcaAgent> agents, const SpatialGrid& grid,
+                         const ObstacleSet& obstacles, const OrcaSettings& settings, std::vector<std::uint32_t>& edges);
+
 /// The new velocity of agent i, m/s, from the snapshot `agents` alone. `grid` indexes
 /// the agents' positions (in the same order); `dt` is the step, s (> 0: agents that
 /// already overlap are separated over one step, as the paper does). When nothing
 /// constrains the agent its preferred velocity (capped at max_speed) is returned
-/// as it is. Otherwise the linear program aims at the preferred velocity turned
+/// as it is (its speed first capped at max_speed times weidmann_fraction of the
+/// local density). Otherwise the linear program aims at the preferred velocity turned
 /// clockwise (to the walker's right, x right and y up) by 0.2–0.3 rad, the angle a
 /// fixed function of i, so that even identical encounters differ a little; a stuck
 /// agent aims elsewhere (see the file's head).

@@ -49,6 +49,7 @@ CrowdSettings crowd_settings(const io::SceneCrowd& c) {
   s.orca.max_neighbours = c.max_neighbours;
   s.orca.time_horizon = c.time_horizon;
   s.orca.obstacle_time_horizon = c.obstacle_time_horizon;
+  s.orca.density_radius = c.density_radius;
   s.agent_radius = c.agent_radius;
   return s;
 }

@@ -230,12 +230,13 @@ TEST(CrowdScene, CrowdSettingsAndTheirDefaults) {
   EXPECT_EQ(d.crowd.max_neighbours, 10);
   EXPECT_FLOAT_EQ(d.crowd.time_horizon, 2.0f);
   EXPECT_FLOAT_EQ(d.crowd.obstacle_time_horizon, 0.5f);
+  EXPECT_FLOAT_EQ(d.crowd.density_radius, 1.0f);
   EXPECT_EQ(d.crowd.locomotion, SceneCrowd::Locomotion::walker);
   EXPECT_FALSE(d.crowd.camera_follow.has_value());
   const Scene s = parse_scene(room_plan(R"("regions": [{"name": "r", "rect": [1, 1, 5, 5], "count": 8}])",
                                         R"(, "crowd": {"seed": 18446744073709551615, "body_templates": 64,
   "agent_radius": 0.2, "neighbour_distance": 10, "max_neighbours": 6, "time_horizon": 5,
-  "obstacle_time_horizon": 1, "locomotion": "kinematic", "camera_follow": 7})"),
+  "obstacle_time_horizon": 1, "density_radius": 0, "locomotion": "kinematic", "camera_follow": 7})"),
                               "x.json");
   EXPECT_EQ(s.crowd.seed, 18446744073709551615u);
   EXPECT_EQ(s.crowd.body_templates, 64);
@@ -244,6 +245,7 @@ TEST(CrowdScene, CrowdSettingsAndTheirDefaults) {
   EXPECT_EQ(s.crowd.max_neighbours, 6);
   EXPECT_FLOAT_EQ(s.crowd.time_horizon, 5.0f);
   EXPECT_FLOAT_EQ(s.crowd.obstacle_time_horizon, 1.0f);
+  EXPECT_FLOAT_EQ(s.crowd.density_radius, 0.0f);
   EXPECT_EQ(s.crowd.locomotion, SceneCrowd::Locomotion::kinematic);
   ASSERT_TRUE(s.crowd.camera_follow.has_value());
   EXPECT_EQ(*s.crowd.camera_follow, 7);
@@ -505,6 +507,8 @@ TEST(CrowdSceneErrors, CrowdSettings) {
   expect_error("{\"crowd\": {\n\"agent_radius\": 2}}", 2, "crowd.agent_radius", "a radius in [0.1, 1] m");
   expect_error("{\"crowd\": {\n\"time_horizon\": 0}}", 2, "crowd.time_horizon", "a time > 0 and <= 60 s");
   expect_error("{\"crowd\": {\n\"max_neighbours\": 1000}}", 2, "crowd.max_neighbours", "[0, 128]");
+  expect_error("{\"crowd\": {\n\"density_radius\": -1}}", 2, "crowd.density_radius", "a radius in [0, 5] m (0: off)");
+  expect_error("{\"crowd\": {\n\"density_radius\": \"wide\"}}", 2, "crowd.density_radius", "found a string");
   expect_error("{\"crowd\": {\n\"neighbor_distance\": 3}}", 2, "crowd.neighbor_distance", "unknown key");
   expect_error(room_plan("\"regions\": [{\"name\": \"r\", \"rect\": [1, 1, 5, 5], \"count\": 8}]",
                          ",\n\"crowd\": {\"camera_follow\": 8}"),

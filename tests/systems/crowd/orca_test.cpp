@@ -315,6 +315,95 @@ TEST(Orca, UnconstrainedAgentKeepsItsPreferredVelocity) {
   EXPECT_EQ(v1.y, 0);
 }
 
+// ---- The density filter ----
+
+TEST(DensityFilter, WeidmannFractionIsTheDiagramOverTheFreeSpeed) {
+  EXPECT_EQ(weidmann_fraction(0), 1.0f);
+  EXPECT_EQ(weidmann_fraction(-1), 1.0f);
+  EXPECT_EQ(weidmann_fraction(5.4f), 0.0f);
+  EXPECT_EQ(weidmann_fraction(9), 0.0f);
+  // Weidmann's v(ρ) / 1.34 m/s at 1, 2 and 4 /m² (docs/crowds.md §3.2).
+  EXPECT_NEAR(1.34f * weidmann_fraction(1), 1.34f * (1 - std::exp(-1.913f * (1 - 1 / 5.4f))), 1e-5f);
+  EXPECT_NEAR(1.34f * weidmann_fraction(2), 0.606f, 2e-3f);
+  EXPECT_NEAR(1.34f * weidmann_fraction(4), 0.157f, 2e-3f);
+  for (float rho = 0.1f; rho < 5.4f; rho += 0.1f) EXPECT_LT(weidmann_fraction(rho + 0.1f), weidmann_fraction(rho));
+}
+
+// People spread at random at 3 /m² over a 60 m × 10 m floor: the mean local density
+// of those well inside, of those along the wall at y = 0 (the disc's part beyond the
+// wall not counted), and with those ahead coming the other way (not counted).
+TEST(DensityFilter, LocalDensityOfARandomCrowdNearAndAwayFromAWall) {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<float> ux(0, 60), uy(0, 10);
+  std::vector<OrcaAgent> agents(1800);
+  std::vector<glm::vec2> positions;
+  for (OrcaAgent& a : agents) {
+    a.position = {ux(rng), uy(rng)};
+    a.preferred = {1, 0};
+    a.velocity = {0.2f, 0};
+    positions.push_back(a.position);
+  }
+  const SpatialGrid grid(positions, 1.0f);
+  const ObstacleSet wall(std::vector<PlanPolygon>{{{-1, 0}, {61, 0}}}, 1.0f);
+  OrcaSettings settings;
+  std::vector<std::uint32_t> edges;
+  EXPECT_EQ(orca_local_density(0, agents, grid, ObstacleSet{}, settings, edges), 0.0f) << "off by default";
+  settings.density_radius = 1.0f;
+  auto mean = [&](auto&& pick, const ObstacleSet& obstacles) {
+    double sum = 0;
+    int n = 0;
+    for (std::size_t i = 0; i < agents.size(); ++i)
+      if (pick(agents[i].position)) {
+        sum += orca_local_density(i, agents, grid, obstacles, settings, edges);
+        ++n;
+      }
+    EXPECT_GT(n, 20);
+    return sum / n;
+  };
+  auto inside = [](glm::vec2 p) { return p.x > 2 && p.x < 57 && p.y > 2 && p.y < 8; };
+  auto by_wall = [](glm::vec2 p) { return p.x > 2 && p.x < 57 && p.y < 0.5f; };
+  EXPECT_NEAR(mean(inside, wall), 3.0, 0.3);
+  EXPECT_NEAR(mean(by_wall, wall), 3.0, 0.5);
+  EXPECT_LT(mean(by_wall, ObstacleSet{}), 2.2) << "without the wall the disc looks half empty";
+  // Everyone else coming the other way: nobody to queue behind.
+  for (OrcaAgent& a : agents) a.velocity = {-0.5f, 0};
+  agents[900].velocity = {0.2f, 0};
+  EXPECT_EQ(orca_local_density(900, agents, grid, wall, settings, edges), 0.0f);
+  // Standing people count (a queue that has stopped).
+  for (OrcaAgent& a : agents) a.velocity = {0, 0};
+  EXPECT_NEAR(mean(inside, wall), 3.0, 0.3);
+}
+
+TEST(DensityFilter, SlowsAnAgentInACrowdToWeidmannsSpeed) {
+  std::vector<OrcaAgent> agents;
+  for (int y = 0; y < 9; ++y)
+    for (int x = 0; x < 9; ++x) {
+      OrcaAgent a;
+      a.position = {0.55f * static_cast<float>(x), 0.55f * static_cast<float>(y)};
+      a.preferred = {1.34f, 0};
+      a.velocity = {0.3f, 0};
+      a.max_speed = 1.34f;
+      agents.push_back(a);
+    }
+  std::vector<glm::vec2> positions;
+  for (const OrcaAgent& a : agents) positions.push_back(a.position);
+  const SpatialGrid grid(positions, 1.0f);
+  OrcaSettings settings;
+  settings.density_radius = 1.0f;
+  OrcaScratch scratch;
+  std::vector<std::uint32_t> edges;
+  const std::size_t i = 4 * 9 + 4;
+  const float rho = orca_local_density(i, agents, grid, ObstacleSet{}, settings, edges);
+  const glm::vec2 v = orca_velocity(i, agents, grid, ObstacleSet{}, settings, dt, scratch);
+  EXPECT_LE(glm::length(v), 1.34f * weidmann_fraction(rho) + 1e-4f);
+  EXPECT_GT(v.x, 0.0f);
+  EXPECT_LT(weidmann_fraction(rho), 0.5f) << "a crowd of 3.3 /m²";
+  // Alone, the filter leaves it its free speed.
+  const std::vector<OrcaAgent> alone{agents[i]};
+  const SpatialGrid one(std::vector<glm::vec2>{agents[i].position}, 1.0f);
+  EXPECT_EQ(orca_velocity(0, alone, one, ObstacleSet{}, settings, dt, scratch), agents[i].preferred);
+}
+
 TEST(Orca, DoesNotAllocateOnceWarm) {
   Scene s = circle_scene();
   s.set_solids({thick_segment({-3, -1}, {3, 1}, 0.2f)});

@@ -9,9 +9,11 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 
 #include "io/scene.hpp"
+#include "systems/crowd/plots.hpp"
 #include "systems/crowd/run.hpp"
 
 using namespace simhuman;
@@ -44,6 +46,7 @@ void expect_clean(const CrowdStats& st, const std::string& what) {
 void expect_arrived_in_time(CrowdRun& r, const std::string& what, std::size_t late) {
   const FloorPlan& plan = *r.scene().plan;
   std::size_t n = 0, over = 0;
+  double worst = 0;
   r.world().each<const CrowdMember>([&](const CrowdMember& m) {
     ++n;
     ASSERT_EQ(m.phase, CrowdPhase::arrived) << what << ": person " << m.id;
@@ -51,10 +54,13 @@ void expect_arrived_in_time(CrowdRun& r, const std::string& what, std::size_t la
     const double free = glm::distance(m.start, goal) / m.free_speed + 1.0;
     const double took = m.end_time - m.start_time;
     if (took > 2 * free) ++over;
+    worst = std::max(worst, took / free);
     EXPECT_LE(took, 2.2 * free) << what << ": person " << m.id;
   });
   EXPECT_EQ(n, r.people().size()) << what;
   EXPECT_LE(over, late) << what << ": people later than twice their free-walk time";
+  std::printf("%s: %zu of %zu later than twice their free-walk time, the latest %.2f times\n", what.c_str(), over, n,
+              worst);
 }
 
 double evacuation_time(const CrowdStats& st) {
@@ -86,6 +92,43 @@ TEST(CrowdScenes, HeadOnWalkersPassWithoutTouching) {
   expect_clean(st, "head-on walkers");
 }
 
+// RiMEA test 4: the fundamental diagram. The corridor filled at each density; the
+// mean speed and density in the 2 m × 2 m area over 60 s after 10 s against
+// Weidmann's curve at the density measured there (docs/crowds.md §4).
+TEST(CrowdScenes, Rimea4SpeedFallsWithDensityAsWeidmann) {
+  const io::Scene base = scene("crowd/rimea4_fundamental.json");
+  double squares = 0, last_speed = 10;
+  const double densities[] = {0.5, 1, 2, 3, 3.9};  // 3.9 set is 4 measured; 4 set does not fit
+  for (const double rho : densities) {
+    io::Scene s = base;
+    s.plan.regions[0].density = static_cast<float>(rho);
+    CrowdRun r(s, points());
+    r.run_for(70);
+    double density = 0, speed = 0;
+    int samples = 0, occupied = 0;
+    for (const AreaSample& a : r.stats().areas.at(0)) {
+      if (a.time < 10) continue;
+      density += a.density;
+      ++samples;
+      if (a.people == 0) continue;
+      speed += a.speed;
+      ++occupied;
+    }
+    ASSERT_GE(samples, 119) << "density " << rho;
+    ASSERT_GT(occupied, samples / 2) << "density " << rho << ": the area was mostly empty";
+    density /= samples;
+    speed /= occupied;
+    const double w = weidmann_speed(density);
+    std::printf("rimea4: set %.1f /m2: measured %.2f /m2, %.3f m/s; Weidmann %.3f m/s\n", rho, density, speed, w);
+    squares += (speed - w) * (speed - w);
+    EXPECT_LT(speed, last_speed) << "density " << rho << ": speed must fall with density";
+    last_speed = speed;
+  }
+  const double rmse = std::sqrt(squares / std::size(densities));
+  std::printf("rimea4: RMSE %.3f m/s\n", rmse);
+  EXPECT_LE(rmse, 0.15);
+}
+
 TEST(CrowdScenes, Rimea6CornerNobodyInsideTheWallAllArrive) {
   CrowdRun r(scene("crowd/rimea6_corner.json"), points());
   r.run_for(120);
@@ -107,7 +150,9 @@ TEST(CrowdScenes, CircleOfHundredSwapsSides) {
   CrowdRun r(scene("crowd/circle_100.json"), points());
   r.run_for(120);
   expect_clean(r.stats(), "circle");
-  expect_arrived_in_time(r, "circle", 1);  // one of the 100 takes 2.04 times (docs/crowds.md §7)
+  // Ten of the 100 take 2.0–2.2 times (docs/crowds.md §7): keeping right, which
+  // breaks the symmetry, starts only once people meet those coming the other way.
+  expect_arrived_in_time(r, "circle", 10);
 }
 
 TEST(CrowdScenes, Rimea9TwoExitsTakeAboutTwiceAsLongAsFour) {
