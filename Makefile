@@ -2,7 +2,8 @@
 # packages (scripts/deps.sh), then configures and builds in its own build directory.
 #
 #   make demo        Release build in build/, then the two-human demo (viewer, or build/demo.mp4) and its numbers,
-#                    then the evacuation (data/scenes/evacuation.json): its numbers and plots in build/evacuation/
+#                    then the evacuation (data/scenes/evacuation.json): its numbers and plots in build/evacuation/,
+#                    and without a display its first 30 s as a video, build/evacuation.mp4
 #   make test        Release build of everything in build/, then the whole ctest suite
 #   make bench       Release build in build/, then the headline benchmarks
 #   make test-asan   AddressSanitizer + UBSan build in build-asan/, whole ctest suite
@@ -65,6 +66,10 @@ demo: configure
 	$(BUILD)/app/simhuman demo --video $(BUILD)/demo.mp4 $(DEMO_ARGS)
 	$(BUILD)/app/simhuman demo --headless --no-render --seconds 600
 	$(BUILD)/app/simhuman crowd data/scenes/evacuation.json --points --plots $(BUILD)/evacuation
+	@# Without a display, 30 s of the evacuation filmed as walkers (the scene's locomotion), Trace camera on
+	@# person 0: build/evacuation.mp4, 640x360 at 15 fps (about 2.5 min on 2 cores with llvmpipe).
+	if [ -z "$$DISPLAY" ]; then $(BUILD)/app/simhuman crowd data/scenes/evacuation.json --seconds 30 \
+	  --video $(BUILD)/evacuation.mp4 --fps 15; fi
 
 test: build
 	$(CTEST) --test-dir $(BUILD) --output-on-failure -j $(CTEST_JOBS)

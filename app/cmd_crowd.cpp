@@ -4,11 +4,16 @@
 // the terminal, then what the crowd did — evacuation time, people and flow per
 // exit, travel times, overlaps, walls entered, foot skate, the measuring areas —
 // and the per-system cost of a tick; --json prints the same as JSON, --verify
-// replays the run on one thread and compares the world hashes.
+// replays the run on one thread and compares the world hashes. --video FILE films
+// the run while it simulates (headless, EGL; app/crowd_view.hpp): the Trace camera on
+// person --follow N (default: the scene's crowd.camera_follow; none: an overview of
+// the plan), a frame every 1/fps simulated seconds piped to ffmpeg, for
+// --video-seconds (default: the whole run); the report follows as usual.
 #include <unistd.h>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <functional>
 #include <iostream>
 #include <memory>
 #include <string>
@@ -16,9 +21,11 @@
 #include <nlohmann/json.hpp>
 
 #include "app/command.hpp"
+#include "app/crowd_view.hpp"
 #include "io/scene.hpp"
 #include "systems/crowd/plots.hpp"
 #include "systems/crowd/run.hpp"
+#include "systems/render/context.hpp"
 
 namespace {
 
@@ -34,7 +41,41 @@ struct CrowdOptions {
   bool verify = false;
   bool points = false;
   std::string plots;
+  std::string video;
+  int width = 640, height = 360;
+  double fps = 25;
+  int follow = -1;
+  double video_seconds = 0;
 };
+
+// The main run's ticks with the video filmed after each; the same ticks as
+// CrowdRun::run_for, so the crowd does what it does without a video.
+void run_filmed(crowd::CrowdRun& r, const io::Scene& scene, const CrowdOptions& o,
+                const std::function<void(double, std::size_t)>& progress) {
+  render::HeadlessContext gl;
+  render::Renderer renderer;
+  app::CrowdVideoOptions vo;
+  vo.file = o.video;
+  vo.width = o.width;
+  vo.height = o.height;
+  vo.fps = o.fps;
+  vo.follow = o.follow;
+  vo.seconds = o.video_seconds > 0 ? std::min(o.video_seconds, o.seconds) : o.seconds;
+  app::CrowdVideo video(r, scene, renderer, vo);
+  const double dt = r.app().scheduler().options().fixed_dt;
+  const auto ticks = static_cast<long>(std::llround(o.seconds / dt));
+  const long per_second = std::max(1L, std::lround(1.0 / dt));
+  // The video's bar while it films, then the crowd's own progress line.
+  for (long i = 0; i < ticks; ++i) {
+    r.step();
+    video.after_tick();
+    if (video.done() && (i + 1) % per_second == 0) progress(r.time(), r.remaining());
+    if (r.moving() == 0) break;
+  }
+  const int frames = video.finish();
+  std::printf("%s: %d frames at %g fps, %dx%d (%s)\n", o.video.c_str(), frames, o.fps, o.width, o.height,
+              gl.description().c_str());
+}
 
 struct Outcome {  // NOLINT(bugprone-exception-escape): clang-tidy 14 cannot see that json's move is noexcept
   json report;
@@ -83,11 +124,15 @@ Outcome run(const io::Scene& scene, const CrowdOptions& o, unsigned threads, boo
   const bool tty = isatty(STDERR_FILENO) != 0;
   const std::size_t people = r.people().size();
   const auto t1 = std::chrono::steady_clock::now();
-  r.run_for(o.seconds, [&](double t, std::size_t inside) {
+  const auto progress = [&](double t, std::size_t inside) {
     if (!show_progress) return;
     std::fprintf(stderr, "%scrowd: t = %6.1f s, %zu of %zu people still inside%s", tty ? "\r" : "", t, inside, people,
                  tty ? "" : "\n");
-  });
+  };
+  if (!o.video.empty() && show_progress)
+    run_filmed(r, scene, o, progress);
+  else
+    r.run_for(o.seconds, progress);
   const double run_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
   if (show_progress && tty) std::fprintf(stderr, "\n");
 
@@ -214,7 +259,30 @@ void setup(CLI::App& root) {
   cmd->add_option("--plots", o->plots,
                   "Write PNG plots into this folder (people inside, fundamental diagram, density map)");
   cmd->add_flag("--points", o->points, "Move people as points (no walk machine): the behaviour level of detail");
-  cmd->callback([o] {
+  cmd->add_option("--video", o->video, "Film the run into this MP4 (headless, EGL, through ffmpeg)");
+  cmd->add_option("--fps", o->fps, "Video frames per simulated second")
+      ->check(simhuman::app::FiniteRange(1.0, 60.0))
+      ->capture_default_str();
+  cmd->add_option("--width", o->width, "Video width in pixels (even)")
+      ->check(CLI::Range(16, 4096))
+      ->capture_default_str();
+  cmd->add_option("--height", o->height, "Video height in pixels (even)")
+      ->check(CLI::Range(16, 4096))
+      ->capture_default_str();
+  cmd->add_option("--follow", o->follow,
+                  "The person the video's Trace camera follows (from 0, as docs/crowds.md §1 numbers them; default: "
+                  "the scene's crowd.camera_follow, else an overview of the plan)")
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--video-seconds", o->video_seconds,
+                  "Simulated seconds to film from the start (default: the whole run; the run goes on after it)")
+      ->check(simhuman::app::FiniteRange(0.0, 36000.0));
+  cmd->callback([o, cmd] {
+    if (!o->video.empty() && (o->width % 2 || o->height % 2))
+      throw CLI::ValidationError("--width/--height", "a video needs even sizes, got " + std::to_string(o->width) + "x" +
+                                                         std::to_string(o->height));
+    if (o->video.empty())
+      for (const char* flag : {"--fps", "--width", "--height", "--follow", "--video-seconds"})
+        if (cmd->count(flag) > 0) throw CLI::ValidationError(flag, "only with --video FILE");
     const io::Scene scene = io::read_scene(o->scene);
     Outcome main = run(scene, *o, o->threads, true);
     if (o->verify) {

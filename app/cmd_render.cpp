@@ -4,13 +4,16 @@
 // frames to ffmpeg, with a progress bar on the terminal. `--follow N` puts the Trace
 // camera on the scene's human N (a crowd's chosen person). The PNG's line says what
 // the renderer drew: humans by mesh level of detail, culled, draw calls.
-#include <unistd.h>
+// A crowd scene (docs/crowds.md) shows its plan and its people as `simhuman crowd`
+// spawns them; --seconds runs the crowd that long before the PNG, and its video is
+// the crowd simulating (app/crowd_view.hpp: the eased Trace camera, or the overview).
 #include <cmath>
 #include <cstdio>
 #include <memory>
 #include <string>
 
 #include "app/command.hpp"
+#include "app/crowd_view.hpp"
 #include "app/render_scene.hpp"
 #include "systems/physics.hpp"
 #include "systems/render/context.hpp"
@@ -27,23 +30,37 @@ struct Options {
   int width = 1280, height = 720;
   std::string camera;
   std::string posture;
-  int human = 0;
+  int human = -1;
   int follow = -1;
   float lod_distance = -1;
   float distance = 0;
   bool cylinders = false, normals = false, no_shadows = false, cpu_skinning = false;
   std::string skin = "linear";
   double seconds = 4, fps = 25;
+  bool seconds_given = false;
 };
 
-void progress(int done, int total) {
-  const bool tty = isatty(2) != 0;
-  if (!tty && done != total && done % std::max(1, total / 10) != 0) return;
-  const int width = 30, filled = total ? done * width / total : width;
-  std::fprintf(stderr, "%s[%.*s%*s] %3d%% frame %d/%d%s", tty ? "\r" : "", filled, "##############################",
-               width - filled, "", total ? 100 * done / total : 100, done, total, tty ? "" : "\n");
-  if (tty && done == total) std::fputc('\n', stderr);
-  std::fflush(stderr);
+// A crowd scene's video: the crowd simulating for --seconds, filmed as `simhuman
+// crowd --video` films it.
+void crowd_video(app::RenderScene& rs, const Options& o, render::Renderer& renderer, const render::FrameOptions& fo,
+                 int follow) {
+  app::CrowdVideoOptions vo;
+  vo.file = o.video;
+  vo.width = o.width;
+  vo.height = o.height;
+  vo.fps = o.fps;
+  vo.follow = follow;
+  vo.seconds = o.seconds;
+  vo.frame = fo;
+  app::CrowdVideo video(*rs.crowd, *rs.source, renderer, vo);
+  video.after_tick();  // the first frame as the scene starts
+  while (!video.done()) {
+    rs.crowd->step();
+    video.after_tick();
+  }
+  const int frames = video.finish();
+  std::printf("%s: %d frames at %g fps, %dx%d, %s camera, crowd of %zu\n", o.video.c_str(), frames, o.fps, o.width,
+              o.height, follow >= 0 ? "trace" : "overview", rs.humans.size());
 }
 
 void run(const Options& o) {
@@ -58,11 +75,13 @@ void run(const Options& o) {
     auto m = render::parse_camera_mode(o.camera);
     if (!m) throw CLI::ValidationError("--camera", "expected standard, trace, eye or debug, got '" + o.camera + "'");
     rs.mode = *m;
+    if (rs.crowd && (rs.mode == render::CameraMode::standard || rs.mode == render::CameraMode::debug))
+      rs.camera = rs.overview;
   }
   if (o.distance > 0) rs.camera.distance = o.distance;
   // --follow N is --human N with the Trace camera (unless --camera says eye).
-  const int chosen = o.follow >= 0 ? o.follow : o.human;
-  if (o.follow >= 0 && rs.mode != render::CameraMode::eye) rs.mode = render::CameraMode::trace;
+  const int chosen = o.follow >= 0 ? o.follow : o.human >= 0 ? o.human : std::max(rs.follow, 0);
+  if (o.follow >= 0 && chosen < static_cast<int>(rs.humans.size())) app::follow_person(rs, chosen);
   if ((rs.mode == render::CameraMode::trace || rs.mode == render::CameraMode::eye) &&
       (chosen < 0 || chosen >= static_cast<int>(rs.humans.size())))
     throw std::runtime_error(std::string(o.follow >= 0 ? "--follow " : "--human ") + std::to_string(chosen) +
@@ -81,6 +100,10 @@ void run(const Options& o) {
   if (o.lod_distance == 0) fo.lod_distances.clear();
   if (o.lod_distance > 0) fo.lod_distances = {o.lod_distance};
   const float aspect = static_cast<float>(o.width) / static_cast<float>(o.height);
+  if (rs.crowd && o.seconds_given && o.video.empty()) {
+    double carry = 0;
+    app::advance_crowd(rs, o.seconds, carry);
+  }
   if (!o.out.empty()) {
     const render::View v = render::camera_view(rs.mode, rs.camera, *rs.world, human, aspect);
     render::write_png(renderer.render(*rs.world, rs.stage, v, fo, o.width, o.height), o.out);
@@ -99,35 +122,28 @@ void run(const Options& o) {
     if (o.fps <= 0 || o.fps > 240 || o.seconds <= 0 || o.seconds > 3600)
       throw CLI::ValidationError("--fps/--seconds", "fps must be 0..240 and seconds 0..3600");
     if ((o.width % 2) || (o.height % 2)) throw CLI::ValidationError("--width/--height", "video needs even sizes");
+    if (rs.crowd) {
+      const bool follows = rs.mode == render::CameraMode::trace || rs.mode == render::CameraMode::eye;
+      crowd_video(rs, o, renderer, fo, follows ? chosen : -2);
+      return;
+    }
     const int frames = std::max(1, static_cast<int>(std::lround(o.seconds * o.fps)));
-    const std::string cmd = "ffmpeg -loglevel error -y -f rawvideo -pix_fmt rgba -s " + std::to_string(o.width) + "x" +
-                            std::to_string(o.height) + " -r " + std::to_string(o.fps) +
-                            " -i - -an -c:v libx264 -preset veryfast -pix_fmt yuv420p -movflags +faststart '" +
-                            o.video + "'";
-    FILE* pipe = popen(cmd.c_str(), "w");
-    if (!pipe) throw std::runtime_error("cannot start ffmpeg (Debian package ffmpeg)");
+    app::VideoPipe pipe(o.video, o.width, o.height, o.fps);
     const double dt = 1.0 / o.fps;
     render::OrbitCamera cam = rs.camera;
     int written = 0;
-    try {
-      for (int f = 0; f < frames; ++f) {
-        const render::View v = render::camera_view(rs.mode, cam, *rs.world, human, aspect);
-        const render::Image img = renderer.render(*rs.world, rs.stage, v, fo, o.width, o.height);
-        if (std::fwrite(img.rgba.data(), 1, img.rgba.size(), pipe) != img.rgba.size())
-          throw std::runtime_error("ffmpeg stopped accepting frames");
-        ++written;
-        progress(written, frames);
-        // Advance: physics in four substeps, the orbit a quarter turn over the video.
-        for (int s = 0; s < 4; ++s) systems::step_physics(*rs.world, dt / 4);
-        systems::update_skeletons(*rs.world);
-        if (rs.mode == render::CameraMode::standard || rs.mode == render::CameraMode::debug)
-          cam.yaw += static_cast<float>(0.5 * 3.14159265 / frames);
-      }
-    } catch (...) {
-      pclose(pipe);
-      throw;
+    for (int f = 0; f < frames; ++f) {
+      const render::View v = render::camera_view(rs.mode, cam, *rs.world, human, aspect);
+      pipe.write(renderer.render(*rs.world, rs.stage, v, fo, o.width, o.height));
+      ++written;
+      app::progress_bar("render", written, frames);
+      // Advance: physics in four substeps, the orbit a quarter turn over the video.
+      for (int s = 0; s < 4; ++s) systems::step_physics(*rs.world, dt / 4);
+      systems::update_skeletons(*rs.world);
+      if (rs.mode == render::CameraMode::standard || rs.mode == render::CameraMode::debug)
+        cam.yaw += static_cast<float>(0.5 * 3.14159265 / frames);
     }
-    if (pclose(pipe) != 0) throw std::runtime_error("ffmpeg failed writing " + o.video);
+    pipe.close();
     std::printf("%s: %d frames at %g fps, %dx%d\n", o.video.c_str(), frames, o.fps, o.width, o.height);
   }
 }
@@ -141,7 +157,8 @@ void setup(CLI::App& root) {
   cmd->add_option("--height", o->height, "Image height in pixels")->capture_default_str();
   cmd->add_option("--camera", o->camera, "standard | trace | eye | debug (default: the scene's)");
   cmd->add_option("--posture", o->posture, "Posture file (.pos) applied to every human");
-  cmd->add_option("--human", o->human, "Which human trace/eye follow (scene order)")->capture_default_str();
+  cmd->add_option("--human", o->human,
+                  "Which human trace/eye follow (scene order; default: a crowd's camera_follow, else 0)");
   cmd->add_option("--follow", o->follow, "Follow human N (scene order, from 0) with the Trace camera")
       ->check(CLI::NonNegativeNumber);
   cmd->add_option("--distance", o->distance, "Camera distance from its focus in metres (default: the scene's)")
@@ -157,7 +174,10 @@ void setup(CLI::App& root) {
       ->check(CLI::IsMember({"linear", "continuous"}))
       ->capture_default_str();
   cmd->add_option("--video", o->video, "MP4 file to write through ffmpeg");
-  cmd->add_option("--seconds", o->seconds, "Video length")->capture_default_str();
+  cmd->add_option("--seconds", o->seconds,
+                  "Video length; a crowd scene runs this long (before the PNG too, when given without --video)")
+      ->each([o](const std::string&) { o->seconds_given = true; })
+      ->capture_default_str();
   cmd->add_option("--fps", o->fps, "Video frame rate")->capture_default_str();
   cmd->callback([o] { run(*o); });
 }

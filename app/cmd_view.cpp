@@ -209,6 +209,7 @@ void run(const Options& o) {
                                std::to_string(viewer.scene.humans.size()) + " humans");
     app::set_active_human(viewer, o.follow);
     app::set_camera_mode(viewer, render::CameraMode::trace);
+    app::follow_person(viewer.scene, o.follow);  // a crowd's trace distance and pitch
   }
   if (o.demo) app::start_demo(viewer);  // a scene that cannot play is an error here, not a status line
   if (!glfwInit()) throw std::runtime_error("cannot initialise GLFW (is there a display? try xvfb-run)");

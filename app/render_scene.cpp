@@ -6,6 +6,7 @@
 #include <stdexcept>
 #include <string_view>
 
+#include "app/crowd_view.hpp"
 #include "app/sim/scene_world.hpp"
 #include "components/physics.hpp"
 #include "io/model_file.hpp"
@@ -62,7 +63,45 @@ std::shared_ptr<const BodyAsset> with_reduced_mesh(std::shared_ptr<const BodyAss
   }
 }
 
+// A crowd scene: the run (its people as `simhuman crowd` places them), the plan's
+// stage, and the overview camera, or the Trace camera on the scene's camera_follow.
+RenderScene build_crowd_scene(const io::Scene& scene) {
+  RenderScene rs;
+  crowd::CrowdRunOptions ro;
+  ro.threads = 0;  // the viewer's frame rate: all cores (a run's outcome does not depend on it)
+  auto run = std::make_shared<crowd::CrowdRun>(scene, ro);
+  rs.crowd = run;
+  rs.world = std::shared_ptr<ecs::World>(run, &run->world());
+  rs.source = std::make_shared<const io::Scene>(scene);
+  rs.humans = run->people();
+  rs.stage = crowd_stage(scene, run->scene().plan);
+  update_crowd_stage(rs.stage, run->scene(), run->time());
+  systems::update_skeletons(*rs.world);  // the first tick poses them; a still at t = 0 needs it now
+  rs.overview = rs.camera = plan_overview(*run->scene().plan, rs.stage, 16.0f / 9.0f);
+  rs.mode = render::CameraMode::standard;
+  if (scene.crowd.camera_follow && *scene.crowd.camera_follow < static_cast<int>(rs.humans.size()))
+    follow_person(rs, *scene.crowd.camera_follow);
+  return rs;
+}
+
 }  // namespace
+
+void follow_person(RenderScene& rs, int person) {
+  rs.follow = person;
+  if (rs.mode != render::CameraMode::eye) rs.mode = render::CameraMode::trace;
+  if (rs.source) rs.camera = crowd_trace_camera(*rs.source);
+}
+
+void advance_crowd(RenderScene& rs, double seconds, double& carry) {
+  if (!rs.crowd) return;
+  const double dt = rs.crowd->app().scheduler().options().fixed_dt;
+  carry += seconds;
+  while (carry >= dt - 1e-9) {
+    rs.crowd->step();
+    carry -= dt;
+  }
+  update_crowd_stage(rs.stage, rs.crowd->scene(), rs.crowd->time());
+}
 
 std::shared_ptr<const BodyAsset> load_render_body(const fs::path& model) {
   static std::map<fs::path, std::shared_ptr<const BodyAsset>> cache;
@@ -101,6 +140,7 @@ Posture load_render_posture(const fs::path& file, const BodyModel& body) {
 }
 
 RenderScene build_render_scene(const io::Scene& scene, const fs::path& posture) {
+  if (scene.has_plan() && !scene.plan.regions.empty()) return build_crowd_scene(scene);
   RenderScene rs;
   SceneWorldOptions options;
   options.posture_override = posture;

@@ -28,6 +28,7 @@ constexpr float kTurn = 0.78539816f;  // the dissertation's 45° per arrow press
 
 Joint* active_joint(Viewer& v) {
   if (v.active_human < 0 || v.active_human >= static_cast<int>(v.scene.humans.size())) return nullptr;
+  if (!v.scene.world->alive(v.scene.humans[v.active_human])) return nullptr;  // a crowd's person who has left
   const Person& p = v.scene.world->get<Person>(v.scene.humans[v.active_human]);
   if (v.active_joint < 0 || v.active_joint >= static_cast<int>(p.joints.size())) return nullptr;
   return &v.scene.world->get<Joint>(p.joints[v.active_joint]);
@@ -41,6 +42,11 @@ struct Driven {
 
 Driven drive(RenderScene& scene) {
   Driven d;
+  if (scene.crowd) {
+    // The crowd's run moves its people (tick steps it): none is an actor.
+    d.not_actor.assign(scene.humans.size(), "a crowd's person: the crowd moves it");
+    return d;
+  }
   SimulationOptions o;
   o.data_dir = data_dir();
   o.threads = 1;  // the viewer's scenes are two humans: a pool would cost more than it saves
@@ -77,6 +83,11 @@ void adopt(Viewer& v, RenderScene scene) {
   v.playing_catch = false;
   v.demo = false;
   v.followed_human = -1;
+  v.crowd_carry = 0;
+  if (v.scene.crowd) {
+    v.animating = true;  // a crowd scene is there to watch the crowd move
+    if (v.scene.follow >= 0) v.active_human = v.scene.follow;
+  }
 }
 
 std::string human_name(int i) { return "human " + std::to_string(i + 1); }
@@ -403,6 +414,7 @@ void scroll(Viewer& v, float steps) { v.scene.camera.zoom(std::pow(0.9f, steps))
 std::vector<std::string> part_names(const Viewer& v) {
   std::vector<std::string> out;
   if (v.active_human < 0 || v.active_human >= static_cast<int>(v.scene.humans.size())) return out;
+  if (!v.scene.world->alive(v.scene.humans[v.active_human])) return out;  // a crowd's person who has left
   for (const JointDef& d : v.scene.world->get<Person>(v.scene.humans[v.active_human]).body->model.joints)
     out.push_back(d.name);
   return out;
@@ -477,6 +489,11 @@ void stop_at_walls(Viewer& v) {
 }  // namespace
 
 void tick(Viewer& v, double dt) {
+  if (v.animating && v.scene.crowd) {
+    v.time += dt;
+    advance_crowd(v.scene, dt, v.crowd_carry);
+    return;
+  }
   if (!v.animating || !v.sim) return;
   v.time += dt;
   v.sim->scheduler().frame(*v.scene.world, dt);

@@ -15,6 +15,9 @@
 // The left mouse button drags the camera round its focus, the right button (drag
 // up/down) and the wheel zoom. Edit | Demo starts the two-human ball game.
 //
+// A crowd scene (docs/crowds.md) is its crowd::CrowdRun: it animates from the start,
+// tick() steps the crowd, and its people are not actors (the crowd moves them).
+//
 // Behaviour: the viewer drives the scene's world with a simhuman::Simulation
 // (app/sim/simulation.hpp), so walking, reaching, the agents, the skeleton and the
 // physics all run in the Simulation's fixed-step schedule; tick() only advances it.
@@ -60,7 +63,8 @@ struct Viewer {
   bool demo = false;           ///< Edit | Demo: the Trace camera follows whoever is after the ball
   int followed_human = -1;     ///< in the demo, the human the camera follows (index into scene.humans)
   render::FrameOptions options;
-  std::string message;  ///< last action's result, shown in the status line
+  double crowd_carry = 0;  ///< a crowd scene's part of a tick not yet stepped (tick)
+  std::string message;     ///< last action's result, shown in the status line
 };
 
 /// A viewer over a scene file or a model (see load_render_scene).

@@ -88,11 +88,49 @@ View camera_view(CameraMode mode, const OrbitCamera& o, const ecs::World& w, ecs
   glm::vec3 target = o.target;
   if (mode == CameraMode::trace)
     if (auto c = human_centre(w, human)) target = *c;
+  const View orbit = orbit_view(o, target, aspect);
+  v.eye = orbit.eye;
+  v.view = orbit.view;
+  v.projection = orbit.projection;
+  return v;
+}
+
+View orbit_view(const OrbitCamera& o, glm::vec3 target, float aspect) {
+  View v;
   const glm::vec3 dir(std::cos(o.pitch) * std::sin(o.yaw), std::sin(o.pitch), std::cos(o.pitch) * std::cos(o.yaw));
   v.eye = target + dir * o.distance;
   v.view = glm::lookAt(v.eye, target, glm::vec3(0, 1, 0));
-  v.projection = glm::perspective(o.fov, aspect, 0.05f, 200.0f);
+  // Far enough for an overview of a long plan (the RiMEA 4 corridor is 200 m).
+  v.projection = glm::perspective(o.fov, aspect, 0.05f, std::max(200.0f, 3.0f * o.distance));
   return v;
+}
+
+OrbitCamera overview_camera(glm::vec3 lo, glm::vec3 hi, float aspect, float yaw, float pitch, float fov) {
+  OrbitCamera c;
+  c.target = 0.5f * (lo + hi);
+  c.yaw = yaw;
+  c.pitch = pitch;
+  c.fov = fov;
+  auto fits = [&](float d) {
+    c.distance = d;
+    const View v = orbit_view(c, c.target, aspect);
+    const glm::mat4 m = v.projection * v.view;
+    for (int i = 0; i < 8; ++i) {
+      const glm::vec4 p = m * glm::vec4(i & 1 ? hi.x : lo.x, i & 2 ? hi.y : lo.y, i & 4 ? hi.z : lo.z, 1.0f);
+      if (p.w <= 0 || std::abs(p.x) > 0.95f * p.w || std::abs(p.y) > 0.95f * p.w) return false;
+    }
+    return true;
+  };
+  // Farther is always wider here (the corners' angles from the axis only shrink), so
+  // the least distance that fits is found by bisection.
+  float near = 0.1f, far = 1.0f;
+  while (!fits(far) && far < 1e5f) far *= 2;
+  for (int k = 0; k < 40; ++k) {
+    const float mid = 0.5f * (near + far);
+    (fits(mid) ? far : near) = mid;
+  }
+  c.distance = far;
+  return c;
 }
 
 }  // namespace simhuman::render

@@ -41,6 +41,16 @@ struct View {
   bool show_cylinders = false;
 };
 
+/// The orbit camera's view of `target` (what standard and trace look at).
+View orbit_view(const OrbitCamera& orbit, glm::vec3 target, float aspect);
+
+/// An overview of a box (a crowd's floor plan: its bounds, floor to wall tops): the
+/// orbit camera at `yaw` and `pitch` (looking down at an angle) aimed at the box's
+/// centre, at the least distance from which all eight corners are in the image with
+/// 5% to spare at each edge.
+OrbitCamera overview_camera(glm::vec3 lo, glm::vec3 hi, float aspect, float yaw = 0.0f, float pitch = 1.1f,
+                            float fov = 0.8f);
+
 /// The view for a mode. `human` is the person entity trace/eye follow (null: they
 /// fall back to standard). The person needs a Skeleton's JointTransforms.
 View camera_view(CameraMode mode, const OrbitCamera& orbit, const ecs::World& w, ecs::Entity human, float aspect);

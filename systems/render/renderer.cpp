@@ -98,12 +98,13 @@ in vec3 v_world;
 in vec3 v_normal;
 flat in vec3 v_tint;
 uniform samplerBuffer u_face_colors;  // one RGB texel per triangle
+uniform int u_face_first;             // the draw's first triangle (a range of a static mesh)
 uniform int u_face_mode;              // 1: colour from u_face_colors by primitive; 0: u_color
 uniform vec3 u_color;
 uniform int u_lit;                    // 0: flat u_color with u_alpha (shadows)
 uniform float u_alpha;
 uniform int u_light_count;
-uniform vec3 u_light_pos[8];
+uniform vec4 u_light_pos[8];  // w = 1: a point light at xyz; w = 0: a sun in the direction xyz
 uniform vec3 u_light_color[8];
 uniform vec3 u_eye;
 uniform float u_ambient;
@@ -111,7 +112,7 @@ uniform float u_specular;
 uniform float u_shininess;
 out vec4 o_color;
 void main() {
-  vec3 base = u_face_mode == 1 ? texelFetch(u_face_colors, gl_PrimitiveID).rgb : u_color;
+  vec3 base = u_face_mode == 1 ? texelFetch(u_face_colors, u_face_first + gl_PrimitiveID).rgb : u_color;
   if (u_lit == 0) {
     o_color = vec4(pow(base, vec3(1.0 / 2.2)), u_alpha);
     return;
@@ -122,10 +123,10 @@ void main() {
   vec3 V = normalize(u_eye - v_world);
   vec3 c = u_ambient * base;
   for (int i = 0; i < u_light_count; ++i) {
-    vec3 L = u_light_pos[i] - v_world;
+    vec3 L = u_light_pos[i].xyz - u_light_pos[i].w * v_world;
     float d = length(L);
     L /= d;
-    float att = 1.0 / (1.0 + 0.02 * d * d);
+    float att = u_light_pos[i].w == 0.0 ? 1.0 : 1.0 / (1.0 + 0.02 * d * d);
     float diff = max(dot(N, L), 0.0);
     float spec = diff > 0.0 ? pow(max(dot(N, normalize(L + V)), 0.0), u_shininess) : 0.0;
     c += u_light_color[i] * att * (base * diff + vec3(u_specular * spec));
@@ -332,12 +333,14 @@ bool box_outside(const std::array<glm::vec4, 6>& planes, glm::vec3 lo, glm::vec3
 // box [lo, hi] can be in view. Below the light, the projection maps the box to the
 // convex hull of its projected corners; reaching the light's height, the shadow is
 // unbounded and counts as seen.
-bool shadow_in_view(const std::array<glm::vec4, 6>& planes, glm::vec3 L, glm::vec3 lo, glm::vec3 hi) {
-  if (hi.y >= L.y - 1e-3f) return true;
+// A sun (L.w = 0) shifts every point along its rays by y / L.y.
+bool shadow_in_view(const std::array<glm::vec4, 6>& planes, glm::vec4 L, glm::vec3 lo, glm::vec3 hi) {
+  if (L.w != 0 && hi.y >= L.y - 1e-3f) return true;
+  const glm::vec3 l(L);
   glm::vec3 slo(std::numeric_limits<float>::max()), shi(-std::numeric_limits<float>::max());
   for (int i = 0; i < 8; ++i) {
     const glm::vec3 p(i & 1 ? hi.x : lo.x, i & 2 ? hi.y : lo.y, i & 4 ? hi.z : lo.z);
-    const glm::vec3 q = L + (p - L) * (L.y / (L.y - p.y));
+    const glm::vec3 q = L.w == 0 ? p - l * (p.y / l.y) : l + (p - l) * (l.y / (l.y - p.y));
     slo = glm::min(slo, q), shi = glm::max(shi, q);
   }
   slo.y = shi.y = 0;
@@ -352,9 +355,149 @@ void add_quad(MeshData& m, glm::vec3 a, glm::vec3 b, glm::vec3 c, glm::vec3 d, g
   m.fc.push_back(col);
 }
 
-glm::mat4 shadow_matrix(glm::vec3 light, float plane_y) {
-  // Projects onto the plane y = plane_y from the point light: M = (P·L) I − L Pᵀ.
-  const glm::vec4 P(0, 1, 0, -plane_y), L(light, 1);
+// A light as the shaders and the shadows take it: a point (w = 1) or a sun's direction (w = 0).
+glm::vec4 light_vector(const Light& l) { return l.directional ? glm::vec4(l.position, 0) : glm::vec4(l.position, 1); }
+
+// A triangle facing `n` (its winding made counter-clockwise seen from that side, so
+// back-face culling keeps it): the plan's polygons come in either orientation.
+void add_triangle(MeshData& m, glm::vec3 a, glm::vec3 b, glm::vec3 c, glm::vec3 n, glm::vec3 col) {
+  if (glm::dot(glm::cross(b - a, c - a), n) < 0) std::swap(b, c);
+  const auto base = static_cast<std::uint32_t>(m.pn.size() / 6);
+  for (glm::vec3 p : {a, b, c}) m.pn.insert(m.pn.end(), {p.x, p.y, p.z, n.x, n.y, n.z});
+  m.idx.insert(m.idx.end(), {base, base + 1, base + 2});
+  m.fc.push_back(col);
+}
+
+void add_facing_quad(MeshData& m, glm::vec3 a, glm::vec3 b, glm::vec3 c, glm::vec3 d, glm::vec3 n, glm::vec3 col) {
+  add_triangle(m, a, b, c, n, col);
+  add_triangle(m, a, c, d, n, col);
+}
+
+// Ear clipping of a simple polygon (either orientation): index triples into p.
+// O(n²), for the plan's obstacles (a few points each, 4096 at most); a polygon it
+// cannot clip (not simple after all) falls back to a fan.
+std::vector<std::size_t> triangulate(const PlanPolygon& p) {
+  std::vector<std::size_t> out, v(p.size());
+  for (std::size_t i = 0; i < v.size(); ++i) v[i] = i;
+  const float orient = signed_area(p) >= 0 ? 1.0f : -1.0f;
+  auto cross = [&](glm::vec2 a, glm::vec2 b, glm::vec2 c) {
+    return orient * ((b.x - a.x) * (c.y - a.y) - (b.y - a.y) * (c.x - a.x));
+  };
+  while (v.size() > 3) {
+    bool clipped = false;
+    for (std::size_t i = 0; i < v.size() && !clipped; ++i) {
+      const std::size_t ia = v[(i + v.size() - 1) % v.size()], ib = v[i], ic = v[(i + 1) % v.size()];
+      const glm::vec2 a = p[ia], b = p[ib], c = p[ic];
+      if (cross(a, b, c) <= 0) continue;  // a reflex corner is no ear
+      bool empty = true;
+      for (std::size_t k : v)
+        if (k != ia && k != ib && k != ic && cross(a, b, p[k]) >= 0 && cross(b, c, p[k]) >= 0 && cross(c, a, p[k]) >= 0)
+          empty = false;
+      if (!empty) continue;
+      out.insert(out.end(), {ia, ib, ic});
+      v.erase(v.begin() + static_cast<std::ptrdiff_t>(i));
+      clipped = true;
+    }
+    if (!clipped) break;
+  }
+  for (std::size_t i = 1; i + 1 < v.size(); ++i) out.insert(out.end(), {v[0], v[i], v[i + 1]});
+  return out;
+}
+
+// A solid polygon of the plan extruded from the floor to `height`: its top and its
+// sides (no bottom: it stands on the floor).
+void add_prism(MeshData& m, const PlanPolygon& poly, float height, glm::vec3 col) {
+  const std::vector<std::size_t> tri = triangulate(poly);
+  const glm::vec3 top_col = col * 0.8f;  // darker, so a wall's top reads from above
+  for (std::size_t t = 0; t + 2 < tri.size(); t += 3)
+    add_triangle(m, {poly[tri[t]].x, height, poly[tri[t]].y}, {poly[tri[t + 1]].x, height, poly[tri[t + 1]].y},
+                 {poly[tri[t + 2]].x, height, poly[tri[t + 2]].y}, {0, 1, 0}, top_col);
+  const float orient = signed_area(poly) >= 0 ? 1.0f : -1.0f;
+  for (std::size_t i = 0; i < poly.size(); ++i) {
+    const glm::vec2 a = poly[i], b = poly[(i + 1) % poly.size()];
+    const glm::vec2 d = b - a;
+    const float len = glm::length(d);
+    if (len < 1e-6f) continue;
+    // Outward: to the right of the edge on a counter-clockwise polygon.
+    const glm::vec3 n(orient * d.y / len, 0, -orient * d.x / len);
+    // Sides facing along x a little darker than those along z: the corners read.
+    const glm::vec3 c = col * (0.9f + 0.1f * std::abs(n.z));
+    add_facing_quad(m, {a.x, 0, a.y}, {b.x, 0, b.y}, {b.x, height, b.y}, {a.x, height, a.y}, n, c);
+  }
+}
+
+}  // namespace
+
+PlanBounds plan_floor_bounds(const FloorPlan& plan) {
+  PlanBounds b;
+  for (const PlanPolygon& f : plan.floor) b.add(f);
+  for (const PlanWall& w : plan.walls) b.add(w.points);
+  if (b.lo.x > b.hi.x) b.lo = b.hi = glm::vec2(0.0f);
+  b.lo -= glm::vec2(1.0f);
+  b.hi += glm::vec2(1.0f);
+  return b;
+}
+
+namespace {
+
+// The plan's static mesh, in one vertex buffer: the floor tiles, then the exit
+// patches (both drawn in the floor pass, where the shadows fall), then the solids.
+struct PlanMesh {
+  MeshData data;
+  PlanMeshCounts counts;
+};
+
+PlanMesh build_plan_mesh(const Stage& s) {
+  PlanMesh out;
+  MeshData& m = out.data;
+  const FloorPlan& plan = *s.plan;
+  const PlanBounds b = plan_floor_bounds(plan);
+  const glm::vec2 size = b.hi - b.lo;
+  // Tiles of half a metre, coarser on very long plans (at most 160 along a side):
+  // the floor's pattern is what shows motion in a video.
+  const float tile = std::max(0.5f, std::max(size.x, size.y) / 160.0f);
+  const int nx = std::max(1, static_cast<int>(std::ceil(size.x / tile)));
+  const int nz = std::max(1, static_cast<int>(std::ceil(size.y / tile)));
+  for (int i = 0; i < nx; ++i)
+    for (int k = 0; k < nz; ++k) {
+      const float x0 = b.lo.x + tile * static_cast<float>(i), x1 = std::min(b.hi.x, x0 + tile);
+      const float z0 = b.lo.y + tile * static_cast<float>(k), z1 = std::min(b.hi.y, z0 + tile);
+      const glm::vec2 c(0.5f * (x0 + x1), 0.5f * (z0 + z1));
+      bool inside = false;
+      for (const PlanPolygon& f : plan.floor) inside = inside || contains(f, c);
+      const glm::vec3 col = !inside ? s.ground : (i + k) % 2 ? s.floor_a : s.floor_b;
+      add_quad(m, {x0, 0, z0}, {x0, 0, z1}, {x1, 0, z1}, {x1, 0, z0}, {0, 1, 0}, col);
+    }
+  out.counts.floor_triangles = m.idx.size() / 3;
+  // Exits: a green patch over the opening, half a metre either side of its line.
+  for (const PlanExit& e : plan.exits) {
+    const glm::vec2 d = e.b - e.a;
+    const float len = glm::length(d);
+    if (len < 1e-6f) continue;
+    const glm::vec2 n = glm::vec2(-d.y, d.x) / len * 0.5f;
+    const float y = 0.01f;
+    const glm::vec2 p0 = e.a - n, p1 = e.b - n, p2 = e.b + n, p3 = e.a + n;
+    add_facing_quad(m, {p0.x, y, p0.y}, {p1.x, y, p1.y}, {p2.x, y, p2.y}, {p3.x, y, p3.y}, {0, 1, 0}, s.exit_patch);
+  }
+  out.counts.patch_triangles = m.idx.size() / 3 - out.counts.floor_triangles;
+  // The solids: wall segments and obstacles (closed doors come per frame).
+  for (const PlanWall& w : plan.walls)
+    for (std::size_t i = 0; i + 1 < w.points.size(); ++i) {
+      add_prism(m, thick_segment(w.points[i], w.points[i + 1], w.thickness), s.plan_wall_height, s.plan_wall);
+      ++out.counts.solids;
+    }
+  for (const PlanObstacle& o : plan.obstacles) {
+    add_prism(m, o.polygon, s.obstacle_height, s.obstacle);
+    ++out.counts.solids;
+  }
+  out.counts.solid_triangles = m.idx.size() / 3 - out.counts.floor_triangles - out.counts.patch_triangles;
+  return out;
+}
+
+glm::mat4 shadow_matrix(glm::vec4 L, float plane_y) {
+  // Projects onto the plane y = plane_y from the light (a point, or a sun at
+  // infinity when L.w = 0): M = (P·L) I − L Pᵀ.
+  const glm::vec4 P(0, 1, 0, -plane_y);
   const float d = glm::dot(P, L);
   glm::mat4 m(0.0f);
   for (int c = 0; c < 4; ++c)
@@ -388,10 +531,13 @@ struct Renderer::Impl {
   std::vector<GLsync> fences;
   FrameStats stats;
   // Room geometry is rebuilt when the stage changes.
-  StaticMesh room, walls;  // room: the floor tiles
+  StaticMesh room, walls;  // room: the floor tiles; with a plan, room holds the whole plan mesh
   bool has_room = false;
-  float room_key[3] = {0, 0, 0};
-  glm::vec3 room_cols[3];
+  float room_key[5] = {0, 0, 0, 0, 0};
+  glm::vec3 room_cols[7];
+  const FloorPlan* room_plan = nullptr;
+  GLsizei solids_first = 0, solids_count = 0;  // the plan's solids in `room` (indices)
+  StaticMesh disc, box;                        // a fire (unit disc), a closed door (unit box)
   // Offscreen targets.
   GLuint msaa_fbo = 0, msaa_color = 0, msaa_depth = 0, fbo = 0, color = 0;
   int fb_w = 0, fb_h = 0;
@@ -508,6 +654,34 @@ struct Renderer::Impl {
         ball.fc.push_back(col);
       }
     sphere.build(ball);
+    // A fire: a disc of radius 1 on y = 0, yellow at the heart, red at the rim.
+    MeshData fire;
+    const int rings = 3, sectors = 40;
+    const glm::vec3 fire_cols[rings] = {{1.0f, 0.85f, 0.3f}, {1.0f, 0.5f, 0.1f}, {0.85f, 0.16f, 0.05f}};
+    for (int r = 0; r < rings; ++r)
+      for (int k = 0; k < sectors; ++k) {
+        const float a0 = 2 * pi * static_cast<float>(k) / sectors, a1 = 2 * pi * static_cast<float>(k + 1) / sectors;
+        const float r0 = static_cast<float>(r) / rings, r1 = static_cast<float>(r + 1) / rings;
+        const glm::vec3 p00(r0 * std::cos(a0), 0, r0 * std::sin(a0)), p01(r0 * std::cos(a1), 0, r0 * std::sin(a1));
+        const glm::vec3 p10(r1 * std::cos(a0), 0, r1 * std::sin(a0)), p11(r1 * std::cos(a1), 0, r1 * std::sin(a1));
+        if (r == 0)
+          add_triangle(fire, glm::vec3(0.0f), p10, p11, {0, 1, 0}, fire_cols[r]);
+        else
+          add_facing_quad(fire, p00, p10, p11, p01, {0, 1, 0}, fire_cols[r]);
+      }
+    disc.build(fire);
+    // A closed door: the box [-0.5, 0.5] x [0, 1] x [-0.5, 0.5], white (tinted per door).
+    MeshData door;
+    const float h = 0.5f;
+    const glm::vec3 faces[5] = {{1, 0, 0}, {-1, 0, 0}, {0, 0, 1}, {0, 0, -1}, {0, 1, 0}};
+    for (const glm::vec3& n : faces) {
+      const glm::vec3 u = std::abs(n.y) > 0 ? glm::vec3(1, 0, 0) : glm::vec3(0, 1, 0);
+      const glm::vec3 v = glm::cross(n, u);
+      const glm::vec3 c = glm::vec3(h, 0.5f, h) * n + glm::vec3(0, 0.5f, 0) * (1.0f - std::abs(n.y));
+      const glm::vec3 du = u * (std::abs(n.y) > 0 ? h : 0.5f), dv = v * h;
+      add_facing_quad(door, c - du - dv, c + du - dv, c + du + dv, c - du + dv, n, glm::vec3(0.9f + 0.1f * n.y));
+    }
+    box.build(door);
     // Unit cylinder wireframe along +y, y in [-0.5, 0.5], radius 1.
     std::vector<float> lines;
     const int seg = 24;
@@ -545,13 +719,30 @@ struct Renderer::Impl {
   }
 
   void build_room(const Stage& s) {
-    if (has_room && room_key[0] == s.half_x && room_key[1] == s.half_z && room_key[2] == s.height &&
-        room_cols[0] == s.floor_a && room_cols[1] == s.floor_b && room_cols[2] == s.wall)
+    const float key[5] = {s.half_x, s.half_z, s.height, s.plan_wall_height, s.obstacle_height};
+    const glm::vec3 cols[7] = {s.floor_a, s.floor_b, s.wall, s.plan_wall, s.obstacle, s.exit_patch, s.ground};
+    if (has_room && room_plan == s.plan.get() && std::equal(key, key + 5, room_key) &&
+        std::equal(cols, cols + 7, room_cols))
       return;
     if (has_room) {
       room.destroy();
       walls.destroy();
     }
+    std::copy(key, key + 5, room_key);
+    std::copy(cols, cols + 7, room_cols);
+    room_plan = s.plan.get();
+    has_room = true;
+    if (s.plan) {
+      // The plan in one static buffer; `walls` stays empty (the room's box is not drawn).
+      const PlanMesh pm = build_plan_mesh(s);
+      room.build(pm.data);
+      floor_count = static_cast<GLsizei>(3 * (pm.counts.floor_triangles + pm.counts.patch_triangles));
+      solids_first = floor_count;
+      solids_count = static_cast<GLsizei>(3 * pm.counts.solid_triangles);
+      walls.build(MeshData{});
+      return;
+    }
+    solids_first = solids_count = 0;
     MeshData m;
     // Floor tiles of about half a metre (the first quads: drawn alone for the stencil).
     const int nx = std::max(1, static_cast<int>(std::round(2 * s.half_x / 0.5f)));
@@ -574,9 +765,6 @@ struct Renderer::Impl {
     add_quad(m, {-X, 0, Z}, {-X, 0, -Z}, {-X, H, -Z}, {-X, H, Z}, {1, 0, 0}, s.wall * 0.92f);
     add_quad(m, {X, 0, -Z}, {X, 0, Z}, {X, H, Z}, {X, H, -Z}, {-1, 0, 0}, s.wall * 0.92f);
     walls.build(m);
-    has_room = true;
-    room_key[0] = s.half_x, room_key[1] = s.half_z, room_key[2] = s.height;
-    room_cols[0] = s.floor_a, room_cols[1] = s.floor_b, room_cols[2] = s.wall;
   }
   GLsizei floor_count = 0;
 
@@ -620,7 +808,7 @@ struct Renderer::Impl {
     entries.clear();
     for (Batch& b : batches) b.lit.clear(), b.shadow.clear();
     const std::array<glm::vec4, 6> planes = frustum_planes(view.projection * view.view);
-    const glm::vec3 light = shadows ? stage.lights[0].position : glm::vec3(0.0f);
+    const glm::vec4 light = shadows ? light_vector(stage.lights[0]) : glm::vec4(0.0f);
     const ecs::Storage<JointTransform>* transforms = w.find_storage<JointTransform>();
     w.each<const Person>([&](ecs::Entity e, const Person& p) {
       if (!p.body || p.joints.empty()) return;
@@ -709,7 +897,8 @@ struct Renderer::Impl {
     glUniform1i(mesh.loc("u_light_count"), n);
     for (int i = 0; i < n; ++i) {
       const std::string k = std::to_string(i);
-      glUniform3fv(mesh.loc(("u_light_pos[" + k + "]").c_str()), 1, glm::value_ptr(s.lights[i].position));
+      const glm::vec4 l = light_vector(s.lights[i]);
+      glUniform4fv(mesh.loc(("u_light_pos[" + k + "]").c_str()), 1, glm::value_ptr(l));
       const glm::vec3 c = s.lights[i].color * s.lights[i].intensity;
       glUniform3fv(mesh.loc(("u_light_color[" + k + "]").c_str()), 1, glm::value_ptr(c));
     }
@@ -856,16 +1045,59 @@ struct Renderer::Impl {
     glBindVertexArray(0);
   }
 
-  // One static mesh of the room (floor or walls) with its face colours.
-  void draw_static(const StaticMesh& g, GLsizei count) {
+  // Triangles from index `first` of the bound element buffer.
+  static void draw_indices(GLsizei first, GLsizei count) {
+    const std::size_t at = static_cast<std::size_t>(first) * sizeof(std::uint32_t);
+    // OpenGL takes a buffer offset as a pointer.
+    glDrawElements(GL_TRIANGLES, count, GL_UNSIGNED_INT,
+                   reinterpret_cast<void*>(at));  // NOLINT(performance-no-int-to-ptr)
+  }
+
+  // One static mesh of the room (floor or walls) with its face colours: `count`
+  // indices from index `first` (the face colours are looked up by primitive, which
+  // counts from the draw's first triangle: the texture buffer is offset to match).
+  void draw_static(const StaticMesh& g, GLsizei count, GLsizei first = 0, const glm::mat4& model = glm::mat4(1.0f)) {
+    if (count <= 0) return;
     glUniform1i(mesh.loc("u_skinning"), 0);
     glUniform1i(mesh.loc("u_face_mode"), 1);
-    glUniformMatrix4fv(mesh.loc("u_model"), 1, GL_FALSE, glm::value_ptr(glm::mat4(1.0f)));
+    glUniform1i(mesh.loc("u_face_first"), first / 3);
+    glUniformMatrix4fv(mesh.loc("u_model"), 1, GL_FALSE, glm::value_ptr(model));
     glActiveTexture(GL_TEXTURE1);
     glBindTexture(GL_TEXTURE_BUFFER, g.faces.tex);
     glBindVertexArray(g.vao);
-    glDrawElements(GL_TRIANGLES, count, GL_UNSIGNED_INT, nullptr);
+    draw_indices(first, count);
     glBindVertexArray(0);
+    glUniform1i(mesh.loc("u_face_first"), 0);
+  }
+
+  // What changes on a plan per frame: the fires on the floor (in the floor pass, so
+  // the shadows fall on them too).
+  void draw_fires(const Stage& s) {
+    for (const FloorFire& f : s.fires) {
+      if (!(f.radius > 0)) continue;
+      const glm::mat4 m = glm::scale(glm::translate(glm::mat4(1.0f), glm::vec3(f.centre.x, 0.02f, f.centre.y)),
+                                     glm::vec3(f.radius, 1.0f, f.radius));
+      draw_static(disc, disc.count, 0, m);
+    }
+  }
+
+  // Closed doors and exits: a panel 0.12 m thick across the opening, a door's height
+  // (2.1 m, lower than the walls so it reads as a door), brown; an exit's red.
+  void draw_closed(const Stage& s) {
+    for (const ClosedDoor& d : s.closed) {
+      const glm::vec2 v = d.b - d.a;
+      const float len = glm::length(v);
+      if (len < 1e-6f) continue;
+      const glm::vec2 c = 0.5f * (d.a + d.b);
+      const float angle = std::atan2(v.x, v.y);  // about +y, 0 facing +z: the box's z axis along the door
+      const glm::mat4 m = glm::scale(glm::rotate(glm::translate(glm::mat4(1.0f), glm::vec3(c.x, 0, c.y)), angle,
+                                                 glm::vec3(0, 1, 0)),
+                                     glm::vec3(0.12f, std::min(2.1f, s.plan_wall_height), len));
+      const glm::vec3 tint = d.exit ? glm::vec3(0.75f, 0.12f, 0.1f) : glm::vec3(0.45f, 0.3f, 0.18f);
+      glUniform3fv(mesh.loc("u_tint"), 1, glm::value_ptr(tint));
+      draw_static(box, box.count, 0, m);
+    }
+    glUniform3f(mesh.loc("u_tint"), 1.0f, 1.0f, 1.0f);
   }
 
   // ---- the passes of a frame, in the order Renderer::draw runs them ----
@@ -894,11 +1126,12 @@ struct Renderer::Impl {
   }
 
   // The floor, marking its pixels in the stencil for the shadows.
-  void floor_pass() {
+  void floor_pass(const Stage& stage) {
     glEnable(GL_STENCIL_TEST);
     glStencilFunc(GL_ALWAYS, 1, 0xFF);
     glStencilOp(GL_KEEP, GL_KEEP, GL_REPLACE);
     draw_static(room, floor_count);
+    draw_fires(stage);
   }
 
   // Humans and balls flattened onto the floor from the first light, each floor
@@ -921,13 +1154,21 @@ struct Renderer::Impl {
       glEnable(GL_CULL_FACE);
       glEnable(GL_POLYGON_OFFSET_FILL);
       glPolygonOffset(-2.0f, -2.0f);
-      const glm::mat4 sm = shadow_matrix(stage.lights[0].position, 0.0f);
+      const glm::mat4 sm = shadow_matrix(light_vector(stage.lights[0]), 0.0f);
       glUniformMatrix4fv(mesh.loc("u_shadow"), 1, GL_FALSE, glm::value_ptr(sm));
       glUniform1i(mesh.loc("u_lit"), 0);
       glUniform3f(mesh.loc("u_color"), 0.0f, 0.0f, 0.0f);
       glUniform1f(mesh.loc("u_alpha"), 0.55f);
       draw_humans(o, false);
       draw_balls(w, false);
+      // The plan's walls and obstacles cast theirs too (flat: face mode off).
+      if (solids_count > 0) {
+        glUniform1i(mesh.loc("u_skinning"), 0);
+        glUniformMatrix4fv(mesh.loc("u_model"), 1, GL_FALSE, glm::value_ptr(glm::mat4(1.0f)));
+        glBindVertexArray(room.vao);
+        draw_indices(solids_first, solids_count);
+        glBindVertexArray(0);
+      }
       glUniformMatrix4fv(mesh.loc("u_shadow"), 1, GL_FALSE, glm::value_ptr(glm::mat4(1.0f)));
       glUniform1i(mesh.loc("u_lit"), 1);
       glUniform1f(mesh.loc("u_alpha"), 1.0f);
@@ -1032,6 +1273,8 @@ struct Renderer::Impl {
       walls.destroy();
     }
     sphere.destroy();
+    disc.destroy();
+    box.destroy();
     joints.destroy();
     glDeleteBuffers(1, &instance_vbo);
     glDeleteVertexArrays(1, &cyl_vao);
@@ -1072,9 +1315,11 @@ void Renderer::draw(const ecs::World& w, const Stage& stage, const View& view, c
   const glm::mat4 vp = view.projection * view.view;
   im.begin_frame(stage, view, width, height, vp);
   im.gather(w, stage, view, o, Impl::casts_shadows(stage, o));
-  im.floor_pass();
+  im.floor_pass(stage);
   im.shadow_pass(w, stage, o);
-  im.draw_static(im.walls, im.walls.count);  // their backs are culled: the camera sees in from outside
+  im.draw_static(im.walls, im.walls.count);                   // their backs are culled: the camera sees in from outside
+  im.draw_static(im.room, im.solids_count, im.solids_first);  // a plan's walls and obstacles
+  im.draw_closed(stage);
   im.draw_humans(o, true);
   im.draw_balls(w, true);
   if (o.cylinders || view.show_cylinders) im.cylinder_pass(w, vp);
@@ -1154,6 +1399,15 @@ std::vector<glm::vec3> Renderer::gpu_skinned_positions(const ecs::World& w, ecs:
   if (err != GL_NO_ERROR)
     throw std::runtime_error("renderer: OpenGL error " + std::to_string(err) + " in transform feedback");
   return out;
+}
+
+}  // namespace simhuman::render
+
+namespace simhuman::render {
+
+PlanMeshCounts plan_mesh_counts(const Stage& stage) {
+  if (!stage.plan) return {};
+  return build_plan_mesh(stage).counts;
 }
 
 }  // namespace simhuman::render

@@ -1,5 +1,6 @@
 // The OpenGL 3.3 core renderer (simhuman::render): the room (a tiled floor and four
-// walls), the humans of an ECS world with per-face colours and smooth per-vertex
+// walls) or a crowd's floor plan (walls and obstacles extruded, exits, fires, closed
+// doors; Stage::plan), the humans of an ECS world with per-face colours and smooth per-vertex
 // normals, the balls, Phong shading from several point lights, planar shadows of
 // humans and balls on the floor (the dissertation's projection, from the first
 // light), and, on request, the bounding cylinders in wireframe and the normals.
@@ -32,7 +33,10 @@
 
 #include <glm/vec3.hpp>
 
+#include <glm/vec2.hpp>
+
 #include "components/body_asset.hpp"
+#include "components/floor_plan.hpp"
 #include "components/skin.hpp"
 #include "ecs/world.hpp"
 #include "systems/render/camera.hpp"
@@ -41,12 +45,27 @@
 namespace simhuman::render {
 
 struct Light {
-  glm::vec3 position{0.0f, 2.8f, 0.0f};  ///< metres, world space
+  glm::vec3 position{0.0f, 2.8f, 0.0f};  ///< metres, world space; directional: the direction towards the light
   glm::vec3 color{1.0f};                 ///< linear RGB
   float intensity = 1;
+  /// A sun: parallel rays from `position`'s direction, no fall-off with distance (a
+  /// point light's 1 / (1 + 0.02 d²) leaves the far half of a 30 m plan dark).
+  bool directional = false;
 };
 
-/// What surrounds the humans: the room and the lights.
+/// A burning disc on the floor (a crowd's fire at its present radius).
+struct FloorFire {
+  glm::vec2 centre{0.0f};  ///< plan coordinates (x, z)
+  float radius = 0;        ///< m
+};
+
+/// A closed door or exit: a panel across the segment a..b (plan coordinates).
+struct ClosedDoor {
+  glm::vec2 a{0.0f}, b{0.0f};
+  bool exit = false;  ///< an exit (drawn red) rather than a door (brown)
+};
+
+/// What surrounds the humans: the room, or a crowd's floor plan, and the lights.
 struct Stage {
   float half_x = 4, half_z = 4, height = 3;                             ///< floor y = 0, walls at ±half_x, ±half_z
   std::vector<Light> lights{Light{}};                                   ///< up to 8 used; the first casts the shadows
@@ -54,7 +73,33 @@ struct Stage {
   glm::vec3 wall{0.42f, 0.46f, 0.52f};
   glm::vec3 sky{0.08f, 0.09f, 0.11f};  ///< clear colour
   float ambient = 0.25f;
+  /// A crowd's floor plan, drawn instead of the room's four walls: the floor tiled
+  /// over the plan's bounds (walkable floor in the tile colours, the rest darker),
+  /// every wall segment and obstacle extruded (walls `plan_wall_height`, obstacles
+  /// `obstacle_height`), each exit a green patch; doors are the gaps between walls.
+  /// Static: built into one vertex buffer the first time a plan is drawn (again only
+  /// when the pointer or the heights change).
+  std::shared_ptr<const FloorPlan> plan;
+  float plan_wall_height = 2.6f, obstacle_height = 0.8f;
+  glm::vec3 plan_wall{0.78f, 0.76f, 0.72f}, obstacle{0.5f, 0.34f, 0.2f}, exit_patch{0.15f, 0.75f, 0.25f};
+  glm::vec3 ground{0.2f, 0.21f, 0.22f};  ///< floor tiles outside the walkable floor
+  /// What changes while a crowd runs, drawn per frame: fires as red-orange discs
+  /// on the floor, closed doors and exits as panels.
+  std::vector<FloorFire> fires;
+  std::vector<ClosedDoor> closed;
 };
+
+/// The triangles of a plan's static mesh (Stage::plan), as the renderer builds it:
+/// what the tests count. Walls and obstacles: top and sides of each solid polygon.
+struct PlanMeshCounts {
+  std::size_t floor_triangles = 0;  ///< the tiles
+  std::size_t patch_triangles = 0;  ///< exit patches
+  std::size_t solid_triangles = 0;  ///< walls and obstacles
+  std::size_t solids = 0;           ///< solid polygons extruded
+};
+PlanMeshCounts plan_mesh_counts(const Stage& stage);
+/// The box the plan's drawn floor covers (its floor's bounds with a margin), x and z.
+PlanBounds plan_floor_bounds(const FloorPlan& plan);
 
 struct FrameOptions {
   bool shadows = true;

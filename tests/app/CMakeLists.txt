@@ -1,5 +1,6 @@
 # Tests for app/: run the built simhuman executable and check its output and exit codes.
-simhuman_test(NAME simhuman_app_tests SOURCES cli_test.cpp sim_test.cpp bodygen_cli_test.cpp demo_test.cpp gait_test.cpp render_cli_test.cpp DEPS nlohmann_json::nlohmann_json)
+simhuman_test(NAME simhuman_app_tests SOURCES cli_test.cpp sim_test.cpp bodygen_cli_test.cpp demo_test.cpp gait_test.cpp render_cli_test.cpp
+  crowd_video_cli_test.cpp DEPS nlohmann_json::nlohmann_json)
 
 # The facade (app/sim/simulation.hpp), linked as a library.
 simhuman_test(NAME simhuman_simulation_tests SOURCES simulation_test.cpp DEPS simhuman::simulation)
@@ -12,7 +13,8 @@ add_dependencies(simhuman_app_tests simhuman)
 # `simhuman view` under xvfb-run.
 simhuman_test(NAME simhuman_viewer_tests
   SOURCES viewer_test.cpp ${PROJECT_SOURCE_DIR}/app/viewer.cpp ${PROJECT_SOURCE_DIR}/app/render_scene.cpp
-  DEPS simhuman::simulation simhuman::render simhuman::io simhuman::systems)
+          ${PROJECT_SOURCE_DIR}/app/crowd_view.cpp
+  DEPS simhuman::simulation simhuman::crowd simhuman::render simhuman::io simhuman::systems)
 target_include_directories(simhuman_viewer_tests PRIVATE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(simhuman_viewer_tests PRIVATE SIMHUMAN_EXE="$<TARGET_FILE:simhuman>")
 add_dependencies(simhuman_viewer_tests simhuman)
