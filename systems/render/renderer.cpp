@@ -657,7 +657,7 @@ struct Renderer::Impl {
     // A fire: a disc of radius 1 on y = 0, yellow at the heart, red at the rim.
     MeshData fire;
     const int rings = 3, sectors = 40;
-    const glm::vec3 fire_cols[rings] = {{1.0f, 0.85f, 0.3f}, {1.0f, 0.5f, 0.1f}, {0.85f, 0.16f, 0.05f}};
+    const glm::vec3 fire_cols[rings] = {{0.95f, 0.62f, 0.08f}, {0.9f, 0.36f, 0.05f}, {0.75f, 0.12f, 0.04f}};
     for (int r = 0; r < rings; ++r)
       for (int k = 0; k < sectors; ++k) {
         const float a0 = 2 * pi * static_cast<float>(k) / sectors, a1 = 2 * pi * static_cast<float>(k + 1) / sectors;

@@ -50,7 +50,9 @@ TEST(CrowdVideo, WritesAPlayableFileAndTheReport) {
   ASSERT_TRUE(fs::exists(mp4));
   EXPECT_GT(fs::file_size(mp4), 1000u);
   const int frames = probe_frames(mp4);
-  if (frames != -1) EXPECT_EQ(frames, 20);
+  if (frames != -1) {
+    EXPECT_EQ(frames, 20);
+  }
   fs::remove(mp4);
 }
 
