@@ -82,7 +82,7 @@ void run(const Options& o) {
   // --follow N is --human N with the Trace camera (unless --camera says eye).
   const int chosen = o.follow >= 0 ? o.follow : o.human >= 0 ? o.human : std::max(rs.follow, 0);
   if (o.follow >= 0 && chosen < static_cast<int>(rs.humans.size())) app::follow_person(rs, chosen);
-  if ((rs.mode == render::CameraMode::trace || rs.mode == render::CameraMode::eye) &&
+  if ((o.follow >= 0 || rs.mode == render::CameraMode::trace || rs.mode == render::CameraMode::eye) &&
       (chosen < 0 || chosen >= static_cast<int>(rs.humans.size())))
     throw std::runtime_error(std::string(o.follow >= 0 ? "--follow " : "--human ") + std::to_string(chosen) +
                              ": the scene has " + std::to_string(rs.humans.size()) + " humans");

@@ -309,8 +309,32 @@ int nearest_open_exit(const CrowdScene& s, glm::vec2 p) {
   return best;
 }
 
+// The fire whose reach (where the navigation mesh has no floor any more, and a
+// little more) p is in, or null.
+const Fire* fire_at(const CrowdScene& s, glm::vec2 p, double now) {
+  for (const Fire& f : s.fires) {
+    const float reach = f.radius_at(now) + s.settings.agent_radius + 0.3f;
+    if (glm::distance(p, f.centre) < reach) return &f;
+  }
+  return nullptr;
+}
+
 void navigate(const NavContext& c, CrowdMember& m, const CrowdMotion& mo, NavPath& path, PreferredVelocity& pv) {
   pv.value = glm::vec2(0.0f);
+  // Caught by a fire: no path starts there, so get out first, straight away from its
+  // centre (setting off now if still waiting), then find a way again.
+  if (m.phase == CrowdPhase::waiting || m.phase == CrowdPhase::moving)
+    if (const Fire* f = fire_at(c.scene, mo.position, c.now)) {
+      if (m.phase == CrowdPhase::waiting) {
+        m.phase = CrowdPhase::moving;
+        m.start_time = c.now;
+      }
+      const glm::vec2 away = mo.position - f->centre;
+      const float d = length(away);
+      pv.value = (d > 1e-3f ? away / d : glm::vec2(1.0f, 0.0f)) * m.free_speed;
+      path.valid = false;
+      return;
+    }
   if (m.phase == CrowdPhase::waiting) {
     if (c.now < m.start_time) return;
     m.phase = CrowdPhase::moving;
