@@ -3,7 +3,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <limits>
+#include <vector>
 
+#include "components/floor_plan.hpp"
+#include "systems/crowd/crowd.hpp"
 #include "systems/walk.hpp"
 
 namespace simhuman::crowd {
@@ -32,7 +37,35 @@ void set_pace(Walker& wk, const VelocityWalker& vw, float speed) {
   wk.cadence = p.cadence;
 }
 
-void realise(Walker& wk, const RootTransform& root, glm::vec2 v, bool brake, const VelocityWalker& vw) {
+// The shortest step the legs make well: 0.2 leg lengths is the keys' limit
+// (gait_keys), with a margin.
+float shortest_step(const VelocityWalker&, float leg_length) { return std::max(0.25f, 0.22f * leg_length); }
+
+// Where the walker's next step may take it: the step length it would take towards
+// heading `h`, shortened so that, from where it will be at its next footfall, the
+// step and the half step of stopping after it keep the body clear of the walls;
+// 0 when not even the shortest step fits.
+struct Room {
+  const ObstacleSet* obstacles = nullptr;
+  glm::vec2 position{0.0f}, velocity{0.0f};  ///< m, m/s: the body now
+  float radius = 0;                          ///< m
+};
+
+float fitting_step(const Walker& wk, const Room& room, float h, float length, float shortest) {
+  if (room.obstacles == nullptr || room.obstacles->empty()) return length;
+  // The step under way is the walker's; it ends about where the present motion
+  // takes the body in the rest of it.
+  const float rest = wk.state == WalkState::stationary ? 0.0f : (1.0f - wk.phase) * wk.step.duration;
+  const glm::vec2 footfall = room.position + room.velocity * rest;
+  const glm::vec2 dir(std::sin(h), std::cos(h));
+  const float run = clear_run(*room.obstacles, footfall, dir, 1.5f * length, room.radius);
+  if (run >= 1.5f * length) return length;
+  const float fits = std::floor(run / 1.5f * 100.0f) / 100.0f;  // whole centimetres, as pace_for
+  return fits >= shortest ? fits : 0.0f;
+}
+
+void realise(Walker& wk, const RootTransform& root, glm::vec2 v, bool brake, const VelocityWalker& vw,
+             const Room& room) {
   const float speed = std::hypot(v.x, v.y);
   const float target = speed > 1e-6f ? std::atan2(v.x, v.y) : heading_after_turn(wk, root);
   const float err = wrap_angle(target - heading_after_turn(wk, root));
@@ -52,6 +85,13 @@ void realise(Walker& wk, const RootTransform& root, glm::vec2 v, bool brake, con
       wk.turn_request = err;
       return;
     }
+    const float fits = fitting_step(wk, room, target, wk.step_length, shortest_step(vw, wk.gait->leg_length));
+    if (fits <= 0) {
+      wk.command = WalkCommand::stop;
+      wk.turn_request = 0;
+      return;
+    }
+    wk.step_length = std::min(wk.step_length, fits);
     wk.command = WalkCommand::forward;
     wk.turn_request = 0;  // small errors are corrected at the first footfalls
     return;
@@ -68,9 +108,17 @@ void realise(Walker& wk, const RootTransform& root, glm::vec2 v, bool brake, con
     wk.turn_request = 0;
     return;
   }
+  set_pace(wk, vw, speed);
+  const float fits = fitting_step(wk, room, target, wk.step_length, shortest_step(vw, wk.gait->leg_length));
+  if (fits <= 0) {
+    wk.command = WalkCommand::stop;
+    wk.turn_request = 0;
+    return;
+  }
+  // A shorter step at the same cadence: slower, as the room allows.
+  wk.step_length = std::min(wk.step_length, fits);
   wk.command = WalkCommand::forward;
   wk.turn_request = std::abs(err) > vw.heading_tolerance ? err : 0.0f;
-  set_pace(wk, vw, speed);
 }
 
 }  // namespace
@@ -78,21 +126,47 @@ void realise(Walker& wk, const RootTransform& root, glm::vec2 v, bool brake, con
 Pace pace_for(const VelocityWalker& vw, float leg_length, float speed) {
   const GaitSize pace = pace_at({vw.step0, vw.cadence0}, speed);
   // The legs make 0.2 .. 1.4 leg lengths (gait_keys); keep a margin inside both.
-  const float lo = std::max(0.25f, 0.22f * leg_length), hi = std::min(1.25f * vw.step0, 1.3f * leg_length);
+  const float lo = shortest_step(vw, leg_length), hi = std::min(1.25f * vw.step0, 1.3f * leg_length);
   float l = std::clamp(pace.step_length, lo, hi);
   l = std::round(l * 100.0f) / 100.0f;  // 1 cm: the walk keys are cached per length
   const float f = std::clamp(speed / l, 0.6f, 2.6f);
   return {l, f};
 }
 
-void realise_velocity_system(
-    ecs::Query<Walker, const RootTransform, const RequestedVelocity, const VelocityWalker, const CrowdMember> people) {
+float clear_run(const ObstacleSet& obstacles, glm::vec2 from, glm::vec2 dir, float length, float radius) {
+  thread_local std::vector<std::uint32_t> edges;
+  obstacles.edges_near(from + dir * (0.5f * length), 0.5f * length + radius, edges);
+  if (edges.empty()) return length;
+  auto clearance = [&](glm::vec2 q) {
+    float d = std::numeric_limits<float>::max();
+    for (const std::uint32_t k : edges) {
+      const ObstacleSet::Edge& e = obstacles.edges()[k];
+      d = std::min(d, distance_to_segment(e.a, e.b, q));
+    }
+    return d;
+  };
+  // Samples 2 cm apart: a body of 0.2 m radius cannot pass a wall between two.
+  const float start = clearance(from), allowed = std::min(radius, start);
+  const int n = std::max(1, static_cast<int>(std::ceil(length / 0.02f)));
+  for (int i = 1; i <= n; ++i) {
+    const float t = length * static_cast<float>(i) / static_cast<float>(n);
+    if (clearance(from + dir * t) < allowed) return length * static_cast<float>(i - 1) / static_cast<float>(n);
+  }
+  return length;
+}
+
+void realise_velocity_system(ecs::Query<Walker, const RootTransform, const RequestedVelocity, const VelocityWalker,
+                                        const CrowdMember, const CrowdMotion>
+                                 people,
+                             ecs::OptRes<const CrowdScene> scene) {
+  const ObstacleSet* obstacles = scene ? &scene->obstacles : nullptr;
   people.par_each(
-      [](Walker& wk, const RootTransform& root, const RequestedVelocity& rv, const VelocityWalker& vw,
-         const CrowdMember& m) {
+      [obstacles](Walker& wk, const RootTransform& root, const RequestedVelocity& rv, const VelocityWalker& vw,
+                  const CrowdMember& m, const CrowdMotion& mo) {
         if (!wk.gait) return;
         const glm::vec2 v = m.phase == CrowdPhase::moving ? rv.value : glm::vec2(0.0f);
-        realise(wk, root, v, rv.brake && m.phase == CrowdPhase::moving, vw);
+        const Room room{obstacles, mo.position, mo.velocity, m.radius + 0.02f};
+        realise(wk, root, v, rv.brake && m.phase == CrowdPhase::moving, vw, room);
       },
       128);
 }

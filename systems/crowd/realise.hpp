@@ -18,8 +18,11 @@
 #include "components/walk.hpp"
 #include "ecs/resources.hpp"
 #include "ecs/system.hpp"
+#include "systems/crowd/spatial_grid.hpp"
 
 namespace simhuman::crowd {
+
+struct CrowdScene;
 
 /// On a crowd member with a Walker: its natural pace and how it follows requests.
 struct VelocityWalker {
@@ -41,9 +44,20 @@ Pace pace_for(const VelocityWalker& vw, float leg_length, float speed);
 
 /// Sets every crowd walker's command, turn request, step length and cadence from
 /// its RequestedVelocity (parallel over people). FixedUpdate, sets::Steer, after the
-/// avoidance and before the walk system.
-void realise_velocity_system(
-    ecs::Query<Walker, const RootTransform, const RequestedVelocity, const VelocityWalker, const CrowdMember> people);
+/// avoidance and before the walk system. With a CrowdScene, a walker's next step
+/// also fits the floor: where it will be at its next footfall, the step it is about
+/// to take plus the half step it would need to stop after it must keep its body
+/// clear of every wall; the step is shortened to fit, or the walker stops (a walker
+/// cannot change a step once it has begun, so this is the last moment to decide).
+void realise_velocity_system(ecs::Query<Walker, const RootTransform, const RequestedVelocity, const VelocityWalker,
+                                        const CrowdMember, const CrowdMotion>
+                                 people,
+                             ecs::OptRes<const CrowdScene> scene);
+
+/// How far (m, at most `length`) a disc of `radius` can move from `from` along the
+/// unit `dir` before it comes nearer than its radius to a wall edge (or, starting
+/// nearer, nearer than it started).
+float clear_run(const ObstacleSet& obstacles, glm::vec2 from, glm::vec2 dir, float length, float radius);
 
 /// Moves PointMover people along their request (acceleration-limited), facing
 /// where they go. FixedUpdate, sets::Locomotion.

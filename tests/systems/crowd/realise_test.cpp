@@ -9,6 +9,7 @@
 #include <filesystem>
 
 #include "app/sim/simulation.hpp"
+#include "systems/crowd/crowd.hpp"
 #include "systems/sets.hpp"
 #include "systems/walk.hpp"
 
@@ -127,4 +128,33 @@ TEST(RealiseVelocity, WaitingPeopleStand) {
   t.ask({0.0f, 1.3f});
   t.sim.step(2.0);
   EXPECT_EQ(systems::walk_state(t.sim.world(), t.man), WalkState::stationary);
+}
+
+TEST(RealiseVelocity, ClearRunStopsABodyARadiusFromAWall) {
+  const ObstacleSet wall(std::vector<PlanPolygon>{{{-5, 1}, {5, 1}}}, 1.0f);
+  const float r = 0.2f;
+  EXPECT_NEAR(clear_run(wall, {0, 0}, {0, 1}, 2.0f, r), 0.8f, 0.021f);  // up to a radius short of it
+  EXPECT_EQ(clear_run(wall, {0, 0}, {1, 0}, 2.0f, r), 2.0f);            // along it
+  EXPECT_EQ(clear_run(wall, {0, 0}, {0, 1}, 0.5f, r), 0.5f);            // short of it anyway
+  EXPECT_EQ(clear_run(wall, {0, 0.9f}, {0, -1}, 1.0f, r), 1.0f);        // already too near: away is fine
+  EXPECT_EQ(clear_run(wall, {0, 0.9f}, {0, 1}, 1.0f, r), 0.0f);         // but not nearer
+  EXPECT_EQ(clear_run(ObstacleSet{}, {0, 0}, {0, 1}, 3.0f, r), 3.0f);
+}
+
+// Asked to walk straight at a wall (nobody avoiding for it), a walker plans each
+// step to fit: it stops with its body clear of the wall, its feet planted.
+TEST(RealiseVelocity, AWalkerAskedIntoAWallStopsClearOfIt) {
+  Walking t;
+  ecs::World& w = t.sim.world();
+  crowd::CrowdScene scene;
+  scene.obstacles = ObstacleSet(std::vector<PlanPolygon>{{{-5, -25}, {5, -25}}}, 1.0f);
+  w.emplace_resource<crowd::CrowdScene>(std::move(scene));
+  t.ask({0, 1.3f});
+  t.sim.step(8.0);
+  const float radius = w.get<CrowdMember>(t.man).radius;
+  const glm::vec2 p = t.motion().position;
+  EXPECT_GT(p.y, -28.0f) << "it walked";
+  EXPECT_LE(p.y, -25.0f - radius) << "its body reached into the wall";
+  EXPECT_LT(len(t.motion().velocity), 0.05f) << "and stands there";
+  EXPECT_LT(t.skate(), 0.02f);
 }
