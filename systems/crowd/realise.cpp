@@ -64,6 +64,21 @@ float fitting_step(const Walker& wk, const Room& room, float h, float length, fl
   return fits >= shortest ? fits : 0.0f;
 }
 
+// Walks on towards heading `target` (turning by `turn` at the footfall) with the
+// pace set, its next step shortened to fit the room at the same cadence (slower,
+// as the room allows); stops when not even the shortest step fits.
+void walk_on(Walker& wk, const Room& room, float target, float turn, const VelocityWalker& vw) {
+  const float fits = fitting_step(wk, room, target, wk.step_length, shortest_step(vw, wk.gait->leg_length));
+  if (fits <= 0) {
+    wk.command = WalkCommand::stop;
+    wk.turn_request = 0;
+    return;
+  }
+  wk.step_length = std::min(wk.step_length, fits);
+  wk.command = WalkCommand::forward;
+  wk.turn_request = turn;
+}
+
 void realise(Walker& wk, const RootTransform& root, glm::vec2 v, bool brake, const VelocityWalker& vw,
              const Room& room) {
   const float speed = std::hypot(v.x, v.y);
@@ -85,22 +100,19 @@ void realise(Walker& wk, const RootTransform& root, glm::vec2 v, bool brake, con
       wk.turn_request = err;
       return;
     }
-    const float fits = fitting_step(wk, room, target, wk.step_length, shortest_step(vw, wk.gait->leg_length));
-    if (fits <= 0) {
-      wk.command = WalkCommand::stop;
-      wk.turn_request = 0;
-      return;
-    }
-    wk.step_length = std::min(wk.step_length, fits);
-    wk.command = WalkCommand::forward;
-    wk.turn_request = 0;  // small errors are corrected at the first footfalls
+    walk_on(wk, room, target, 0, vw);  // small errors are corrected at the first footfalls
     return;
   }
   const bool on_the_spot = wk.step.kind == WalkStep::Kind::pivot;
   if (on_the_spot) {  // turning on the spot: keep turning to the target, then go or stay
-    wk.turn_request = std::abs(err) > vw.heading_tolerance ? err : 0.0f;
-    wk.command = speed >= vw.start_speed && std::abs(err) <= vw.turn_on_spot ? WalkCommand::forward : WalkCommand::stop;
-    if (wk.command == WalkCommand::forward) set_pace(wk, vw, speed);
+    const float turn = std::abs(err) > vw.heading_tolerance ? err : 0.0f;
+    if (speed >= vw.start_speed && std::abs(err) <= vw.turn_on_spot) {
+      set_pace(wk, vw, speed);
+      walk_on(wk, room, target, turn, vw);
+    } else {
+      wk.command = WalkCommand::stop;
+      wk.turn_request = turn;
+    }
     return;
   }
   if (brake || speed < vw.stop_speed || std::abs(err) > vw.stop_to_turn) {
@@ -109,16 +121,7 @@ void realise(Walker& wk, const RootTransform& root, glm::vec2 v, bool brake, con
     return;
   }
   set_pace(wk, vw, speed);
-  const float fits = fitting_step(wk, room, target, wk.step_length, shortest_step(vw, wk.gait->leg_length));
-  if (fits <= 0) {
-    wk.command = WalkCommand::stop;
-    wk.turn_request = 0;
-    return;
-  }
-  // A shorter step at the same cadence: slower, as the room allows.
-  wk.step_length = std::min(wk.step_length, fits);
-  wk.command = WalkCommand::forward;
-  wk.turn_request = std::abs(err) > vw.heading_tolerance ? err : 0.0f;
+  walk_on(wk, room, target, std::abs(err) > vw.heading_tolerance ? err : 0.0f, vw);
 }
 
 }  // namespace
