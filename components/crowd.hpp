@@ -66,6 +66,10 @@ struct RequestedVelocity {
   /// change it (its next footfall, then half a step to stand) would take it into a
   /// wall or into someone (systems/crowd/crowd.hpp, crowd.avoid).
   bool brake = false;
+  /// m: how far a walker can go along `value` from its next footfall before its
+  /// body meets someone where they will be by then (crowd.avoid); its next step and
+  /// the half step of stopping after it must fit. Infinity: nobody in the way.
+  float room = std::numeric_limits<float>::infinity();
 };
 
 /// The way a crowd member follows: the string-pulled corners of its navigation

@@ -445,6 +445,29 @@ bool would_hit(const AvoidScratch& sc, const CrowdScene& s, std::size_t i, float
   return hit;
 }
 
+// How far walker i can go from about its next footfall (a quarter second on at
+// its present velocity) along its new velocity before its body meets another body
+// where that one will be when i's next step ends (`ahead` s from now, at its
+// present velocity).
+float room_among_people(const AvoidScratch& sc, std::size_t i, float ahead, float reach) {
+  const OrcaAgent& a = sc.agents[i];
+  const glm::vec2 v = sc.out[i];
+  const float speed = length(v);
+  if (speed < 1e-3f) return std::numeric_limits<float>::infinity();
+  const glm::vec2 dir = v / speed, from = a.position + a.velocity * 0.25f;
+  float room = std::numeric_limits<float>::infinity();
+  sc.orca.grid.for_each_near(from, reach + 2.0f, [&](std::size_t j, float) {
+    if (j == i) return;
+    const OrcaAgent& b = sc.agents[j];
+    const glm::vec2 q = b.position + b.velocity * ahead - from;
+    const float rr = sc.body[i] + sc.body[j] + 0.02f;
+    const float along = glm::dot(q, dir), across2 = glm::dot(q, q) - along * along;
+    if (along <= 0 || across2 >= rr * rr) return;  // behind, or beside the way
+    room = std::min(room, std::max(0.0f, along - std::sqrt(rr * rr - across2)));
+  });
+  return room;
+}
+
 }  // namespace
 
 void crowd_avoid_system(ecs::Query<const CrowdMember, const CrowdMotion, const PreferredVelocity, RequestedVelocity,
@@ -474,14 +497,19 @@ void crowd_avoid_system(ecs::Query<const CrowdMember, const CrowdMotion, const P
   const std::size_t n = sc.agents.size();
   sc.out.resize(n);
   sc.brake.assign(n, 0);
+  sc.room.assign(n, std::numeric_limits<float>::infinity());
   const float dt = static_cast<float>(time->dt);
   orca_step(sc.agents, sc.out, s.obstacles, cs.orca, dt, sc.orca, people.pool());
   // Walkers change their motion only at footfalls: those that would meet a wall or
   // someone before they could stand brake now (the grid orca_step built is reused).
   auto brake = [&](std::size_t b, std::size_t e) {
     thread_local std::vector<std::uint32_t> edges;
-    for (std::size_t i = b; i < e; ++i)
-      if (sc.walks[i] && would_hit(sc, s, i, cs.brake_time, edges)) sc.brake[i] = 1;
+    for (std::size_t i = b; i < e; ++i) {
+      if (!sc.walks[i]) continue;
+      if (would_hit(sc, s, i, cs.brake_time, edges)) sc.brake[i] = 1;
+      // 0.9 s: the rest of the step under way and the next one at about 2 steps/s.
+      sc.room[i] = room_among_people(sc, i, 0.9f, 1.5f);
+    }
   };
   if (people.pool())
     people.pool()->parallel_for(n, 256, brake);
@@ -492,6 +520,7 @@ void crowd_avoid_system(ecs::Query<const CrowdMember, const CrowdMotion, const P
       [&](const CrowdMember&, const CrowdMotion&, const PreferredVelocity&, RequestedVelocity& rv, const PointMover*) {
         rv.value = sc.out[i];
         rv.brake = sc.brake[i] != 0;
+        rv.room = sc.room[i];
         ++i;
       });
 }

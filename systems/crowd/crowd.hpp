@@ -174,6 +174,7 @@ struct AvoidScratch {
   std::vector<float> body;          ///< body radii, m
   std::vector<std::uint8_t> walks;  ///< 1: a walker (brakes), 0: a point mover
   std::vector<std::uint8_t> brake;
+  std::vector<float> room;  ///< RequestedVelocity::room
   OrcaStepScratch orca;
 };
 void crowd_avoid_system(ecs::Query<const CrowdMember, const CrowdMotion, const PreferredVelocity, RequestedVelocity,

@@ -47,28 +47,42 @@ float shortest_step(const VelocityWalker&, float leg_length) { return std::max(0
 // 0 when not even the shortest step fits.
 struct Room {
   const ObstacleSet* obstacles = nullptr;
-  glm::vec2 position{0.0f}, velocity{0.0f};  ///< m, m/s: the body now
-  float radius = 0;                          ///< m
+  glm::vec2 position{0.0f}, velocity{0.0f};               ///< m, m/s: the body now
+  float radius = 0;                                       ///< m
+  float people = std::numeric_limits<float>::infinity();  ///< m: RequestedVelocity::room
 };
 
 float fitting_step(const Walker& wk, const Room& room, float h, float length, float shortest) {
-  if (room.obstacles == nullptr || room.obstacles->empty()) return length;
   // The step under way is the walker's; it ends about where the present motion
   // takes the body in the rest of it.
   const float rest = wk.state == WalkState::stationary ? 0.0f : (1.0f - wk.phase) * wk.step.duration;
   const glm::vec2 footfall = room.position + room.velocity * rest;
   const glm::vec2 dir(std::sin(h), std::cos(h));
-  const float run = clear_run(*room.obstacles, footfall, dir, 1.5f * length, room.radius);
+  float run = room.people;
+  if (room.obstacles != nullptr && !room.obstacles->empty())
+    run = std::min(run, clear_run(*room.obstacles, footfall, dir, 1.5f * length, room.radius));
   if (run >= 1.5f * length) return length;
   const float fits = std::floor(run / 1.5f * 100.0f) / 100.0f;  // whole centimetres, as pace_for
   return fits >= shortest ? fits : 0.0f;
 }
 
-// Walks on towards heading `target` (turning by `turn` at the footfall) with the
-// pace set, its next step shortened to fit the room at the same cadence (slower,
-// as the room allows); stops when not even the shortest step fits.
-void walk_on(Walker& wk, const Room& room, float target, float turn, const VelocityWalker& vw) {
-  const float fits = fitting_step(wk, room, target, wk.step_length, shortest_step(vw, wk.gait->leg_length));
+// The heading of the walker's next step: from `heading` (after the rotation under
+// way), the share of `turn` one rotate state takes (equal shares of at most the
+// gait's max_pivot, as the walk machine's take_pivot; its thigh limits can make it
+// less).
+float next_heading(const Walker& wk, float heading, float turn) {
+  const float most = wk.gait->max_pivot;
+  if (!(most > 0) || turn == 0) return heading;
+  return heading + turn / std::max(1.0f, std::ceil(std::abs(turn) / most - 1e-4f));
+}
+
+// Walks on (turning by `turn` from `heading` at the footfall) with the pace set, its
+// next step, along the heading it will really take, shortened to fit the room at
+// the same cadence (slower, as the room allows); stops when not even the shortest
+// step fits.
+void walk_on(Walker& wk, const Room& room, float heading, float turn, const VelocityWalker& vw) {
+  const float fits = fitting_step(wk, room, next_heading(wk, heading, turn), wk.step_length,
+                                  shortest_step(vw, wk.gait->leg_length));
   if (fits <= 0) {
     wk.command = WalkCommand::stop;
     wk.turn_request = 0;
@@ -95,12 +109,20 @@ void realise(Walker& wk, const RootTransform& root, glm::vec2 v, bool brake, con
       return;
     }
     set_pace(wk, vw, speed);
+    // No room for a step that way (a jam, a wall): stand and wait, rather than
+    // turn towards it on the spot (a turn swings the hips round the planted foot,
+    // and a jam's turning back and forth walks people into walls).
+    if (fitting_step(wk, room, target, wk.step_length, shortest_step(vw, wk.gait->leg_length)) <= 0) {
+      wk.command = WalkCommand::stop;
+      wk.turn_request = 0;
+      return;
+    }
     if (std::abs(err) > vw.turn_on_spot) {
       wk.command = WalkCommand::stop;  // turn on the spot first, then set off
       wk.turn_request = err;
       return;
     }
-    walk_on(wk, room, target, 0, vw);  // small errors are corrected at the first footfalls
+    walk_on(wk, room, heading_after_turn(wk, root), 0, vw);  // small errors are corrected at the first footfalls
     return;
   }
   const bool on_the_spot = wk.step.kind == WalkStep::Kind::pivot;
@@ -108,7 +130,7 @@ void realise(Walker& wk, const RootTransform& root, glm::vec2 v, bool brake, con
     const float turn = std::abs(err) > vw.heading_tolerance ? err : 0.0f;
     if (speed >= vw.start_speed && std::abs(err) <= vw.turn_on_spot) {
       set_pace(wk, vw, speed);
-      walk_on(wk, room, target, turn, vw);
+      walk_on(wk, room, heading_after_turn(wk, root), turn, vw);
     } else {
       wk.command = WalkCommand::stop;
       wk.turn_request = turn;
@@ -121,7 +143,7 @@ void realise(Walker& wk, const RootTransform& root, glm::vec2 v, bool brake, con
     return;
   }
   set_pace(wk, vw, speed);
-  walk_on(wk, room, target, std::abs(err) > vw.heading_tolerance ? err : 0.0f, vw);
+  walk_on(wk, room, heading_after_turn(wk, root), std::abs(err) > vw.heading_tolerance ? err : 0.0f, vw);
 }
 
 }  // namespace
@@ -168,7 +190,7 @@ void realise_velocity_system(ecs::Query<Walker, const RootTransform, const Reque
                   const CrowdMember& m, const CrowdMotion& mo) {
         if (!wk.gait) return;
         const glm::vec2 v = m.phase == CrowdPhase::moving ? rv.value : glm::vec2(0.0f);
-        const Room room{obstacles, mo.position, mo.velocity, m.radius + 0.02f};
+        const Room room{obstacles, mo.position, mo.velocity, m.radius + 0.02f, rv.room};
         realise(wk, root, v, rv.brake && m.phase == CrowdPhase::moving, vw, room);
       },
       128);
