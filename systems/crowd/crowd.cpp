@@ -447,9 +447,12 @@ bool would_hit(const AvoidScratch& sc, const CrowdScene& s, std::size_t i, float
 
 // How far walker i can go from about its next footfall (a quarter second on at
 // its present velocity) along its new velocity before its body meets another body
-// where that one will be when i's next step ends (`ahead` s from now, at its
-// present velocity).
-float room_among_people(const AvoidScratch& sc, std::size_t i, float ahead, float reach) {
+// where that one is now. Not where it will be: the one ahead may stop (a walker
+// can, within the rest of its step and a half step), and a follower that counted
+// on its going on walked into it (tests/systems/crowd/crowd_test.cpp,
+// AWalkerStopsBehindSomeoneWaitingInANarrowCorridor); a follower keeps about a
+// step and a half of room, a time gap of about a second at walking pace.
+float room_among_people(const AvoidScratch& sc, std::size_t i, float reach) {
   const OrcaAgent& a = sc.agents[i];
   const glm::vec2 v = sc.out[i];
   const float speed = length(v);
@@ -458,8 +461,7 @@ float room_among_people(const AvoidScratch& sc, std::size_t i, float ahead, floa
   float room = std::numeric_limits<float>::infinity();
   sc.orca.grid.for_each_near(from, reach + 2.0f, [&](std::size_t j, float) {
     if (j == i) return;
-    const OrcaAgent& b = sc.agents[j];
-    const glm::vec2 q = b.position + b.velocity * ahead - from;
+    const glm::vec2 q = sc.agents[j].position - from;
     const float rr = sc.body[i] + sc.body[j] + 0.02f;
     const float along = glm::dot(q, dir), across2 = glm::dot(q, q) - along * along;
     if (along <= 0 || across2 >= rr * rr) return;  // behind, or beside the way
@@ -507,8 +509,7 @@ void crowd_avoid_system(ecs::Query<const CrowdMember, const CrowdMotion, const P
     for (std::size_t i = b; i < e; ++i) {
       if (!sc.walks[i]) continue;
       if (would_hit(sc, s, i, cs.brake_time, edges)) sc.brake[i] = 1;
-      // 0.9 s: the rest of the step under way and the next one at about 2 steps/s.
-      sc.room[i] = room_among_people(sc, i, 0.9f, 1.5f);
+      sc.room[i] = room_among_people(sc, i, 1.5f);
     }
   };
   if (people.pool())

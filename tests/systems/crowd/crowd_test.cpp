@@ -114,3 +114,36 @@ TEST(Crowd, TwoPeopleHeadOnPassWithoutOverlapping) {
     for (double t : st.travel_times) EXPECT_LT(t, 2 * 18.0 / 1.3) << walkers;
   }
 }
+
+// A walker comes up behind someone still waiting in a corridor too narrow to pass
+// (0.9 m): it stops behind them, without touching, and goes on when they go.
+TEST(Crowd, AWalkerStopsBehindSomeoneWaitingInANarrowCorridor) {
+  FloorPlan p;
+  p.floor.push_back(rect(0, 0, 20, 0.9f));
+  p.exits.push_back({"east", {20, 0}, {20, 0.9f}, true});
+  PlanRegion waiting;
+  waiting.name = "waiting";
+  waiting.polygon = rect(8, 0.3f, 8.3f, 0.6f);
+  waiting.count = 1;
+  waiting.speed = 1.0f;
+  waiting.premovement_min = waiting.premovement_max = 20;
+  PlanRegion walker = waiting;
+  walker.name = "walker";
+  walker.polygon = rect(1, 0.3f, 1.3f, 0.6f);
+  walker.speed = 1.3f;
+  walker.premovement_min = walker.premovement_max = 0;
+  p.regions = {waiting, walker};
+  Crowd c(p, true);
+  c.run(15);
+  const CrowdStats& st = c.stats();
+  EXPECT_EQ(st.left, 0u);
+  EXPECT_EQ(st.overlaps_deeper_than_1cm, 0u) << "deepest " << st.max_overlap;
+  const glm::vec2 a = c.app.world().get<CrowdMotion>(c.people[0]).position;
+  const glm::vec2 b = c.app.world().get<CrowdMotion>(c.people[1]).position;
+  EXPECT_GT(b.x, 5.0f) << "it walked up";
+  EXPECT_LT(b.x, a.x) << "and did not pass";
+  c.run(40);
+  EXPECT_EQ(c.stats().left, 2u);
+  EXPECT_EQ(c.stats().overlaps_deeper_than_1cm, 0u) << "deepest " << c.stats().max_overlap;
+  EXPECT_LT(c.stats().max_foot_skate, 0.02f);
+}
