@@ -110,6 +110,14 @@ CrowdScene make_crowd_scene(std::shared_ptr<const FloorPlan> plan, const CrowdSe
   std::stable_sort(s.event_order.begin(), s.event_order.end(),
                    [&](std::size_t a, std::size_t b) { return p.events[a].time < p.events[b].time; });
   rebuild_obstacles(s);
+  std::vector<PlanPolygon> lines;
+  lines.reserve(p.exits.size());
+  for (std::size_t k = 0; k < p.exits.size(); ++k) {
+    if (p.exits[k].a == p.exits[k].b) continue;  // no line, no edges (ObstacleSet skips it)
+    lines.push_back({p.exits[k].a, p.exits[k].b});
+    s.exit_of_edge.insert(s.exit_of_edge.end(), 2, static_cast<std::uint32_t>(k));
+  }
+  s.exit_lines = ObstacleSet(lines, 2.0f);
   return s;
 }
 
@@ -530,7 +538,8 @@ void crowd_avoid_system(ecs::Query<const CrowdMember, const CrowdMotion, const P
 
 void crowd_exit_system(ecs::Query<CrowdMember, const CrowdMotion, ecs::Opt<const FootSkate>> people,
                        ecs::Res<const CrowdScene> scene, ecs::Res<CrowdStats> stats, ecs::Res<const ecs::Time> time,
-                       ecs::EventWriter<PersonLeft> left, ecs::EventWriter<PersonArrived> arrived, ecs::Commands cmd) {
+                       ecs::EventWriter<PersonLeft> left, ecs::EventWriter<PersonArrived> arrived, ecs::Commands cmd,
+                       ecs::Local<std::vector<std::uint32_t>> near) {
   const CrowdScene& s = *scene;
   const FloorPlan& plan = *s.plan;
   CrowdStats& st = *stats;
@@ -550,10 +559,17 @@ void crowd_exit_system(ecs::Query<CrowdMember, const CrowdMotion, ecs::Opt<const
         return;
       }
     }
-    for (std::size_t k = 0; k < plan.exits.size(); ++k) {
+    // The exits near it, in the order of the plan (edges_near sorts them).
+    const float reach = m.radius + s.settings.exit_reach;
+    s.exit_lines.edges_near(mo.position, reach + 0.01f, *near);
+    std::size_t last = plan.exits.size();
+    for (const std::uint32_t edge : *near) {
+      const std::size_t k = s.exit_of_edge[edge];
+      if (k == last) continue;
+      last = k;
       if (!s.exit_open[k]) continue;
       const PlanExit& x = plan.exits[k];
-      if (distance_to_segment(x.a, x.b, mo.position) > m.radius + s.settings.exit_reach) continue;
+      if (distance_to_segment(x.a, x.b, mo.position) > reach) continue;
       m.phase = CrowdPhase::left;
       m.end_time = now;
       ExitCount& c = st.exits[k];

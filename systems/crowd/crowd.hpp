@@ -105,6 +105,11 @@ struct CrowdScene {
   /// exits) and the floor's edge with the open exits cut out of it.
   ObstacleSet obstacles;
   std::vector<PlanPolygon> solids;  ///< the solid polygons, for the measurements
+  /// The exits' lines, indexed to find those near a person (exit_of_edge: the exit
+  /// of each of its edges, two per exit): crowd.exits looks only at those, not at
+  /// every exit of a big plan.
+  ObstacleSet exit_lines;
+  std::vector<std::uint32_t> exit_of_edge;
 };
 
 /// Builds the scene: the navigation mesh (for settings.agent_radius), the
@@ -184,7 +189,8 @@ void crowd_avoid_system(ecs::Query<const CrowdMember, const CrowdMotion, const P
                         ecs::Local<AvoidScratch> scratch);
 void crowd_exit_system(ecs::Query<CrowdMember, const CrowdMotion, ecs::Opt<const FootSkate>> people,
                        ecs::Res<const CrowdScene> scene, ecs::Res<CrowdStats> stats, ecs::Res<const ecs::Time> time,
-                       ecs::EventWriter<PersonLeft> left, ecs::EventWriter<PersonArrived> arrived, ecs::Commands cmd);
+                       ecs::EventWriter<PersonLeft> left, ecs::EventWriter<PersonArrived> arrived, ecs::Commands cmd,
+                       ecs::Local<std::vector<std::uint32_t>> near);
 /// The measurements' working memory (a Local of crowd.measure).
 struct MeasureScratch {
   std::vector<glm::vec2> position, velocity, previous;
