@@ -10,11 +10,13 @@
 // The crowd requests a velocity; the feet decide where the body goes, and the
 // next tick's avoidance sees where it went. Every field is per person and plain.
 #pragma once
+#include <array>
 #include <cstdint>
 #include <limits>
 #include <vector>
 
 #include <glm/vec2.hpp>
+#include <glm/vec3.hpp>
 
 namespace simhuman {
 
@@ -70,6 +72,22 @@ struct RequestedVelocity {
   /// body meets someone where they will be by then (crowd.avoid); its next step and
   /// the half step of stopping after it must fit. Infinity: nobody in the way.
   float room = std::numeric_limits<float>::infinity();
+  /// m: how far a walker can go along its present motion from where it is now
+  /// before its body meets another where that one is now (crowd.avoid; infinity:
+  /// nobody in the way, or standing). When the rest of the step under way and the
+  /// half step of stopping would not fit, the walker halts within its step.
+  float ahead = std::numeric_limits<float>::infinity();
+  /// The nearest others within a metre now (crowd.avoid), nearest first: floor x,
+  /// z (m) and body radius (m) in each, `nearby_count` of them. A walker's moves on
+  /// the spot (a turn about a foot, a side step) must not bring its body into theirs
+  /// (nor nearer, when it is already too near).
+  static constexpr std::size_t kNearby = 4;
+  std::array<glm::vec3, kNearby> nearby{};
+  std::uint8_t nearby_count = 0;
+  /// m/s: the PreferredVelocity this was chosen for. A walker the avoidance holds
+  /// below its start speed for a while steps the preferred way when a step fits
+  /// (VelocityWalker::patience); `room` is then measured along it.
+  glm::vec2 preferred{0.0f};
 };
 
 /// The way a crowd member follows: the string-pulled corners of its navigation

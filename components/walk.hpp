@@ -103,6 +103,9 @@ struct GaitAsset {
   float leg_length = 0;             ///< hip joint centre above the floor (rest), m
   float foot_length = 0;            ///< heel to toe tip, m
   float max_pivot = 0;              ///< most the body turns in one rotate state, radians
+  /// m: how far one side step (out and in) moves the body sideways, from the keys
+  /// (systems::step_displacement); the same to the right, mirrored.
+  float side_step = 0;
   /// Made by make_gait; the walk system's keys for the step lengths asked so far
   /// (thread-safe; the asset itself stays immutable).
   std::shared_ptr<GaitKeyCache> key_cache;
@@ -141,6 +144,10 @@ struct WalkStep {
 /// system that asks it to turn (agents, steering) use this one threshold.
 inline constexpr float kTurnEpsilon = 1.75e-4f;
 
+/// The part of a start or walking step (its phase) in which Walker::halt is taken:
+/// after the swinging foot has left the floor and before it comes down to it.
+inline constexpr float kHaltFrom = 0.03f, kHaltTo = 0.9f;
+
 /// On a person (systems::attach_walker): one human's walking.
 struct Walker {
   // Inputs.
@@ -152,6 +159,14 @@ struct Walker {
   /// When false the walker leaves arms and torso to other systems: it writes only
   /// the root joint (Hip), the thighs, shins and feet.
   bool drive_arms = true;
+  /// Cut the step under way short (an emergency stop): during a start or a walking
+  /// step (in a rotate state the body turns back over the planted foot while it
+  /// stops, until that leg is straight: the turn under way is given up), the walker stops at once from the pose it is in, keeping the planted
+  /// foot and bringing the other down beside it, instead of finishing the step and
+  /// then stopping. The body then moves at most about half a step (less the further
+  /// the step is through). Taken between kHaltFrom and kHaltTo of the step, while
+  /// the swinging foot is clear of the floor; read and cleared every tick.
+  bool halt = false;
 
   // Parameters.
   /// m: how far the body moves per step (heel strike to heel strike). A change

@@ -536,6 +536,24 @@ void advance(Walker& wk, RootTransform& root, Pose& cur, const std::vector<std::
   Pose& next = wk.scratch;
   next.resize(g.joint_count);
   double remaining = dt;
+  if (wk.halt) {
+    wk.halt = false;
+    // The stop begins from the pose, heading and twists of this moment (begin_step
+    // takes them from wk.base, root and wk.twist); the planted foot stays planted.
+    if ((wk.step.kind == Kind::start || wk.step.kind == Kind::cycle) && wk.phase >= kHaltFrom && wk.phase <= kHaltTo) {
+      wk.command = WalkCommand::stop;
+      wk.turn_request = 0;
+      begin_stop(wk, root, wk.planted);
+      // Halted in a rotate state, the planted thigh is twisted part way: the stop
+      // turns the body back over the planted foot until it is straight again, or the
+      // twist would stay for the next turn to clamp at its limit, the foot slipping.
+      const float twist = wk.twist[leg_of(wk.planted)];
+      if (twist != 0) {
+        wk.step.pivot = twist;
+        fit_swing_slopes(wk);
+      }
+    }
+  }
   for (int guard = 0; guard < 64 && remaining > 1e-9; ++guard) {
     if (wk.step.kind == Kind::none) {
       // Leaving stationary: start from the joints as they are (another system may
@@ -774,6 +792,12 @@ std::shared_ptr<const GaitAsset> make_gait(const BodyModel& body, const Posture&
   level_by_knee(*g, g->side1_level);
   g->side1_right = mirrored(body, g->side1_level);
   g->side2_right = mirrored(body, g->side2->angles);
+  // One side step to the left: the left foot steps out (the right planted), then
+  // the right is brought in through side2 (the left planted).
+  const glm::vec3 out = step_displacement(*g, g->rest->angles, g->side1_level, Foot::right);
+  const glm::vec3 in = step_displacement(*g, g->side1_level, g->side2->angles, Foot::left) +
+                       step_displacement(*g, g->side2->angles, g->rest->angles, Foot::left);
+  g->side_step = (out + in).x;
   return g;
 }
 
@@ -973,7 +997,10 @@ void walk_system(ecs::Query<Walker, RootTransform, const Person> walkers, ecs::Q
   walkers.par_each(
       [&](Walker& wk, RootTransform& root, const Person& person) {
         if (!wk.gait || !wk.keys || person.joints.size() != wk.gait->joint_count) return;
-        if (wk.step.kind == Kind::none && wk.command == WalkCommand::stop && !turn_pending(wk)) return;  // idle
+        if (wk.step.kind == Kind::none && wk.command == WalkCommand::stop && !turn_pending(wk)) {  // idle
+          wk.halt = false;
+          return;
+        }
         if (!(wk.cadence > 0) || !std::isfinite(wk.cadence)) return;
         const std::size_t n = person.joints.size();
         thread_local Pose cur;

@@ -460,22 +460,40 @@ bool would_hit(const AvoidScratch& sc, const CrowdScene& s, std::size_t i, float
 // on its going on walked into it (tests/systems/crowd/crowd_test.cpp,
 // AWalkerStopsBehindSomeoneWaitingInANarrowCorridor); a follower keeps about a
 // step and a half of room, a time gap of about a second at walking pace.
-float room_among_people(const AvoidScratch& sc, std::size_t i, float reach) {
+// Also the nearest others within a metre (RequestedVelocity::nearby), which bound
+// its moves on the spot in any direction (a turn about a foot, a side step).
+float room_among_people(AvoidScratch& sc, std::size_t i, float reach) {
   const OrcaAgent& a = sc.agents[i];
-  const glm::vec2 v = sc.out[i];
-  const float speed = length(v);
-  if (speed < 1e-3f) return std::numeric_limits<float>::infinity();
-  const glm::vec2 dir = v / speed, from = a.position + a.velocity * 0.25f;
-  float room = std::numeric_limits<float>::infinity();
-  sc.orca.grid.for_each_near(from, reach + 2.0f, [&](std::size_t j, float) {
-    if (j == i) return;
-    const glm::vec2 q = sc.agents[j].position - from;
+  constexpr std::size_t kN = RequestedVelocity::kNearby;
+  std::array<GridNeighbour, kN> found{};
+  const std::size_t count = sc.orca.grid.nearest(a.position, 1.0f, kN, i, found);
+  for (std::size_t k = 0; k < count; ++k)
+    sc.nearby[i * kN + k] = glm::vec3(sc.agents[found[k].index].position, sc.body[found[k].index]);
+  sc.nearby_count[i] = static_cast<std::uint8_t>(count);
+  // Along the avoidance's velocity; when that is too slow to walk, along the
+  // preferred one, which a walker held back steps along (realise.hpp, patience).
+  glm::vec2 v = sc.out[i];
+  if (length(v) < kWalkerStartSpeed) v = a.preferred;
+  const float speed = length(v), moving = length(a.velocity);
+  if (speed < 1e-3f && moving < 0.05f) return std::numeric_limits<float>::infinity();
+  const glm::vec2 dir = speed > 1e-3f ? v / speed : glm::vec2(0.0f), from = a.position + a.velocity * 0.25f;
+  // RequestedVelocity::ahead: along the present motion, from where it is now.
+  const glm::vec2 now_dir = moving >= 0.05f ? a.velocity / moving : glm::vec2(0.0f);
+  float room = std::numeric_limits<float>::infinity(), ahead = room;
+  auto free_run = [&](glm::vec2 start, glm::vec2 d, std::size_t j, float& best) {
+    const glm::vec2 q = sc.agents[j].position - start;
     const float rr = sc.body[i] + sc.body[j] + 0.02f;
-    const float along = glm::dot(q, dir), across2 = glm::dot(q, q) - along * along;
+    const float along = glm::dot(q, d), across2 = glm::dot(q, q) - along * along;
     if (along <= 0 || across2 >= rr * rr) return;  // behind, or beside the way
-    room = std::min(room, std::max(0.0f, along - std::sqrt(rr * rr - across2)));
+    best = std::min(best, std::max(0.0f, along - std::sqrt(rr * rr - across2)));
+  };
+  sc.orca.grid.for_each_near(a.position, reach + 2.0f, [&](std::size_t j, float) {
+    if (j == i) return;
+    if (speed > 1e-3f) free_run(from, dir, j, room);
+    if (moving >= 0.05f) free_run(a.position, now_dir, j, ahead);
   });
-  return room;
+  sc.ahead[i] = ahead;
+  return speed > 1e-3f ? room : std::numeric_limits<float>::infinity();
 }
 
 }  // namespace
@@ -508,6 +526,9 @@ void crowd_avoid_system(ecs::Query<const CrowdMember, const CrowdMotion, const P
   sc.out.resize(n);
   sc.brake.assign(n, 0);
   sc.room.assign(n, std::numeric_limits<float>::infinity());
+  sc.ahead.assign(n, std::numeric_limits<float>::infinity());
+  sc.nearby.resize(n * RequestedVelocity::kNearby);
+  sc.nearby_count.assign(n, 0);
   const float dt = static_cast<float>(time->dt);
   orca_step(sc.agents, sc.out, s.obstacles, cs.orca, dt, sc.orca, people.pool());
   // Walkers change their motion only at footfalls: those that would meet a wall or
@@ -530,6 +551,10 @@ void crowd_avoid_system(ecs::Query<const CrowdMember, const CrowdMotion, const P
         rv.value = sc.out[i];
         rv.brake = sc.brake[i] != 0;
         rv.room = sc.room[i];
+        rv.ahead = sc.ahead[i];
+        rv.nearby_count = sc.nearby_count[i];
+        for (std::size_t k = 0; k < rv.nearby_count; ++k) rv.nearby[k] = sc.nearby[i * RequestedVelocity::kNearby + k];
+        rv.preferred = sc.agents[i].preferred;
         ++i;
       });
 }

@@ -179,7 +179,11 @@ struct AvoidScratch {
   std::vector<float> body;          ///< body radii, m
   std::vector<std::uint8_t> walks;  ///< 1: a walker (brakes), 0: a point mover
   std::vector<std::uint8_t> brake;
-  std::vector<float> room;  ///< RequestedVelocity::room
+  std::vector<float> room;   ///< RequestedVelocity::room
+  std::vector<float> ahead;  ///< RequestedVelocity::ahead
+  /// RequestedVelocity::nearby, kNearby per person
+  std::vector<glm::vec3> nearby;
+  std::vector<std::uint8_t> nearby_count;
   OrcaStepScratch orca;
 };
 void crowd_avoid_system(ecs::Query<const CrowdMember, const CrowdMotion, const PreferredVelocity, RequestedVelocity,

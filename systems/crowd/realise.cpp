@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <numbers>
 #include <vector>
 
 #include "components/floor_plan.hpp"
@@ -18,6 +19,8 @@ using systems::is_turning;
 using systems::pace_at;
 
 namespace {
+
+constexpr float kPi = std::numbers::pi_v<float>;
 
 // The heading the walker will have when the rotation under way is done.
 float heading_after_turn(const Walker& wk, const RootTransform& root) {
@@ -50,7 +53,21 @@ struct Room {
   glm::vec2 position{0.0f}, velocity{0.0f};               ///< m, m/s: the body now
   float radius = 0;                                       ///< m
   float people = std::numeric_limits<float>::infinity();  ///< m: RequestedVelocity::room
+  const RequestedVelocity* request = nullptr;             ///< its nearby others
 };
+
+// Whether the body at q is clear of the nearby others: no nearer to one than the
+// two radii (room.radius has the margin), or than it is now when nearer already.
+bool clear_of_people(const Room& room, glm::vec2 q) {
+  if (room.request == nullptr) return true;
+  for (std::size_t k = 0; k < room.request->nearby_count; ++k) {
+    const glm::vec3 o = room.request->nearby[k];
+    const glm::vec2 p(o.x, o.y);
+    const float rr = room.radius + o.z, now = glm::distance(room.position, p);
+    if (glm::distance(q, p) < std::min(rr, now)) return false;
+  }
+  return true;
+}
 
 float fitting_step(const Walker& wk, const Room& room, float h, float length, float shortest) {
   // The step under way is the walker's; it ends about where the present motion
@@ -74,6 +91,64 @@ float next_heading(const Walker& wk, float heading, float turn) {
   const float most = wk.gait->max_pivot;
   if (!(most > 0) || turn == 0) return heading;
   return heading + turn / std::max(1.0f, std::ceil(std::abs(turn) / most - 1e-4f));
+}
+
+// Where a turn on the spot by `turn` from `heading` takes the body: the walk
+// machine turns it about the planted foot (the left one for a left turn), so the
+// root swings on a circle round that foot, by about 2·w·sin(turn/2) for a foot w to
+// the side. Returns the turn to take: `turn`, or less (down to none) while the
+// swing would take the body nearer a wall than its radius (or than it is already).
+float turn_that_fits(const Walker& wk, const Room& room, float heading, float turn) {
+  if (turn == 0) return turn;
+  // The foot it turns about: from standing, the left one for a left turn; a turn
+  // already on the spot goes on about the foot that lands now.
+  const bool left_foot = wk.step.kind == WalkStep::Kind::pivot ? wk.planted == Foot::right : turn > 0;
+  const GaitLeg& leg = wk.gait->legs[left_foot ? 0 : 1];
+  // Only the next rotate state's share is taken before this is asked again.
+  const float share = next_heading(wk, 0.0f, turn);
+  const float side = 0.5f * (leg.heel.x + leg.ball.x);  // model +X is the body's left
+  // The planted foot on the floor; model +X is world (cos h, −sin h).
+  const glm::vec2 foot = room.position + side * glm::vec2(std::cos(heading), -std::sin(heading));
+  const glm::vec2 arm = room.position - foot;
+  thread_local std::vector<std::uint32_t> edges;
+  edges.clear();
+  if (room.obstacles != nullptr && !room.obstacles->empty())
+    room.obstacles->edges_near(room.position, room.radius + std::abs(side) + 0.05f, edges);
+  auto clearance = [&](glm::vec2 q) {
+    float d = std::numeric_limits<float>::max();
+    for (const std::uint32_t k : edges) {
+      const ObstacleSet::Edge& e = room.obstacles->edges()[k];
+      d = std::min(d, distance_to_segment(e.a, e.b, q));
+    }
+    return d;
+  };
+  const float allowed = std::min(room.radius, clearance(room.position));
+  for (float t = share; t == share || std::abs(t) > 0.05f; t *= 0.5f) {
+    bool ok = true;
+    for (int i = 1; i <= 4 && ok; ++i) {
+      const float a = t * static_cast<float>(i) / 4.0f, c = std::cos(a), s = std::sin(a);
+      // rotate_y by a, in floor (x, z) coordinates
+      const glm::vec2 q = foot + glm::vec2(c * arm.x + s * arm.y, -s * arm.x + c * arm.y);
+      ok = (edges.empty() || clearance(q) >= allowed) && clear_of_people(room, q);
+    }
+    if (ok) return t == share ? turn : t;
+  }
+  return 0.0f;
+}
+
+// Whether a side step towards the body's left (err > 0) or right fits: the body
+// moves GaitAsset::side_step that way, which must keep it clear of the walls and
+// within the room to others (measured along the request, which points about that
+// way).
+bool side_step_fits(const Walker& wk, const Room& room, const RootTransform& root, float err) {
+  const float step = wk.gait->side_step;
+  if (!(step > 0.05f)) return false;
+  const float h = root.heading + (err > 0 ? 0.5f : -0.5f) * kPi;
+  const glm::vec2 dir(std::sin(h), std::cos(h));
+  for (int i = 1; i <= 4; ++i)
+    if (!clear_of_people(room, room.position + dir * (step * static_cast<float>(i) / 4.0f))) return false;
+  if (room.obstacles == nullptr || room.obstacles->empty()) return true;
+  return clear_run(*room.obstacles, room.position, dir, step, room.radius) >= step;
 }
 
 // Walks on (turning by `turn` from `heading` at the footfall) with the pace set, its
@@ -117,25 +192,70 @@ void realise(Walker& wk, const RootTransform& root, glm::vec2 v, bool brake, con
       wk.turn_request = 0;
       return;
     }
-    if (std::abs(err) > vw.turn_on_spot) {
-      wk.command = WalkCommand::stop;  // turn on the spot first, then set off
-      wk.turn_request = err;
+    // Far off to one side: a side step that way, where one fits, rather than a turn
+    // on the spot (people in a crowd step aside; a turn swings the body round a foot).
+    if (std::abs(err) > vw.turn_on_spot && std::abs(err) < kPi - vw.turn_on_spot &&
+        side_step_fits(wk, room, root, err)) {
+      wk.command = err > 0 ? WalkCommand::side_left : WalkCommand::side_right;
+      wk.turn_request = 0;
       return;
     }
-    walk_on(wk, room, heading_after_turn(wk, root), 0, vw);  // small errors are corrected at the first footfalls
+    // Turn on the spot first, then set off, when far off course, or when the first
+    // step along the present heading does not fit (small errors are otherwise
+    // corrected at the first footfalls).
+    if (std::abs(err) > vw.turn_on_spot || fitting_step(wk, room, heading_after_turn(wk, root), wk.step_length,
+                                                        shortest_step(vw, wk.gait->leg_length)) <= 0) {
+      wk.command = WalkCommand::stop;
+      wk.turn_request = turn_that_fits(wk, room, heading_after_turn(wk, root), err);
+      // Neither a step nor the turn fits (pressed against a wall, hemmed in): a side
+      // step, the way of the request first, else the other, where one fits.
+      if (wk.turn_request == 0) {
+        const float first = err >= 0 ? 1.0f : -1.0f;
+        for (const float side : {first, -first})
+          if (side_step_fits(wk, room, root, side)) {
+            wk.command = side > 0 ? WalkCommand::side_left : WalkCommand::side_right;
+            break;
+          }
+      }
+      return;
+    }
+    walk_on(wk, room, heading_after_turn(wk, root), 0, vw);
     return;
   }
   const bool on_the_spot = wk.step.kind == WalkStep::Kind::pivot;
   if (on_the_spot) {  // turning on the spot: keep turning to the target, then go or stay
+    if (speed < vw.start_speed) {
+      // Asked to stand: the turn under way ends and no other begins. (Turning on
+      // towards the faint, shifting requests of a jam swung people back and forth
+      // round their feet, into walls and into each other: docs/crowds.md §8.)
+      wk.command = WalkCommand::stop;
+      wk.turn_request = 0;
+      return;
+    }
     const float turn = std::abs(err) > vw.heading_tolerance ? err : 0.0f;
-    if (speed >= vw.start_speed && std::abs(err) <= vw.turn_on_spot) {
+    if (std::abs(err) <= vw.turn_on_spot) {
       set_pace(wk, vw, speed);
       walk_on(wk, room, heading_after_turn(wk, root), turn, vw);
     } else {
       wk.command = WalkCommand::stop;
-      wk.turn_request = turn;
+      wk.turn_request = turn_that_fits(wk, room, heading_after_turn(wk, root), turn);
     }
     return;
+  }
+  if (wk.step.kind == WalkStep::Kind::start || wk.step.kind == WalkStep::Kind::cycle) {
+    // Going on to the footfall and then stopping would take the body into someone
+    // (where they are now) or a wall: halt within the step (Walker::halt).
+    const float need = systems::stopping_distance(wk);
+    const float moving = std::hypot(room.velocity.x, room.velocity.y);
+    float free = room.request != nullptr ? room.request->ahead : std::numeric_limits<float>::infinity();
+    if (moving > 0.05f && room.obstacles != nullptr && !room.obstacles->empty())
+      free = std::min(free, clear_run(*room.obstacles, room.position, room.velocity / moving, need, room.radius));
+    if (free < need - 0.01f) {
+      wk.halt = true;
+      wk.command = WalkCommand::stop;
+      wk.turn_request = 0;
+      return;
+    }
   }
   if (brake || speed < vw.stop_speed || std::abs(err) > vw.stop_to_turn) {
     wk.command = WalkCommand::stop;
@@ -180,17 +300,25 @@ float clear_run(const ObstacleSet& obstacles, glm::vec2 from, glm::vec2 dir, flo
   return length;
 }
 
-void realise_velocity_system(ecs::Query<Walker, const RootTransform, const RequestedVelocity, const VelocityWalker,
+void realise_velocity_system(ecs::Query<Walker, const RootTransform, const RequestedVelocity, VelocityWalker,
                                         const CrowdMember, const CrowdMotion>
                                  people,
-                             ecs::OptRes<const CrowdScene> scene) {
+                             ecs::OptRes<const CrowdScene> scene, ecs::Res<const ecs::Time> time) {
   const ObstacleSet* obstacles = scene ? &scene->obstacles : nullptr;
+  const float dt = static_cast<float>(time->dt);
   people.par_each(
-      [obstacles](Walker& wk, const RootTransform& root, const RequestedVelocity& rv, const VelocityWalker& vw,
-                  const CrowdMember& m, const CrowdMotion& mo) {
+      [obstacles, dt](Walker& wk, const RootTransform& root, const RequestedVelocity& rv, VelocityWalker& vw,
+                      const CrowdMember& m, const CrowdMotion& mo) {
         if (!wk.gait) return;
-        const glm::vec2 v = m.phase == CrowdPhase::moving ? rv.value : glm::vec2(0.0f);
-        const Room room{obstacles, mo.position, mo.velocity, m.radius + 0.02f, rv.room};
+        glm::vec2 v = m.phase == CrowdPhase::moving ? rv.value : glm::vec2(0.0f);
+        const float preferred = std::hypot(rv.preferred.x, rv.preferred.y);
+        if (m.phase == CrowdPhase::moving && std::hypot(v.x, v.y) < vw.start_speed && preferred >= vw.start_speed) {
+          vw.held += dt;
+          if (vw.held >= vw.patience) v = rv.preferred * (std::min(preferred, vw.held_speed) / preferred);
+        } else {
+          vw.held = 0;
+        }
+        const Room room{obstacles, mo.position, mo.velocity, m.radius + 0.02f, rv.room, &rv};
         realise(wk, root, v, rv.brake && m.phase == CrowdPhase::moving, vw, room);
       },
       128);

@@ -24,15 +24,26 @@ namespace simhuman::crowd {
 
 struct CrowdScene;
 
+/// m/s: the slowest request that sets a standing walker off (VelocityWalker's
+/// default start_speed; its shortest steps at its slowest cadence are about this).
+inline constexpr float kWalkerStartSpeed = 0.20f;
+
 /// On a crowd member with a Walker: its natural pace and how it follows requests.
 struct VelocityWalker {
-  float step0 = 0.7f;               ///< natural step length, m (gait_size for its stature)
-  float cadence0 = 1.9f;            ///< natural cadence, steps/s
-  float stop_speed = 0.10f;         ///< a request slower than this (m/s) stops a walking person
-  float start_speed = 0.20f;        ///< and one at least this fast sets a standing person off
-  float turn_on_spot = 0.6f;        ///< radians: a standing person further off than this turns before setting off
-  float stop_to_turn = 2.0f;        ///< radians: a walking person this far off course stops and turns on the spot
-  float heading_tolerance = 0.04f;  ///< radians: smaller heading errors are left alone
+  float step0 = 0.7f;                     ///< natural step length, m (gait_size for its stature)
+  float cadence0 = 1.9f;                  ///< natural cadence, steps/s
+  float stop_speed = 0.10f;               ///< a request slower than this (m/s) stops a walking person
+  float start_speed = kWalkerStartSpeed;  ///< and one at least this fast sets a standing person off
+  float turn_on_spot = 0.6f;              ///< radians: a standing person further off than this turns before setting off
+  float stop_to_turn = 2.0f;              ///< radians: a walking person this far off course stops and turns on the spot
+  float heading_tolerance = 0.04f;        ///< radians: smaller heading errors are left alone
+  /// s: a walker the avoidance holds below start_speed this long while its
+  /// preferred velocity is faster steps the preferred way, slowly (held_speed),
+  /// wherever a step fits: a person in a jam steps into a gap that opens rather
+  /// than waiting for the avoidance's faint nudges, which feet cannot realise.
+  float patience = 1.0f;
+  float held_speed = 0.5f;  ///< m/s, the pace of those steps
+  float held = 0;           ///< s held back so far (kept by realise_velocity_system)
 };
 
 /// The step length (m) and cadence (steps/s) a walker with this natural pace uses
@@ -49,10 +60,10 @@ Pace pace_for(const VelocityWalker& vw, float leg_length, float speed);
 /// to take plus the half step it would need to stop after it must keep its body
 /// clear of every wall; the step is shortened to fit, or the walker stops (a walker
 /// cannot change a step once it has begun, so this is the last moment to decide).
-void realise_velocity_system(ecs::Query<Walker, const RootTransform, const RequestedVelocity, const VelocityWalker,
+void realise_velocity_system(ecs::Query<Walker, const RootTransform, const RequestedVelocity, VelocityWalker,
                                         const CrowdMember, const CrowdMotion>
                                  people,
-                             ecs::OptRes<const CrowdScene> scene);
+                             ecs::OptRes<const CrowdScene> scene, ecs::Res<const ecs::Time> time);
 
 /// How far (m, at most `length`) a disc of `radius` can move from `from` along the
 /// unit `dir` before it comes nearer than its radius to a wall edge (or, starting

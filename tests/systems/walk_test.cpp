@@ -326,6 +326,9 @@ TEST(Walk, SideStepsMoveAlongTheBodysLeftAndRight) {
       EXPECT_LT(std::abs(moved.x), 0.02f) << "no drift forwards or backwards";
       EXPECT_NEAR(wrap(s.root().heading - kPi / 2), 0, 1e-5);
       EXPECT_GE(s.walker().steps, 8u) << "two half steps per side step";
+      // GaitAsset::side_step, from the keys alone, is what each side step moved.
+      const float per_step = (right ? -along_left : along_left) / static_cast<float>(s.walker().steps / 2);
+      EXPECT_NEAR(per_step, s.walker().gait->side_step, 0.01f);
       EXPECT_LT(s.max_skate(), 0.01f);
       EXPECT_EQ(s.walker().clamped, 0u);
     }
@@ -689,4 +692,94 @@ TEST(Walk, BadInputIsAClearError) {
   other->joint_count = 5;
   EXPECT_THROW(systems::attach_walker(w, p, other, 1.75f), std::invalid_argument);
   EXPECT_STREQ(systems::walk_state_name(WalkState::rotate_right_leg), "rotate_right_leg");
+}
+
+// Walker::halt cuts a walking step short: the walker stops from the pose it is in,
+// keeping the planted foot, and goes less far than finishing the step and stopping
+// (stopping_distance); the feet stay planted and the joints within their limits.
+TEST(Walk, AHaltStopsWithinTheStepWithTheFeetPlanted) {
+  for (const char* name : {"man", "woman"}) {
+    for (const float at : {0.05f, 0.15f, 0.3f, 0.45f, 0.6f, 0.75f, 0.84f})
+      for (const glm::vec2 pace :
+           {glm::vec2(0.7f, 1.9f), glm::vec2(0.3f, 0.8f), glm::vec2(0.45f, 1.2f), glm::vec2(0.85f, 2.3f)}) {
+        SCOPED_TRACE(std::string(name) + " halted at phase " + std::to_string(at) + " pace " + std::to_string(pace.x));
+        Sim s(name);
+        s.walker().step_length = pace.x;
+        s.walker().cadence = pace.y;
+        systems::walk(s.w, s.p, WalkCommand::forward);
+        s.run(2.0);
+        while (s.walker().phase > 0.05f) s.tick();  // the next step's beginning
+        while (s.walker().phase < at) s.tick();
+        ASSERT_TRUE(s.walker().state == S::left_forward || s.walker().state == S::right_forward);
+        const float normal = systems::stopping_distance(s.walker());
+        const float z = s.root().translation.z;
+        const Foot planted = s.walker().planted;
+        s.walker().halt = true;
+        s.tick();
+        EXPECT_EQ(s.walker().state, S::stopping);
+        EXPECT_EQ(s.walker().planted, planted) << "the planted foot stays planted";
+        EXPECT_FALSE(s.walker().halt) << "a halt is taken once";
+        ASSERT_TRUE(s.settle());
+        const float went = s.root().translation.z - z;
+        EXPECT_LT(went, normal - 0.3f * s.walker().step_length) << "shorter than finishing the step and stopping";
+        EXPECT_LT(s.max_skate(), 0.01f);
+        EXPECT_EQ(s.walker().clamped, 0u);
+        EXPECT_GT(s.lowest_foot, -0.01f) << "no foot through the floor";
+      }
+  }
+}
+
+// Outside a walking step's middle (its swinging foot near the floor, or standing)
+// a halt is ignored and cleared.
+TEST(Walk, AHaltOutsideTheSwingIsIgnored) {
+  Sim s("man");
+  s.walker().halt = true;
+  s.tick();
+  EXPECT_EQ(s.walker().state, S::stationary);
+  EXPECT_FALSE(s.walker().halt);
+  systems::walk(s.w, s.p, WalkCommand::forward);
+  s.run(2.0);
+  while (s.walker().phase > 0.05f) s.tick();
+  const WalkState st = s.walker().state;
+  s.walker().halt = true;
+  s.tick();
+  EXPECT_EQ(s.walker().state, st);
+  EXPECT_FALSE(s.walker().halt);
+}
+
+// A halt is taken in the start step and in a rotate state too: there the body turns
+// back over the planted foot as it stops, so both legs end straight (no twist left
+// for the next turn to clamp), and a turn on the spot after it keeps the feet planted.
+TEST(Walk, AHaltWhileStartingOrTurningKeepsTheFeetPlanted) {
+  for (const char* name : {"man", "woman"}) {
+    for (const float at : {0.05f, 0.35f, 0.6f, 0.84f}) {
+      for (int kind = 0; kind < 2; ++kind) {
+        SCOPED_TRACE(std::string(name) + (kind ? " turning" : " starting") + ", halted at phase " + std::to_string(at));
+        Sim s(name);
+        systems::walk(s.w, s.p, WalkCommand::forward);
+        if (kind == 1) {
+          s.run(2.0);
+          while (s.walker().phase > 0.05f) s.tick();
+          systems::turn_by(s.w, s.p, 0.6f);
+          while (!systems::is_turning(s.walker()) || s.walker().turn_request != 0 || s.walker().phase > 0.05f) s.tick();
+        }
+        while (s.walker().phase < at) s.tick();
+        EXPECT_EQ(s.walker().state,
+                  kind ? (s.walker().planted == Foot::left ? S::rotate_left_leg : S::rotate_right_leg) : S::starting);
+        s.walker().halt = true;
+        s.tick();
+        EXPECT_EQ(s.walker().state, S::stopping);
+        EXPECT_FALSE(s.walker().halt);
+        ASSERT_TRUE(s.settle());
+        EXPECT_NEAR(s.walker().twist[0], 0.0f, 1e-4f);
+        EXPECT_NEAR(s.walker().twist[1], 0.0f, 1e-4f);
+        systems::turn_by(s.w, s.p, 1.2f);  // then a turn on the spot
+        s.run(0.1);
+        ASSERT_TRUE(s.settle());
+        EXPECT_LT(s.max_skate(), 0.01f);
+        EXPECT_EQ(s.walker().clamped, 0u);
+        EXPECT_GT(s.lowest_foot, -0.01f) << "no foot through the floor";
+      }
+    }
+  }
 }

@@ -158,3 +158,111 @@ TEST(RealiseVelocity, AWalkerAskedIntoAWallStopsClearOfIt) {
   EXPECT_LT(len(t.motion().velocity), 0.05f) << "and stands there";
   EXPECT_LT(t.skate(), 0.02f);
 }
+
+// Someone close ahead of a walker in mid-step (RequestedVelocity::ahead shorter than
+// the rest of its step and the half step of stopping): it halts within the step and
+// goes less far than finishing it and stopping would take it.
+TEST(RealiseVelocity, AWalkerHaltsWithinItsStepWhenSomeoneIsCloseAhead) {
+  Walking t;
+  ecs::World& w = t.sim.world();
+  t.ask({0.0f, 1.3f});
+  t.sim.step(3.0);
+  while (w.get<Walker>(t.man).phase < 0.2f || w.get<Walker>(t.man).phase > 0.4f) t.sim.step(1.0 / 60);
+  const float normal = systems::stopping_distance(w.get<Walker>(t.man));
+  const glm::vec2 p = t.motion().position;
+  w.get<RequestedVelocity>(t.man).ahead = 0.3f;
+  t.sim.step(1.0 / 60);
+  EXPECT_EQ(systems::walk_state(w, t.man), WalkState::stopping) << "at once, not at the footfall";
+  t.ask({0.0f, 0.0f});
+  t.sim.step(2.0);
+  EXPECT_EQ(systems::walk_state(w, t.man), WalkState::stationary);
+  const float went = t.motion().position.y - p.y;
+  EXPECT_LT(went, normal - 0.25f);
+  EXPECT_LT(went, 0.3f) << "within the room it had";
+  EXPECT_LT(t.skate(), 0.02f);
+}
+
+// Asked to go to its side, a standing walker side-steps that way (its heading kept)
+// where the step fits, and turns on the spot where it does not: someone stands there.
+TEST(RealiseVelocity, AStandingWalkerSideStepsTowardsARequestToItsSide) {
+  for (const bool blocked : {false, true}) {
+    SCOPED_TRACE(blocked ? "someone beside it" : "room beside it");
+    Walking t;
+    ecs::World& w = t.sim.world();
+    t.sim.step(0.5);
+    const float h = t.heading();
+    const glm::vec2 p = t.motion().position;
+    // Heading 0 faces +Z; the body's left is +X.
+    t.ask({0.5f, 0.0f});
+    if (blocked) {
+      RequestedVelocity& rv = w.get<RequestedVelocity>(t.man);
+      rv.nearby[0] = glm::vec3(p.x + 0.55f, p.y, 0.22f);
+      rv.nearby_count = 1;
+    }
+    t.sim.step(1.0 / 60);
+    const WalkState st = systems::walk_state(w, t.man);
+    if (!blocked) {
+      EXPECT_EQ(st, WalkState::side_left);
+      t.ask({0.0f, 0.0f});
+      t.sim.step(3.0);
+      const float step = w.get<Walker>(t.man).gait->side_step;
+      EXPECT_NEAR(t.motion().position.x - p.x, step, 0.02f);
+      EXPECT_NEAR(t.motion().position.y, p.y, 0.02f);
+      EXPECT_NEAR(t.heading(), h, 1e-4f);
+    } else {
+      EXPECT_NE(st, WalkState::side_left);
+      EXPECT_TRUE(st == WalkState::rotate_left_leg || st == WalkState::stationary) << systems::walk_state_name(st);
+    }
+    EXPECT_LT(t.skate(), 0.02f);
+  }
+}
+
+// A turn on the spot swings the body round a foot: where that would take it into
+// someone standing close, it does not turn (it steps aside, or waits), and it keeps
+// clear of them.
+TEST(RealiseVelocity, ATurnOnTheSpotThatWouldSwingIntoSomeoneWaits) {
+  for (const bool close : {false, true}) {
+    SCOPED_TRACE(close ? "someone close" : "nobody close");
+    Walking t;
+    ecs::World& w = t.sim.world();
+    t.sim.step(0.5);
+    const glm::vec2 p = t.motion().position;
+    t.ask({0.0f, -1.0f});  // behind it: a half turn
+    RequestedVelocity& rv = w.get<RequestedVelocity>(t.man);
+    // Just clear of its body in front of it, where a left turn about the left foot
+    // (on its +X side) swings the hips.
+    const float r = w.get<CrowdMember>(t.man).radius;
+    rv.nearby[0] = glm::vec3(p.x, p.y + 2 * r + 0.022f, r);
+    rv.nearby_count = close ? 1 : 0;
+    t.sim.step(1.0 / 60);
+    const Walker& wk = w.get<Walker>(t.man);
+    EXPECT_EQ(systems::is_turning(wk), !close);
+    if (!close) continue;
+    float nearest = 1e9f;
+    for (int i = 0; i < 120; ++i) {
+      t.sim.step(1.0 / 60);
+      nearest = std::min(nearest, glm::distance(t.motion().position, glm::vec2(rv.nearby[0].x, rv.nearby[0].y)));
+    }
+    EXPECT_GE(nearest, 2 * r + 0.01f);
+    EXPECT_LT(t.skate(), 0.02f);
+  }
+}
+
+// Held by the avoidance below the speed that sets it off while it would rather go
+// (a jam), a walker waits `patience`, then steps the preferred way, slowly.
+TEST(RealiseVelocity, AWalkerHeldBackStepsThePreferredWayAfterItsPatience) {
+  Walking t;
+  ecs::World& w = t.sim.world();
+  RequestedVelocity& rv = w.get<RequestedVelocity>(t.man);
+  rv.value = {0.0f, 0.05f};
+  rv.preferred = {0.0f, 1.3f};
+  const glm::vec2 p = t.motion().position;
+  const VelocityWalker& vw = w.get<VelocityWalker>(t.man);
+  t.sim.step(0.8 * vw.patience);
+  EXPECT_EQ(systems::walk_state(w, t.man), WalkState::stationary);
+  t.sim.step(3.0);
+  const float went = t.motion().position.y - p.y;
+  EXPECT_GT(went, 0.5f) << "it set off";
+  EXPECT_LT(went, (3.0f + 0.2f * vw.patience) * vw.held_speed + 0.3f) << "slowly";
+  EXPECT_LT(t.skate(), 0.02f);
+}
