@@ -130,6 +130,11 @@ std::vector<BodyTemplate> make_templates(const TemplateOptions& o) {
     BodyTemplate t;
     t.gait = make_gait(model, key("rest"), key("walk1"), key("walk2"), key("side1"), key("side2"));
     t.body = make_body_asset(std::move(model));
+    if (!o.reduced && o.mesh_lods) {
+      io::BodyParams q = p;
+      q.lod = io::BodyLod::reduced;
+      t.body = with_mesh_lods(*t.body, {make_body_asset(io::generate_body(q))});
+    }
     t.female = female;
     t.stature = static_cast<float>(p.stature);
     t.radius = static_cast<float>(0.25 * (dims.bideltoid_breadth + dims.chest_depth));

@@ -47,6 +47,10 @@ struct TemplateOptions {
   std::uint64_t seed = 1;
   int templates = 16;    ///< 2 .. 64, half of them women (rounded down)
   bool reduced = false;  ///< the reduced (crowd) mesh, 3,096 triangles instead of 14,680
+  /// With the full mesh, the reduced one as its mesh level of detail 1
+  /// (BodyAsset::mesh_lods): the renderer draws people farther than
+  /// render::FrameOptions::lod_distances with it.
+  bool mesh_lods = true;
 };
 /// The templates: statures spread over the ANSUR II distribution of each sex (the
 /// quantiles (i + ½)/n of the normal, so even 8 per sex cover it), BMI drawn from

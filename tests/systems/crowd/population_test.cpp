@@ -57,6 +57,22 @@ TEST(Population, TemplatesSpreadStaturesOverEachSexAndAreDeterministic) {
   EXPECT_LT(t[2].radius, t[1].radius);  // the taller man is broader than the shorter woman
   const auto again = make_templates({.seed = 3, .templates = 4, .reduced = true});
   for (std::size_t i = 0; i < 4; ++i) EXPECT_EQ(again[i].radius, t[i].radius);
+  // A full template carries the reduced mesh as its level of detail 1, for far
+  // people; a reduced template is its own coarsest level.
+  auto triangles = [](const BodyAsset& b) {
+    std::size_t n = 0;
+    for (const Mesh& m : b.model.meshes) n += m.triangles.size();
+    return n;
+  };
+  const auto full = make_templates({.seed = 3, .templates = 4});
+  for (std::size_t i = 0; i < 4; ++i) {
+    ASSERT_EQ(full[i].body->mesh_lods.size(), 1u);
+    const BodyAsset& far = *full[i].body->mesh_lods[0];
+    EXPECT_EQ(triangles(far), triangles(*t[i].body));
+    EXPECT_LT(triangles(far), triangles(*full[i].body) / 3);
+    EXPECT_EQ(full[i].radius, t[i].radius);
+    EXPECT_TRUE(t[i].body->mesh_lods.empty());
+  }
   EXPECT_THROW(make_templates({.templates = 0}), CrowdError);
   EXPECT_THROW(make_templates({.templates = 65}), CrowdError);
 }
