@@ -58,22 +58,6 @@ glm::mat4 joint_local_matrix(glm::vec3 centre, glm::vec3 a) {
   return glm::translate(m, -centre);
 }
 
-glm::mat4 joint_local_matrix_fast(glm::vec3 centre, glm::vec3 a) {
-  float sx = 0, cx = 1, sy = 0, cy = 1, sz = 0, cz = 1;
-  fast_sincos(a.x, sx, cx);
-  fast_sincos(a.y, sy, cy);
-  fast_sincos(a.z, sz, cz);
-  // Rx·Ry, then its first two columns turned by Rz.
-  const glm::vec3 c0(cy, sx * sy, -cx * sy), c1(0.0f, cx, sx), c2(sy, -sx * cy, cx * cy);
-  glm::mat4 m(1.0f);
-  m[0] = glm::vec4(c0 * cz + c1 * sz, 0.0f);
-  m[1] = glm::vec4(c1 * cz - c0 * sz, 0.0f);
-  m[2] = glm::vec4(c2, 0.0f);
-  const glm::vec3 rc = glm::vec3(m[0]) * centre.x + glm::vec3(m[1]) * centre.y + glm::vec3(m[2]) * centre.z;
-  m[3] = glm::vec4(centre - rc, 1.0f);
-  return m;
-}
-
 std::shared_ptr<const SkeletonLayout> make_skeleton_layout(const BodyModel& model) {
   const std::size_t n = model.joints.size();
   if (n > 32767) throw std::invalid_argument("make_skeleton_layout: more than 32767 joints");

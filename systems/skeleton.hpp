@@ -45,10 +45,6 @@ void fast_sincos(const float* x, float* s, float* c, std::size_t n);
 glm::mat4 root_matrix(const RootTransform& root);
 /// The reference local matrix T(c)·Rx(a.x)·Ry(a.y)·Rz(a.z)·T(−c), built with glm::rotate.
 glm::mat4 joint_local_matrix(glm::vec3 centre, glm::vec3 angles);
-/// The same matrix in closed form with fast_sincos (as the skeleton kernels build
-/// it), several times faster: for forward kinematics in a hot loop (the walker's
-/// legs). Equal to joint_local_matrix within 1e-6 per element.
-glm::mat4 joint_local_matrix_fast(glm::vec3 centre, glm::vec3 angles);
 
 /// The flat layout of a body's joint tree. Throws std::invalid_argument when the
 /// joints are not parents-first or there are more than 32767.

@@ -55,7 +55,7 @@ Foot other(Foot f) { return f == Foot::left ? Foot::right : Foot::left; }
 
 glm::mat4 foot_matrix(const GaitAsset& g, int leg, const Pose& a) {
   glm::mat4 m(1.0f);
-  for (std::uint16_t j : g.legs[leg].chain) m = m * joint_local_matrix_fast(g.centres[j], a[j]);
+  for (std::uint16_t j : g.legs[leg].chain) m = m * joint_local_matrix(g.centres[j], a[j]);
   return m;
 }
 glm::vec3 apply(const glm::mat4& m, glm::vec3 p) { return glm::vec3(m * glm::vec4(p, 1.0f)); }

@@ -85,17 +85,6 @@ TEST(FastSinCos, MatchesStdOverAWideRange) {
   }
 }
 
-TEST(Skeleton, TheFastLocalMatrixIsTheReferenceOne) {
-  std::mt19937 rng(7);
-  std::uniform_real_distribution<float> angle(-3.2f, 3.2f), pos(-1.0f, 1.0f);
-  for (int i = 0; i < 2000; ++i) {
-    const glm::vec3 c(pos(rng), pos(rng) + 1.0f, pos(rng)), a(angle(rng), angle(rng), angle(rng));
-    const glm::mat4 ref = systems::joint_local_matrix(c, a), fast = systems::joint_local_matrix_fast(c, a);
-    for (int col = 0; col < 4; ++col)
-      for (int row = 0; row < 4; ++row) ASSERT_NEAR(fast[col][row], ref[col][row], 1e-6f) << col << "," << row;
-  }
-}
-
 TEST(Skeleton, SingleJointAboutX) {
   Chain ch(1);
   ch.angles[0] = {kPi / 2, 0, 0};
