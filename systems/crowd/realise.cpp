@@ -198,6 +198,7 @@ void realise(Walker& wk, const RootTransform& root, glm::vec2 v, bool brake, con
         side_step_fits(wk, room, root, err)) {
       wk.command = err > 0 ? WalkCommand::side_left : WalkCommand::side_right;
       wk.turn_request = 0;
+      wk.cadence = vw.cadence0;  // brisk, whatever the pace asked: at a jam's slow cadence one took 3 s
       return;
     }
     // Turn on the spot first, then set off, when far off course, or when the first
@@ -214,6 +215,7 @@ void realise(Walker& wk, const RootTransform& root, glm::vec2 v, bool brake, con
         for (const float side : {first, -first})
           if (side_step_fits(wk, room, root, side)) {
             wk.command = side > 0 ? WalkCommand::side_left : WalkCommand::side_right;
+            wk.cadence = vw.cadence0;
             break;
           }
       }

@@ -203,7 +203,12 @@ TEST(RealiseVelocity, AStandingWalkerSideStepsTowardsARequestToItsSide) {
     const WalkState st = systems::walk_state(w, t.man);
     if (!blocked) {
       EXPECT_EQ(st, WalkState::side_left);
+      // At the natural cadence, whatever pace the slow request would ask: two half
+      // steps of 1/cadence0 (a jam's slow cadence made one side step take 3 s).
       t.ask({0.0f, 0.0f});
+      const float cadence0 = w.get<VelocityWalker>(t.man).cadence0;
+      t.sim.step(2.0 / cadence0 + 0.1);
+      EXPECT_EQ(systems::walk_state(w, t.man), WalkState::stationary);
       t.sim.step(3.0);
       const float step = w.get<Walker>(t.man).gait->side_step;
       EXPECT_NEAR(t.motion().position.x - p.x, step, 0.02f);
