@@ -23,6 +23,7 @@
 #include <memory>
 #include <vector>
 
+#include <glm/mat4x4.hpp>
 #include <glm/vec2.hpp>
 #include <glm/vec3.hpp>
 
@@ -148,6 +149,16 @@ inline constexpr float kTurnEpsilon = 1.75e-4f;
 /// after the swinging foot has left the floor and before it comes down to it.
 inline constexpr float kHaltFrom = 0.03f, kHaltTo = 0.9f;
 
+/// Kept by the walk system: each leg's foot matrix (model space, root to foot) for
+/// the chain angles it was computed from, so the pose written in one tick need not
+/// be run through the leg's kinematics again as the next tick's starting pose.
+struct FootMatrixCache {
+  static constexpr std::size_t kMaxChain = 8;  ///< longer chains are not cached
+  std::array<glm::mat4, 2> matrix{};
+  std::array<std::array<glm::vec3, kMaxChain>, 2> angles{};
+  std::array<std::uint8_t, 2> valid{};
+};
+
 /// On a person (systems::attach_walker): one human's walking.
 struct Walker {
   // Inputs.
@@ -197,6 +208,7 @@ struct Walker {
   glm::vec2 twist{0.0f};           ///< each leg's current twist about the vertical (radians, [0] left)
   std::vector<glm::vec3> base;     ///< the untwisted pose last written, radians, per joint
   std::vector<glm::vec3> scratch;  ///< per-tick work space (angles), per joint
+  FootMatrixCache feet;            ///< the legs' last forward kinematics
 };
 
 /// On a walking person: how far the planted foot slid. Measured by

@@ -499,9 +499,29 @@ bool begin_next(Walker& wk, const RootTransform& root) {
 // Moves the root so the planted foot's contact stays where it was (horizontally)
 // from pose `old_pose` under `root` to `new_pose` under the new heading, and puts
 // the lowest sole point of either foot on the floor.
+// foot_matrix through the walker's cache: the pose written last tick is this
+// tick's starting pose, whose matrices were computed then.
+const glm::mat4& cached_foot_matrix(const GaitAsset& g, int leg, const Pose& a, FootMatrixCache& c) {
+  const std::vector<std::uint16_t>& chain = g.legs[leg].chain;
+  auto& angles = c.angles[static_cast<std::size_t>(leg)];
+  glm::mat4& m = c.matrix[static_cast<std::size_t>(leg)];
+  if (chain.size() > FootMatrixCache::kMaxChain) {
+    m = foot_matrix(g, leg, a);
+    return m;
+  }
+  bool same = c.valid[static_cast<std::size_t>(leg)] != 0;
+  for (std::size_t k = 0; k < chain.size() && same; ++k) same = angles[k] == a[chain[k]];
+  if (!same) {
+    m = foot_matrix(g, leg, a);
+    for (std::size_t k = 0; k < chain.size(); ++k) angles[k] = a[chain[k]];
+    c.valid[static_cast<std::size_t>(leg)] = 1;
+  }
+  return m;
+}
+
 void move_root(const GaitAsset& g, int st, const Pose& old_pose, const Pose& new_pose, float new_heading,
-               RootTransform& root) {
-  const glm::mat4 mo = foot_matrix(g, st, old_pose), mn = foot_matrix(g, st, new_pose);
+               RootTransform& root, FootMatrixCache& cache) {
+  const glm::mat4 mo = cached_foot_matrix(g, st, old_pose, cache), mn = cached_foot_matrix(g, st, new_pose, cache);
   const std::size_t k = pivot_point(g, st, mo, mn);
   const glm::vec3 p = g.legs[st].sole[k];
   const glm::vec3 was = apply(root_matrix(root), apply(mo, p));
@@ -509,7 +529,8 @@ void move_root(const GaitAsset& g, int st, const Pose& old_pose, const Pose& new
   next.heading = new_heading;
   next.translation = glm::vec3(0.0f);
   const glm::vec3 now = apply(root_matrix(next), apply(mn, p));
-  const float floor_y = std::min(lowest_y(g, st, mn), lowest_y(g, 1 - st, new_pose));
+  const float floor_y = std::min(lowest_y(g, st, mn),
+                                 lowest_y(g, 1 - st, cached_foot_matrix(g, 1 - st, new_pose, cache)));
   root.translation = glm::vec3(was.x - now.x, -floor_y, was.z - now.z);
   root.heading = new_heading;
 }
@@ -572,7 +593,7 @@ void advance(Walker& wk, RootTransform& root, Pose& cur, const std::vector<std::
     const glm::vec2 tw = twists_at(wk, t);
     apply_twists(g, tw, next);
     realisable(wk, cur, fixed, next);
-    move_root(g, leg_of(wk.planted), cur, next, s.heading0 + s.pivot * smooth(t), root);
+    move_root(g, leg_of(wk.planted), cur, next, s.heading0 + s.pivot * smooth(t), root, wk.feet);
     cur = next;
     wk.twist = tw;
     wk.phase = t;
