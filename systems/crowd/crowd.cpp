@@ -208,7 +208,7 @@ void spread_corners(const CrowdScene& s, std::uint32_t id, std::vector<glm::vec2
   }
   corners[kept++] = corners.back();
   corners.resize(kept);
-  const float share = static_cast<float>((id * 2654435761u) >> 16 & 0xffffu) / 65536.0f;
+  const float share = person_fraction(id);
   const glm::vec2 from = corners[0];
   thread_local std::vector<std::uint32_t> near;
   for (std::size_t k = 1; k + 1 < corners.size(); ++k) {

@@ -73,8 +73,7 @@ bool program1(std::span<const OrcaLine> lines, std::size_t li, float max_speed, 
 // The preferred velocity turned clockwise by 0.2–0.3 rad, the angle a fixed
 // function of the agent's index (see orca_velocity in orca.hpp).
 glm::vec2 keep_right(glm::vec2 v, std::size_t i) {
-  const std::uint32_t h = static_cast<std::uint32_t>(i) * 2654435761u;  // Knuth's multiplicative hash
-  const float angle = 0.2f + 0.1f * static_cast<float>(h >> 16) / 65536.0f;
+  const float angle = 0.2f + 0.1f * person_fraction(static_cast<std::uint32_t>(i));
   // Taylor series (to float precision at these angles), the same on every machine.
   const float a2 = angle * angle;
   const float c = 1 - a2 / 2 * (1 - a2 / 12 * (1 - a2 / 30)), s = angle * (1 - a2 / 6 * (1 - a2 / 20 * (1 - a2 / 42)));

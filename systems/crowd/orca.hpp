@@ -41,6 +41,7 @@
 // s, m/s; floor coordinates as in components/floor_plan.hpp.
 #pragma once
 #include <cstddef>
+#include <cstdint>
 #include <span>
 #include <vector>
 
@@ -86,6 +87,11 @@ struct OrcaSettings {
 /// a packed crowd still shuffle): the contact half-planes allow overlaps up to this
 /// and no deeper.
 inline constexpr float orca_compression = 0.005f;
+
+/// A fixed fraction in [0, 1) for a person (its index or id), the same on every
+/// machine: Knuth's multiplicative hash, its top 16 bits. It spreads per-person
+/// choices (the keep-right angle, a path corner's lane) without a random stream.
+inline float person_fraction(std::uint32_t i) { return static_cast<float>((i * 2654435761u) >> 16) / 65536.0f; }
 
 /// A half-plane of permitted velocities: those on the left of the directed line
 /// through `point` along the unit `direction` (or on it).

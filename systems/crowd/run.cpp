@@ -2,6 +2,7 @@
 #include "systems/crowd/run.hpp"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 
 #include "components/joint.hpp"
@@ -110,7 +111,29 @@ std::size_t CrowdRun::moving() const {
 }
 
 std::uint64_t CrowdRun::world_hash() const {
-  return app_.world().hash<CrowdMember, CrowdMotion, RequestedVelocity, RootTransform, Joint>();
+  std::uint64_t h = app_.world().hash<CrowdMember, CrowdMotion, RequestedVelocity, RootTransform, Joint>();
+  // splitmix64's finaliser over each value in turn.
+  auto mix = [&h](std::uint64_t v) {
+    h ^= v + 0x9E3779B97F4A7C15ull + (h << 6) + (h >> 2);
+    h ^= h >> 30;
+    h *= 0xBF58476D1CE4E5B9ull;
+    h ^= h >> 27;
+    h *= 0x94D049BB133111EBull;
+    h ^= h >> 31;
+  };
+  auto bits = [](double d) { return std::bit_cast<std::uint64_t>(d); };
+  const CrowdStats& st = stats();
+  for (const std::uint64_t v : {std::uint64_t{st.people}, std::uint64_t{st.left}, std::uint64_t{st.arrived},
+                                st.overlaps_deeper_than_1cm, st.inside_walls, st.ticks})
+    mix(v);
+  for (const ExitCount& e : st.exits) {
+    mix(e.count);
+    mix(bits(e.first));
+    mix(bits(e.last));
+  }
+  for (const std::uint32_t c : st.line_crossings) mix(c);
+  for (const double t : st.travel_times) mix(bits(t));
+  return h;
 }
 
 }  // namespace simhuman::crowd

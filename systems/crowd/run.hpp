@@ -59,8 +59,10 @@ class CrowdRun {
   std::size_t moving() const;
   /// The entities spawned, by CrowdMember::id (null once the person has left).
   const std::vector<ecs::Entity>& people() const { return people_; }
-  /// Hash of every person's crowd state, root and joints: equal for equal runs on
-  /// any thread count.
+  /// Hash of every person's crowd state, root and joints, and of the run's record
+  /// (CrowdStats: who left or arrived when and by which exit, the lines crossed,
+  /// overlaps and walls entered, the ticks run): equal for equal runs on any thread
+  /// count. With the record in it, a run everyone has left still tells runs apart.
   std::uint64_t world_hash() const;
   /// Problems found when building that do not stop the run (a region whose people
   /// cannot reach their goal), each naming the region and a person.

@@ -220,6 +220,23 @@ TEST(CrowdScenes, EvacuationNorthExitOpensOnlyAtItsEventAndTheFireIsAvoided) {
   EXPECT_FALSE(r.scene().fires.empty());
 }
 
+// Once everyone has left, the world holds nobody: the hash still tells runs apart
+// by their record (who left when, by which exit), and equal runs still agree.
+TEST(CrowdScenes, TheHashOfARunEveryoneLeftTellsRunsApart) {
+  const io::Scene s = scene("crowd/head_on.json");
+  auto finished = [&](std::uint64_t seed) {
+    CrowdRunOptions o = points();
+    o.seed = seed;
+    CrowdRun r(s, o);
+    r.run_for(120);
+    EXPECT_EQ(r.remaining(), 0u) << "seed " << seed;
+    return r.world_hash();
+  };
+  const std::uint64_t a = finished(1), b = finished(2), again = finished(1);
+  EXPECT_NE(a, b);
+  EXPECT_EQ(a, again);
+}
+
 TEST(CrowdScenes, SameWorldOnOneAndTwoThreads) {
   // Full humans on the walk machine: every system, the joints included.
   io::Scene s = scene("crowd/crossing_90.json");
