@@ -22,6 +22,17 @@ namespace {
 
 constexpr float kPi = std::numbers::pi_v<float>;
 
+// How far q is from the nearest of the given obstacle edges (m; the float maximum
+// when there are none).
+float wall_clearance(const ObstacleSet& obstacles, const std::vector<std::uint32_t>& edges, glm::vec2 q) {
+  float d = std::numeric_limits<float>::max();
+  for (const std::uint32_t k : edges) {
+    const ObstacleSet::Edge& e = obstacles.edges()[k];
+    d = std::min(d, distance_to_segment(e.a, e.b, q));
+  }
+  return d;
+}
+
 // The heading the walker will have when the rotation under way is done.
 float heading_after_turn(const Walker& wk, const RootTransform& root) {
   if (wk.state == WalkState::rotate_left_leg || wk.state == WalkState::rotate_right_leg)
@@ -115,12 +126,7 @@ float turn_that_fits(const Walker& wk, const Room& room, float heading, float tu
   if (room.obstacles != nullptr && !room.obstacles->empty())
     room.obstacles->edges_near(room.position, room.radius + std::abs(side) + 0.05f, edges);
   auto clearance = [&](glm::vec2 q) {
-    float d = std::numeric_limits<float>::max();
-    for (const std::uint32_t k : edges) {
-      const ObstacleSet::Edge& e = room.obstacles->edges()[k];
-      d = std::min(d, distance_to_segment(e.a, e.b, q));
-    }
-    return d;
+    return edges.empty() ? std::numeric_limits<float>::max() : wall_clearance(*room.obstacles, edges, q);
   };
   const float allowed = std::min(room.radius, clearance(room.position));
   for (float t = share; t == share || std::abs(t) > 0.05f; t *= 0.5f) {
@@ -284,14 +290,7 @@ float clear_run(const ObstacleSet& obstacles, glm::vec2 from, glm::vec2 dir, flo
   thread_local std::vector<std::uint32_t> edges;
   obstacles.edges_near(from + dir * (0.5f * length), 0.5f * length + radius, edges);
   if (edges.empty()) return length;
-  auto clearance = [&](glm::vec2 q) {
-    float d = std::numeric_limits<float>::max();
-    for (const std::uint32_t k : edges) {
-      const ObstacleSet::Edge& e = obstacles.edges()[k];
-      d = std::min(d, distance_to_segment(e.a, e.b, q));
-    }
-    return d;
-  };
+  auto clearance = [&](glm::vec2 q) { return wall_clearance(obstacles, edges, q); };
   // Samples 2 cm apart: a body of 0.2 m radius cannot pass a wall between two.
   const float start = clearance(from), allowed = std::min(radius, start);
   const int n = std::max(1, static_cast<int>(std::ceil(length / 0.02f)));
