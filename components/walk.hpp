@@ -171,12 +171,13 @@ struct Walker {
   /// the root joint (Hip), the thighs, shins and feet.
   bool drive_arms = true;
   /// Cut the step under way short (an emergency stop): during a start or a walking
-  /// step (in a rotate state the body turns back over the planted foot while it
-  /// stops, until that leg is straight: the turn under way is given up), the walker stops at once from the pose it is in, keeping the planted
-  /// foot and bringing the other down beside it, instead of finishing the step and
-  /// then stopping. The body then moves at most about half a step (less the further
-  /// the step is through). Taken between kHaltFrom and kHaltTo of the step, while
-  /// the swinging foot is clear of the floor; read and cleared every tick.
+  /// step the walker stops at once from the pose it is in, keeping the planted foot
+  /// and bringing the other down beside it, instead of finishing the step and then
+  /// stopping. The body then moves at most about half a step (less the further the
+  /// step is through). In a rotate state the body also turns back over the planted
+  /// foot until that leg is straight (the turn under way is given up). Taken between
+  /// kHaltFrom and kHaltTo of the step, while the swinging foot is clear of the
+  /// floor; read and cleared every tick.
   bool halt = false;
 
   // Parameters.
