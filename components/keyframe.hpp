@@ -10,6 +10,8 @@
 
 #include <glm/vec3.hpp>
 
+#include "components/person.hpp"
+
 namespace simhuman {
 
 /// How a joint's three angles move from one key to the next.
@@ -34,6 +36,14 @@ struct PoseKey {
   std::vector<std::uint8_t> mask;  ///< 1 where the pose sets the joint, one per joint
 };
 
+/// Where a clip's root is at one key: RootTransform's fields in the clip's own frame
+/// (a motion capture's floor). The player lays this frame down where the person stood
+/// when the clip began (systems::root_motion_system).
+struct RootKey {
+  glm::vec3 translation{0.0f};  ///< the model's origin, m: x and z on the floor, y its height above it
+  float heading = 0;            ///< radians about +Y
+};
+
 /// A keyframed motion: reach keys[0] from wherever the joints are, then each next key.
 struct KeyframeClip {
   struct Key {
@@ -44,6 +54,9 @@ struct KeyframeClip {
   std::string name;  ///< e.g. "throw"
   std::vector<Key> keys;
   bool loop = false;  ///< after the last key, go on to keys[0] again
+  /// Root motion, one per key, or empty for a clip that leaves the root alone (a
+  /// throw, a kick). A captured walk carries the body with it.
+  std::vector<RootKey> root;
 };
 
 /// On a person: plays a clip onto the joints its keys set.
@@ -57,6 +70,16 @@ struct KeyframePlayer {
   std::vector<glm::vec3> start;  ///< the joint angles when the clip started (filled by the system)
   std::uint32_t key = 0;         ///< index of the key being approached
   bool finished = false;         ///< set when a clip that does not loop has reached its last key
+  // Kept by systems::root_motion_system for clips with root motion: where the clip's
+  // frame lies in the world (a turn by `root_yaw`, then the clip's key 0 at
+  // `root_origin`), renewed at each pass of a loop so the motion goes on from where
+  // the last pass ended.
+  RootTransform root_start{};   ///< where the person stood when the clip began
+  glm::vec3 root_origin{0.0f};  ///< world position of the clip's key 0 (x, z) this pass
+  float root_yaw = 0;           ///< radians the clip's frame is turned by this pass
+  std::uint32_t root_pass = 0;  ///< passes of the loop begun after the first
+  std::uint32_t root_key = 0;   ///< the key approached at the last tick
+  bool root_started = false;    ///< root_start has been taken
 };
 
 }  // namespace simhuman

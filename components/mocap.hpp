@@ -51,4 +51,12 @@ struct BvhMotion {
   friend bool operator==(const BvhMotion&, const BvhMotion&) = default;
 };
 
+/// One line of a joint map: which capture joint drives a body joint
+/// (io/joint_map_file.hpp reads them; systems/mocap.hpp guesses them).
+struct JointMapEntry {
+  std::string body;     ///< a joint of the body
+  std::string capture;  ///< a joint of the capture; empty: the body joint follows its parent
+  friend bool operator==(const JointMapEntry&, const JointMapEntry&) = default;
+};
+
 }  // namespace simhuman

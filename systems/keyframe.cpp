@@ -60,8 +60,18 @@ std::string pose_label(const PoseKey* pose) { return pose ? "'" + pose->name + "
 
 // Why `clip` cannot play on a body of `joints` joints, or "" when it can.
 // Checked every tick, so the common case builds no strings.
+bool root_ok(const KeyframeClip& clip) {
+  if (clip.root.empty()) return true;
+  if (clip.root.size() != clip.keys.size()) return false;
+  for (const RootKey& r : clip.root)
+    if (!std::isfinite(r.translation.x) || !std::isfinite(r.translation.y) || !std::isfinite(r.translation.z) ||
+        !std::isfinite(r.heading))
+      return false;
+  return true;
+}
+
 bool clip_ok(const KeyframeClip* clip, std::size_t joints) {
-  if (!clip || clip->keys.empty()) return false;
+  if (!clip || clip->keys.empty() || !root_ok(*clip)) return false;
   for (const KeyframeClip::Key& k : clip->keys)
     if (!k.pose || k.pose->angles.size() != joints || k.pose->mask.size() != joints || !std::isfinite(k.duration) ||
         k.duration < 0)
@@ -74,6 +84,9 @@ std::string clip_problem(const KeyframeClip* clip, std::size_t joints) {
   if (clip_ok(clip, joints)) return {};
   const std::string name = "clip '" + clip->name + "'";
   if (clip->keys.empty()) return name + " has no keys (expected at least one)";
+  if (!root_ok(*clip))
+    return name + " has " + std::to_string(clip->root.size()) + " root keys for " + std::to_string(clip->keys.size()) +
+           " keys (expected none, or one finite RootKey per key)";
   for (std::size_t i = 0; i < clip->keys.size(); ++i) {
     const KeyframeClip::Key& k = clip->keys[i];
     const std::string key = name + " key " + std::to_string(i);
@@ -256,7 +269,12 @@ void play_clip(ecs::World& w, ecs::Entity person, std::shared_ptr<const Keyframe
   std::vector<glm::vec3> start;
   start.reserve(p->joints.size());
   for (ecs::Entity j : p->joints) start.push_back(w.get<Joint>(j).angles);
-  w.set<KeyframePlayer>(person, make_player(std::move(clip), std::move(start), how, speed));
+  KeyframePlayer player = make_player(std::move(clip), std::move(start), how, speed);
+  if (const RootTransform* root = w.try_get<RootTransform>(person)) {
+    player.root_start = *root;
+    player.root_started = true;
+  }
+  w.set<KeyframePlayer>(person, std::move(player));
 }
 
 KeyframePlayer make_player(std::shared_ptr<const KeyframeClip> clip, std::vector<glm::vec3> start, Interpolation how,
@@ -329,6 +347,69 @@ void keyframe_system(ecs::Query<const Person, KeyframePlayer> players, ecs::Quer
         }
       },
       16);
+}
+
+namespace {
+
+glm::vec2 turned(float yaw, glm::vec2 v) {
+  const float c = std::cos(yaw), s = std::sin(yaw);
+  // RotY(yaw) on (x, z): x' = c·x + s·z, z' = −s·x + c·z.
+  return {c * v.x + s * v.y, -s * v.x + c * v.y};
+}
+
+// Key `k` of the clip in the world, for the pass whose frame is (origin, yaw).
+RootTransform world_root(const KeyframeClip& clip, std::size_t k, glm::vec3 origin, float yaw) {
+  const RootKey& r = clip.root[k];
+  const RootKey& r0 = clip.root[0];
+  const glm::vec2 d = turned(yaw, {r.translation.x - r0.translation.x, r.translation.z - r0.translation.z});
+  return {{origin.x + d.x, r.translation.y, origin.z + d.y}, r.heading + yaw};
+}
+
+}  // namespace
+
+void root_motion_system(ecs::Query<KeyframePlayer, RootTransform> players) {
+  players.par_each(
+      [](KeyframePlayer& pl, RootTransform& root) {
+        const KeyframeClip* clip = pl.clip.get();
+        if (!clip || clip->root.empty() || clip->root.size() != clip->keys.size()) return;
+        if (!pl.root_started) {
+          pl.root_start = root;
+          pl.root_started = true;
+        }
+        const std::size_t n = clip->keys.size();
+        double total = 0;
+        for (const auto& k : clip->keys) total += k.duration;
+        const Place now = locate(*clip, total, pl.time);
+        const std::size_t key = now.counter % n;
+        // keyframe_system keeps a loop's time in [total, 2·total) after its first
+        // pass, so a new pass shows as the key counter passing n, then as the key
+        // index going back.
+        const bool new_pass = pl.root_pass == 0 ? now.counter >= n : key < pl.root_key;
+        if (pl.root_pass == 0 && !new_pass) {
+          pl.root_origin = pl.root_start.translation;
+          pl.root_yaw = pl.root_start.heading - clip->root[0].heading;
+        }
+        if (new_pass) {
+          // Its key 0 is where the last pass's final key left the body.
+          const RootTransform end = world_root(*clip, n - 1, pl.root_origin, pl.root_yaw);
+          pl.root_yaw = end.heading - clip->root[0].heading;
+          pl.root_origin = end.translation;
+          ++pl.root_pass;
+        }
+        pl.root_key = static_cast<std::uint32_t>(key);
+        const RootTransform to = world_root(*clip, key, pl.root_origin, pl.root_yaw);
+        RootTransform from;
+        if (key > 0)
+          from = world_root(*clip, key - 1, pl.root_origin, pl.root_yaw);
+        else if (pl.root_pass == 0)
+          from = pl.root_start;
+        else
+          from = to;
+        const float u = ease(clip->keys[key].easing, now.fraction);
+        root.translation = from.translation + u * (to.translation - from.translation);
+        root.heading = from.heading + u * (to.heading - from.heading);
+      },
+      64);
 }
 
 }  // namespace simhuman::systems

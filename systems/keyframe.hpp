@@ -80,4 +80,13 @@ KeyframePlayer make_player(std::shared_ptr<const KeyframeClip> clip, std::vector
 void keyframe_system(ecs::Query<const Person, KeyframePlayer> players, ecs::Query<Joint> joints,
                      ecs::Res<const ecs::Time> time);
 
+/// Moves the root of every person whose clip has root motion (KeyframeClip::root):
+/// the clip's frame is laid down so that its key 0 stands where the person stood when
+/// the clip began, turned to the person's heading then; through key 0 the root moves
+/// from there to the key (only its height changes), then from key to key like the
+/// joints (linearly, by each key's easing). A loop goes on from where its last pass
+/// ended. Runs after keyframe_system, which advances the players' time. A clip
+/// without root motion leaves the root alone.
+void root_motion_system(ecs::Query<KeyframePlayer, RootTransform> players);
+
 }  // namespace simhuman::systems

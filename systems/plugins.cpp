@@ -24,7 +24,8 @@ void PosingPlugin::build(ecs::App& app) {
   // Keyframes first, the reach IK over them, then the head: each later one wins on
   // the joints it shares with an earlier one.
   s.add("keyframes", Stage::FixedUpdate, keyframe_system).in_set(sets::posing);
-  s.add("reach", Stage::FixedUpdate, reach_system).in_set(sets::posing).after("keyframes");
+  s.add("keyframes.root", Stage::FixedUpdate, root_motion_system).in_set(sets::posing).after("keyframes");
+  s.add("reach", Stage::FixedUpdate, reach_system).in_set(sets::posing).after("keyframes.root");
   s.add("reach.root", Stage::FixedUpdate, reach_root_system).in_set(sets::posing).after("reach");
   s.add("look", Stage::FixedUpdate, look_at_system).in_set(sets::posing).after("reach.root");
   s.add("skeleton", Stage::FixedUpdate, update_skeletons_system).in_set(sets::skeleton);

@@ -3,7 +3,7 @@
 //
 //   plugin        systems (set)                                           needs
 //   locomotion    walk (Locomotion), walk.foot_skate (Measure)            -
-//   posing        keyframes, reach, reach.root, look (Posing),
+//   posing        keyframes, keyframes.root, reach, reach.root, look (Posing),
 //                 skeleton (Skeleton)                                     -
 //   physics       physics.track_limbs, .follow_grasp, .step (Physics;     -
 //                 the set runs only while some entity has a RigidBall)

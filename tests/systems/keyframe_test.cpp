@@ -9,6 +9,7 @@
 #include <glm/gtc/quaternion.hpp>
 
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <random>
 #include <string>
@@ -562,4 +563,91 @@ TEST(KeyframeSystemKeys, SpeedHandAddedPlayersAndBadClips) {
   broken->keys.clear();
   s.w.get<KeyframePlayer>(q).clip = broken;
   EXPECT_THROW(s.step(), ecs::Error);
+}
+
+namespace {
+
+// keyframe_system, then root_motion_system, as the posing plugin runs them.
+void step_with_root(Stage& s, int n = 1) {
+  for (int i = 0; i < n; ++i) {
+    s.step();
+    systems::root_motion_system(ecs::Query<KeyframePlayer, RootTransform>(s.w, nullptr));
+  }
+}
+
+// Three keys of the walk poses with root motion: 1 m forwards along the clip's +x
+// (its own frame starts at (2, 0.1, 3), heading 0.5) and a quarter turn.
+std::shared_ptr<KeyframeClip> moving_clip(bool loop) {
+  auto clip = std::make_shared<KeyframeClip>();
+  clip->name = "moving";
+  clip->keys = {{man_pose("walk1"), 0.5f, Easing::linear},
+                {man_pose("walk2"), 0.5f, Easing::linear},
+                {man_pose("walk1"), 0.5f, Easing::linear}};
+  clip->root = {{{2, 0.1f, 3}, 0.5f}, {{2.5f, 0.1f, 3}, 0.5f + kPi / 4}, {{3, 0.1f, 3}, 0.5f + kPi / 2}};
+  clip->loop = loop;
+  return clip;
+}
+
+}  // namespace
+
+TEST(RootMotion, TheClipIsLaidDownWhereThePersonStands) {
+  Stage s;
+  const ecs::Entity p = systems::spawn_person(s.w, man(), RootTransform{{5, 0, -1}, 1.0f});
+  systems::play_clip(s.w, p, moving_clip(false));
+  // Through key 0 only the height moves: from the floor to the clip's 0.1 m.
+  step_with_root(s, 15);
+  RootTransform r = s.w.get<RootTransform>(p);
+  EXPECT_NEAR(r.translation.x, 5, 1e-5);
+  EXPECT_NEAR(r.translation.z, -1, 1e-5);
+  EXPECT_NEAR(r.translation.y, 0.05, 1e-3);
+  EXPECT_NEAR(r.heading, 1.0f, 1e-5);
+  step_with_root(s, 120);
+  r = s.w.get<RootTransform>(p);
+  // The clip moved 1 m along its +x; its frame is turned by 1.0 − 0.5 = 0.5 rad, so
+  // that metre is RotY(0.5)·(1, 0, 0) = (cos 0.5, 0, −sin 0.5) in the world.
+  EXPECT_NEAR(r.translation.x, 5 + std::cos(0.5f), 1e-4);
+  EXPECT_NEAR(r.translation.z, -1 - std::sin(0.5f), 1e-4);
+  EXPECT_NEAR(r.translation.y, 0.1f, 1e-5);
+  EXPECT_NEAR(r.heading, 1.0f + kPi / 2, 1e-4);
+  EXPECT_TRUE(s.w.get<KeyframePlayer>(p).finished);
+}
+
+TEST(RootMotion, ALoopGoesOnFromWhereItsLastPassEnded) {
+  Stage s;
+  const ecs::Entity p = systems::spawn_person(s.w, man(), RootTransform{{0, 0, 0}, 0.5f});
+  systems::play_clip(s.w, p, moving_clip(true));
+  // One pass is 1.5 s; after each, the next starts at the last key's place and
+  // heading. Two and a half passes and a bit: the body has turned 2 × 90° at the
+  // pass ends and moved 1 m in each of the two directions the passes faced.
+  step_with_root(s, 90);  // the first pass: key 0 (the blend) then the metre
+  RootTransform r = s.w.get<RootTransform>(p);
+  EXPECT_NEAR(r.translation.x, 1, 1e-3);
+  EXPECT_NEAR(r.translation.z, 0, 1e-3);
+  step_with_root(s, 90);  // the second: its key 0 holds still, then a metre along −z
+  r = s.w.get<RootTransform>(p);
+  EXPECT_NEAR(r.translation.x, 1, 1e-3);
+  EXPECT_NEAR(r.translation.z, -1, 1e-3);
+  EXPECT_NEAR(wrap_angle(r.heading - (0.5f + kPi)), 0, 1e-3);
+  EXPECT_EQ(s.w.get<KeyframePlayer>(p).root_pass, 1u);
+  step_with_root(s, 90);
+  EXPECT_EQ(s.w.get<KeyframePlayer>(p).root_pass, 2u);
+  r = s.w.get<RootTransform>(p);
+  EXPECT_NEAR(r.translation.x, 0, 1e-3);
+  EXPECT_NEAR(r.translation.z, -1, 1e-3);
+}
+
+TEST(RootMotion, AClipWithoutItLeavesTheRootAloneAndBadRootKeysAreRefused) {
+  Stage s;
+  const ecs::Entity p = systems::spawn_person(s.w, man(), RootTransform{{1, 0, 2}, 0.3f});
+  systems::play_clip(s.w, p, walk_clip(true));
+  step_with_root(s, 100);
+  const RootTransform r = s.w.get<RootTransform>(p);
+  EXPECT_EQ(r.translation, glm::vec3(1, 0, 2));
+  EXPECT_EQ(r.heading, 0.3f);
+  auto bad = moving_clip(false);
+  bad->root.pop_back();
+  EXPECT_THROW(systems::play_clip(s.w, p, bad), std::invalid_argument);
+  bad = moving_clip(false);
+  bad->root[1].heading = std::numeric_limits<float>::quiet_NaN();
+  EXPECT_THROW(systems::play_clip(s.w, p, bad), std::invalid_argument);
 }

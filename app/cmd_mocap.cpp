@@ -1,0 +1,264 @@
+// `simhuman mocap [FILE.bvh] [--model data/man.dat] [--map FILE.map] [--json] [--video FILE]
+// [--bvh-out FILE] [--walk-after S] [--no-fix-feet]`: plays a motion capture on a body.
+// The capture (default: the shipped CMU clip, data/mocap/131_01.bvh) is retargeted
+// (systems/mocap.hpp, docs/mocap.md), then played the way any clip plays: a person
+// stands in the default room, the keyframe system blends from its standing pose into
+// the capture's first frame and plays it with its root motion, then the walk machine
+// takes over from the capture's last pose and walks --walk-after seconds, then stops.
+// Every tick runs the same plugins a simulation runs (locomotion and posing).
+//
+// --json prints one object (metres, seconds):
+//   { "file", "model", "convention", "frames", "fps", "seconds", "joints_in_file",
+//     "joints_mapped", "unmapped": [names], "unmatched": [body joints left to their
+//     parents], "clamped_joint_frames", "contact_frames": {"left", "right"},
+//     "clamped_by_joint": {name: joint-frames}, "max_foot_skate_m" (the contact point's
+//     slip over a contact, after the leg IK), "max_foot_skate_before_ik_m",
+//     "root_distance_m", "max_hip_drop_m" (the hips lowered for the legs to reach held
+//     feet), "scale" (body metres per capture unit), "warnings": [...],
+//     "played": { "seconds", "max_joint_step_m" (the largest move of any joint centre
+//     in one 1/60 s tick, blends included), "walk_steps", "walk_max_foot_skate_m" } }
+// --video films it with the camera following the person; --bvh-out writes the
+// motion as it plays on the body, as BVH on the body's own skeleton (centimetres).
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "app/command.hpp"
+#include "app/crowd_view.hpp"
+#include "app/render_scene.hpp"
+#include "ecs/app.hpp"
+#include "io/bvh_file.hpp"
+#include "io/gait_file.hpp"
+#include "io/joint_file.hpp"
+#include "io/joint_map_file.hpp"
+#include "systems/keyframe.hpp"
+#include "systems/mocap.hpp"
+#include "systems/plugins.hpp"
+#include "systems/render/context.hpp"
+#include "systems/skeleton.hpp"
+#include "systems/walk.hpp"
+
+namespace {
+
+using namespace simhuman;
+
+constexpr double kDt = 1.0 / 60;
+
+struct Options {
+  std::string file, model, map, video, bvh_out;
+  bool json = false, no_fix_feet = false;
+  double walk_after = 2;
+  double contact_height = systems::RetargetOptions{}.contact_height;
+  double contact_speed = systems::RetargetOptions{}.contact_speed;
+  int width = 960, height = 540;
+  double fps = 30;
+};
+
+float stature_of(const BodyModel& m) {
+  float lo = INFINITY, hi = -INFINITY;
+  for (const Mesh& mesh : m.meshes)
+    for (const glm::vec3& p : mesh.positions) lo = std::min(lo, p.y), hi = std::max(hi, p.y);
+  if (!(hi > lo)) throw std::invalid_argument("mocap: the model has no vertices to measure its stature from");
+  return hi - lo;
+}
+
+struct Played {
+  double seconds = 0;
+  float max_joint_step = 0;
+  std::uint32_t walk_steps = 0;
+  float walk_skate = 0;
+};
+
+void run(const Options& o) {
+  const std::filesystem::path file = o.file.empty() ? app::data_dir() / "mocap" / "131_01.bvh"
+                                                    : std::filesystem::path(o.file);
+  const std::filesystem::path model_path = o.model.empty() ? app::data_dir() / "man.dat"
+                                                           : std::filesystem::path(o.model);
+  const io::BvhFile bvh = io::read_bvh(file);
+  for (const std::string& w : bvh.warnings) std::fprintf(stderr, "simhuman: warning: %s\n", w.c_str());
+
+  app::RenderScene rs = app::load_render_scene(model_path);
+  if (rs.humans.empty()) throw std::runtime_error("mocap: " + model_path.string() + " gave no human");
+  ecs::World& w = *rs.world;
+  const ecs::Entity person = rs.humans[0];
+  const auto body = w.get<Person>(person).body;
+  const BodyModel& model = body->model;
+  const auto gait = systems::make_gait(model, io::read_gait_postures(model, model_path.parent_path().empty()
+                                                                                ? std::filesystem::path(".")
+                                                                                : model_path.parent_path()));
+  systems::RetargetOptions ro;
+  if (!o.map.empty()) ro.map = io::read_joint_map(o.map, &model, &bvh.motion);
+  ro.fix_feet = !o.no_fix_feet;
+  ro.contact_height = static_cast<float>(o.contact_height);
+  ro.contact_speed = static_cast<float>(o.contact_speed);
+  const systems::RetargetedClip rc = systems::retarget(bvh.motion, model, *gait, ro);
+  const systems::RetargetReport& rep = rc.report;
+  if (!o.bvh_out.empty()) io::write_bvh(systems::to_bvh(model, rc.poses, rc.root, bvh.motion.frame_time), o.bvh_out);
+
+  // The person stands where the scene put it; it plays the clip, then walks.
+  w.set<RootTransform>(person, RootTransform{});
+  systems::attach_walker(w, person, gait, stature_of(model));
+  ecs::App sim(w, {.threads = 1});
+  sim.add_plugin<systems::LocomotionPlugin>();
+  sim.add_plugin<systems::PosingPlugin>();
+  systems::play_clip(w, person, rc.clip);
+
+  std::optional<render::HeadlessContext> gl;
+  std::unique_ptr<render::Renderer> renderer;
+  std::unique_ptr<app::VideoPipe> pipe;
+  const float aspect = static_cast<float>(o.width) / static_cast<float>(o.height);
+  if (!o.video.empty()) {
+    if ((o.width % 2) || (o.height % 2)) throw CLI::ValidationError("--width/--height", "must be even");
+    gl.emplace();
+    renderer = std::make_unique<render::Renderer>();
+    pipe = std::make_unique<app::VideoPipe>(o.video, o.width, o.height, o.fps);
+  }
+  double clip_seconds = rc.clip->keys.front().duration;
+  for (std::size_t k = 1; k < rc.clip->keys.size(); ++k) clip_seconds += rc.clip->keys[k].duration;
+  const double walk = o.walk_after;
+  const double total = clip_seconds + walk + 3;  // the walk stops within a few steps
+  const int frames = static_cast<int>(std::lround(total * o.fps));
+
+  Played played;
+  std::vector<glm::vec3> last;
+  auto joint_centres = [&] {
+    std::vector<glm::vec3> c;
+    const Person& p = w.get<Person>(person);
+    for (std::size_t j = 0; j < p.joints.size(); ++j)
+      c.push_back(glm::vec3(w.get<JointTransform>(p.joints[j]).world * glm::vec4(model.joints[j].centre, 1.0f)));
+    return c;
+  };
+  systems::update_skeletons(w);
+  last = joint_centres();
+  enum class Phase { clip, walk, stop } phase = Phase::clip;
+  double walked = 0, next_frame = 0;
+  glm::vec3 look = w.get<RootTransform>(person).translation + glm::vec3(0, 1, 0);
+  int frame = 0;
+  while (played.seconds < total + 30) {
+    sim.run_for(kDt);
+    played.seconds += kDt;
+    const std::vector<glm::vec3> now = joint_centres();
+    for (std::size_t j = 0; j < now.size(); ++j)
+      played.max_joint_step = std::max(played.max_joint_step, glm::length(now[j] - last[j]));
+    last = now;
+    if (phase == Phase::clip && w.get<KeyframePlayer>(person).finished) {
+      w.remove<KeyframePlayer>(person);
+      phase = Phase::walk;
+      if (walk > 0) systems::walk(w, person, WalkCommand::forward);
+    } else if (phase == Phase::walk) {
+      walked += kDt;
+      if (walked >= walk) {
+        systems::walk(w, person, WalkCommand::stop);
+        phase = Phase::stop;
+      }
+    }
+    if (pipe) {
+      while (next_frame <= played.seconds && frame < frames) {
+        const glm::vec3 want = w.get<RootTransform>(person).translation + glm::vec3(0, 1, 0);
+        look += (want - look) * static_cast<float>(1.0 - std::exp(-3.0 / o.fps));
+        render::OrbitCamera cam = rs.camera;
+        cam.distance = 4.5f;
+        cam.pitch = 0.25f;
+        const render::View v = render::orbit_view(cam, look, aspect);
+        pipe->write(renderer->render(w, rs.stage, v, {}, o.width, o.height));
+        ++frame;
+        next_frame = frame / o.fps;
+        app::progress_bar("mocap video", frame, frames);
+      }
+    }
+    if (phase == Phase::stop && systems::walk_state(w, person) == WalkState::stationary && (!pipe || frame >= frames))
+      break;
+  }
+  if (pipe) pipe->close();
+  played.walk_steps = w.get<Walker>(person).steps;
+  const FootSkate& sk = w.get<FootSkate>(person);
+  played.walk_skate = std::max(sk.max, sk.current);
+
+  nlohmann::ordered_json out;
+  out["file"] = file.string();
+  out["model"] = model_path.string();
+  out["convention"] = rep.convention;
+  out["frames"] = rep.frames;
+  out["fps"] = rep.fps;
+  out["seconds"] = rep.frames / rep.fps;
+  out["joints_in_file"] = rep.joints_in_file;
+  out["joints_mapped"] = rep.joints_mapped;
+  out["unmapped"] = rep.unmapped;
+  out["unmatched"] = rep.unmatched;
+  out["clamped_joint_frames"] = rep.clamped_joint_frames;
+  {
+    nlohmann::ordered_json per = nlohmann::ordered_json::object();
+    for (std::size_t j = 0; j < model.joints.size(); ++j)
+      if (rep.clamped_per_joint[j]) per[model.joints[j].name] = rep.clamped_per_joint[j];
+    out["clamped_by_joint"] = per;
+  }
+  out["contact_frames"] = {{"left", rep.contact_frames[0]}, {"right", rep.contact_frames[1]}};
+  out["max_foot_skate_m"] = rep.max_foot_skate_m;
+  out["max_foot_skate_before_ik_m"] = rep.max_foot_skate_before_ik_m;
+  out["root_distance_m"] = rep.root_distance_m;
+  out["max_hip_drop_m"] = rep.max_hip_drop_m;
+  out["scale"] = rep.scale;
+  out["warnings"] = bvh.warnings;
+  out["played"] = {{"seconds", played.seconds},
+                   {"max_joint_step_m", played.max_joint_step},
+                   {"walk_steps", played.walk_steps},
+                   {"walk_max_foot_skate_m", played.walk_skate}};
+  if (o.json) {
+    std::cout << out.dump(2) << '\n';
+    return;
+  }
+  std::printf("%s on %s (%s names): %u frames at %.1f fps (%.2f s), %u of %u capture joints drive %u body joints\n",
+              file.string().c_str(), model_path.string().c_str(), rep.convention.c_str(), rep.frames, rep.fps,
+              rep.frames / rep.fps, rep.joints_in_file - static_cast<unsigned>(rep.unmapped.size()), rep.joints_in_file,
+              rep.joints_mapped);
+  std::printf(
+      "clamped joint-frames %u; feet in contact %u / %u frames (left / right); foot skate in contacts "
+      "%.1f mm (%.1f mm before the leg IK); root travelled %.2f m; scale %.4f m per unit\n",
+      rep.clamped_joint_frames, rep.contact_frames[0], rep.contact_frames[1], 1000 * rep.max_foot_skate_m,
+      1000 * rep.max_foot_skate_before_ik_m, rep.root_distance_m, rep.scale);
+  std::printf("played %.2f s: largest joint move in a tick %.1f cm; then %u walking steps, foot skate %.1f mm\n",
+              played.seconds, 100 * played.max_joint_step, played.walk_steps, 1000 * played.walk_skate);
+  if (pipe)
+    std::printf("%s: %d frames at %g fps, %dx%d (%s)\n", o.video.c_str(), frame, o.fps, o.width, o.height,
+                gl->description().c_str());
+}
+
+void setup(CLI::App& root) {
+  auto o = std::make_shared<Options>();
+  CLI::App* cmd = root.add_subcommand(
+      "mocap", "Play a BVH motion capture on a body (retargeted), then walk on; print what was mapped and measured");
+  cmd->add_option("file", o->file, "BVH file (default: the shipped data/mocap/131_01.bvh)")->check(CLI::ExistingFile);
+  cmd->add_option("--model", o->model, "Body model (.dat joint file; default: the shipped man)")
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--map", o->map, "Joint map file (docs/mocap.md) for names no built-in convention knows")
+      ->check(CLI::ExistingFile);
+  cmd->add_flag("--json", o->json, "Print JSON (see app/cmd_mocap.cpp)");
+  cmd->add_option("--video", o->video, "Film it into this MP4 (headless, EGL, through ffmpeg)");
+  cmd->add_option("--bvh-out", o->bvh_out, "Write the motion as played on the body as BVH");
+  cmd->add_option("--walk-after", o->walk_after, "Seconds to walk on after the capture (0: stand)")
+      ->check(simhuman::app::FiniteRange(0, 600));
+  cmd->add_flag("--no-fix-feet", o->no_fix_feet, "Play the capture as copied, without the leg IK in contacts");
+  cmd->add_option("--contact-height", o->contact_height,
+                  "A foot is in contact within this height (m, body scale) of the capture's floor ...")
+      ->check(simhuman::app::FiniteRange(0, 1))
+      ->capture_default_str();
+  cmd->add_option("--contact-speed", o->contact_speed, "... and moving slower than this (m/s)")
+      ->check(simhuman::app::FiniteRange(0, 10))
+      ->capture_default_str();
+  cmd->add_option("--width", o->width, "Video width")->check(CLI::Range(16, 4096));
+  cmd->add_option("--height", o->height, "Video height")->check(CLI::Range(16, 4096));
+  cmd->add_option("--fps", o->fps, "Video frames per second")->check(simhuman::app::FiniteRange(1, 120));
+  cmd->callback([o] { run(*o); });
+}
+
+const simhuman::app::RegisterCommand registered{"mocap", setup};
+
+}  // namespace
