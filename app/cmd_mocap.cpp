@@ -75,60 +75,103 @@ struct Played {
   float max_joint_step = 0;
   std::uint32_t walk_steps = 0;
   float walk_skate = 0;
+  int frames = 0;            // video frames written
+  std::string video_device;  // the OpenGL that drew them
 };
 
-void run(const Options& o) {
-  const std::filesystem::path file = o.file.empty() ? app::data_dir() / "mocap" / "131_01.bvh"
-                                                    : std::filesystem::path(o.file);
-  const std::filesystem::path model_path = o.model.empty() ? app::data_dir() / "man.dat"
-                                                           : std::filesystem::path(o.model);
-  const io::BvhFile bvh = io::read_bvh(file);
-  for (const std::string& w : bvh.warnings) std::fprintf(stderr, "simhuman: warning: %s\n", w.c_str());
+// The capture read and retargeted, the person standing in the default room.
+struct Loaded {
+  std::filesystem::path file, model_path;
+  io::BvhFile bvh;
+  app::RenderScene rs;
+  ecs::Entity person;
+  std::shared_ptr<const GaitAsset> gait;
+  systems::RetargetedClip rc;
+};
 
-  app::RenderScene rs = app::load_render_scene(model_path);
-  if (rs.humans.empty()) throw std::runtime_error("mocap: " + model_path.string() + " gave no human");
-  ecs::World& w = *rs.world;
-  const ecs::Entity person = rs.humans[0];
-  const auto body = w.get<Person>(person).body;
-  const BodyModel& model = body->model;
-  const auto gait = systems::make_gait(model, io::read_gait_postures(model, model_path.parent_path().empty()
-                                                                                ? std::filesystem::path(".")
-                                                                                : model_path.parent_path()));
+Loaded load(const Options& o) {
+  Loaded l;
+  l.file = o.file.empty() ? app::data_dir() / "mocap" / "131_01.bvh" : std::filesystem::path(o.file);
+  l.model_path = o.model.empty() ? app::data_dir() / "man.dat" : std::filesystem::path(o.model);
+  l.bvh = io::read_bvh(l.file);
+  for (const std::string& w : l.bvh.warnings) std::fprintf(stderr, "simhuman: warning: %s\n", w.c_str());
+  l.rs = app::load_render_scene(l.model_path);
+  if (l.rs.humans.empty()) throw std::runtime_error("mocap: " + l.model_path.string() + " gave no human");
+  l.person = l.rs.humans[0];
+  const BodyModel& model = l.rs.world->get<Person>(l.person).body->model;
+  const std::filesystem::path data = l.model_path.parent_path();
+  l.gait = systems::make_gait(model, io::read_gait_postures(model, data.empty() ? std::filesystem::path(".") : data));
   systems::RetargetOptions ro;
-  if (!o.map.empty()) ro.map = io::read_joint_map(o.map, &model, &bvh.motion);
+  if (!o.map.empty()) ro.map = io::read_joint_map(o.map, &model, &l.bvh.motion);
   ro.fix_feet = !o.no_fix_feet;
   ro.contact_height = static_cast<float>(o.contact_height);
   ro.contact_speed = static_cast<float>(o.contact_speed);
-  const systems::RetargetedClip rc = systems::retarget(bvh.motion, model, *gait, ro);
-  const systems::RetargetReport& rep = rc.report;
-  if (!o.bvh_out.empty()) io::write_bvh(systems::to_bvh(model, rc.poses, rc.root, bvh.motion.frame_time), o.bvh_out);
+  l.rc = systems::retarget(l.bvh.motion, model, *l.gait, ro);
+  return l;
+}
 
-  // The person stands where the scene put it; it plays the clip, then walks.
+// The video, when asked for: frames every 1/fps simulated seconds, the camera easing
+// after the person.
+class Film {
+ public:
+  Film(const Options& o, const app::RenderScene& rs, glm::vec3 start, int frames)
+      : o_(o), rs_(rs), look_(start + glm::vec3(0, 1, 0)), frames_(frames) {
+    if ((o.width % 2) || (o.height % 2)) throw CLI::ValidationError("--width/--height", "must be even");
+    gl_.emplace();  // before the renderer, which needs its context
+    renderer_.emplace();
+    pipe_ = std::make_unique<app::VideoPipe>(o.video, o.width, o.height, o.fps);
+  }
+  // Writes the frames due by `seconds`.
+  void catch_up(const ecs::World& w, ecs::Entity person, double seconds) {
+    const float aspect = static_cast<float>(o_.width) / static_cast<float>(o_.height);
+    while (next_ <= seconds && frame_ < frames_) {
+      const glm::vec3 want = w.get<RootTransform>(person).translation + glm::vec3(0, 1, 0);
+      look_ += (want - look_) * static_cast<float>(1.0 - std::exp(-3.0 / o_.fps));
+      render::OrbitCamera cam = rs_.camera;
+      cam.distance = 4.5f;
+      cam.pitch = 0.25f;
+      pipe_->write(renderer_->render(w, rs_.stage, render::orbit_view(cam, look_, aspect), {}, o_.width, o_.height));
+      ++frame_;
+      next_ = frame_ / o_.fps;
+      app::progress_bar("mocap video", frame_, frames_);
+    }
+  }
+  bool done() const { return frame_ >= frames_; }
+  int close(std::string& device) {
+    pipe_->close();
+    device = gl_->description();
+    return frame_;
+  }
+
+ private:
+  const Options& o_;
+  const app::RenderScene& rs_;
+  std::optional<render::HeadlessContext> gl_;
+  std::optional<render::Renderer> renderer_;
+  std::unique_ptr<app::VideoPipe> pipe_;
+  glm::vec3 look_;
+  int frames_, frame_ = 0;
+  double next_ = 0;
+};
+
+// Plays the clip through the locomotion and posing plugins, then walks on.
+Played play(const Options& o, Loaded& l) {
+  ecs::World& w = *l.rs.world;
+  const ecs::Entity person = l.person;
+  const BodyModel& model = w.get<Person>(person).body->model;
   w.set<RootTransform>(person, RootTransform{});
-  systems::attach_walker(w, person, gait, stature_of(model));
+  systems::attach_walker(w, person, l.gait, stature_of(model));
   ecs::App sim(w, {.threads = 1});
   sim.add_plugin<systems::LocomotionPlugin>();
   sim.add_plugin<systems::PosingPlugin>();
-  systems::play_clip(w, person, rc.clip);
-
-  std::optional<render::HeadlessContext> gl;
-  std::unique_ptr<render::Renderer> renderer;
-  std::unique_ptr<app::VideoPipe> pipe;
-  const float aspect = static_cast<float>(o.width) / static_cast<float>(o.height);
-  if (!o.video.empty()) {
-    if ((o.width % 2) || (o.height % 2)) throw CLI::ValidationError("--width/--height", "must be even");
-    gl.emplace();
-    renderer = std::make_unique<render::Renderer>();
-    pipe = std::make_unique<app::VideoPipe>(o.video, o.width, o.height, o.fps);
-  }
-  double clip_seconds = rc.clip->keys.front().duration;
-  for (std::size_t k = 1; k < rc.clip->keys.size(); ++k) clip_seconds += rc.clip->keys[k].duration;
-  const double walk = o.walk_after;
-  const double total = clip_seconds + walk + 3;  // the walk stops within a few steps
-  const int frames = static_cast<int>(std::lround(total * o.fps));
+  systems::play_clip(w, person, l.rc.clip);
+  double clip_seconds = 0;
+  for (const auto& k : l.rc.clip->keys) clip_seconds += k.duration;
+  const double total = clip_seconds + o.walk_after + 3;  // the walk stops within a few steps
+  std::optional<Film> film;
+  if (!o.video.empty()) film.emplace(o, l.rs, glm::vec3(0.0f), static_cast<int>(std::lround(total * o.fps)));
 
   Played played;
-  std::vector<glm::vec3> last;
   auto joint_centres = [&] {
     std::vector<glm::vec3> c;
     const Person& p = w.get<Person>(person);
@@ -137,11 +180,9 @@ void run(const Options& o) {
     return c;
   };
   systems::update_skeletons(w);
-  last = joint_centres();
+  std::vector<glm::vec3> last = joint_centres();
   enum class Phase { clip, walk, stop } phase = Phase::clip;
-  double walked = 0, next_frame = 0;
-  glm::vec3 look = w.get<RootTransform>(person).translation + glm::vec3(0, 1, 0);
-  int frame = 0;
+  double walked = 0;
   while (played.seconds < total + 30) {
     sim.run_for(kDt);
     played.seconds += kDt;
@@ -152,39 +193,28 @@ void run(const Options& o) {
     if (phase == Phase::clip && w.get<KeyframePlayer>(person).finished) {
       w.remove<KeyframePlayer>(person);
       phase = Phase::walk;
-      if (walk > 0) systems::walk(w, person, WalkCommand::forward);
-    } else if (phase == Phase::walk) {
-      walked += kDt;
-      if (walked >= walk) {
-        systems::walk(w, person, WalkCommand::stop);
-        phase = Phase::stop;
-      }
+      if (o.walk_after > 0) systems::walk(w, person, WalkCommand::forward);
+    } else if (phase == Phase::walk && (walked += kDt) >= o.walk_after) {
+      systems::walk(w, person, WalkCommand::stop);
+      phase = Phase::stop;
     }
-    if (pipe) {
-      while (next_frame <= played.seconds && frame < frames) {
-        const glm::vec3 want = w.get<RootTransform>(person).translation + glm::vec3(0, 1, 0);
-        look += (want - look) * static_cast<float>(1.0 - std::exp(-3.0 / o.fps));
-        render::OrbitCamera cam = rs.camera;
-        cam.distance = 4.5f;
-        cam.pitch = 0.25f;
-        const render::View v = render::orbit_view(cam, look, aspect);
-        pipe->write(renderer->render(w, rs.stage, v, {}, o.width, o.height));
-        ++frame;
-        next_frame = frame / o.fps;
-        app::progress_bar("mocap video", frame, frames);
-      }
-    }
-    if (phase == Phase::stop && systems::walk_state(w, person) == WalkState::stationary && (!pipe || frame >= frames))
+    if (film) film->catch_up(w, person, played.seconds);
+    if (phase == Phase::stop && systems::walk_state(w, person) == WalkState::stationary && (!film || film->done()))
       break;
   }
-  if (pipe) pipe->close();
+  if (film) played.frames = film->close(played.video_device);
   played.walk_steps = w.get<Walker>(person).steps;
   const FootSkate& sk = w.get<FootSkate>(person);
   played.walk_skate = std::max(sk.max, sk.current);
+  return played;
+}
 
+nlohmann::ordered_json report_json(const Loaded& l, const Played& played) {
+  const systems::RetargetReport& rep = l.rc.report;
+  const BodyModel& model = l.rs.world->get<Person>(l.person).body->model;
   nlohmann::ordered_json out;
-  out["file"] = file.string();
-  out["model"] = model_path.string();
+  out["file"] = l.file.string();
+  out["model"] = l.model_path.string();
   out["convention"] = rep.convention;
   out["frames"] = rep.frames;
   out["fps"] = rep.fps;
@@ -194,29 +224,28 @@ void run(const Options& o) {
   out["unmapped"] = rep.unmapped;
   out["unmatched"] = rep.unmatched;
   out["clamped_joint_frames"] = rep.clamped_joint_frames;
-  {
-    nlohmann::ordered_json per = nlohmann::ordered_json::object();
-    for (std::size_t j = 0; j < model.joints.size(); ++j)
-      if (rep.clamped_per_joint[j]) per[model.joints[j].name] = rep.clamped_per_joint[j];
-    out["clamped_by_joint"] = per;
-  }
+  nlohmann::ordered_json per = nlohmann::ordered_json::object();
+  for (std::size_t j = 0; j < model.joints.size(); ++j)
+    if (rep.clamped_per_joint[j]) per[model.joints[j].name] = rep.clamped_per_joint[j];
+  out["clamped_by_joint"] = per;
   out["contact_frames"] = {{"left", rep.contact_frames[0]}, {"right", rep.contact_frames[1]}};
   out["max_foot_skate_m"] = rep.max_foot_skate_m;
   out["max_foot_skate_before_ik_m"] = rep.max_foot_skate_before_ik_m;
   out["root_distance_m"] = rep.root_distance_m;
   out["max_hip_drop_m"] = rep.max_hip_drop_m;
   out["scale"] = rep.scale;
-  out["warnings"] = bvh.warnings;
+  out["warnings"] = l.bvh.warnings;
   out["played"] = {{"seconds", played.seconds},
                    {"max_joint_step_m", played.max_joint_step},
                    {"walk_steps", played.walk_steps},
                    {"walk_max_foot_skate_m", played.walk_skate}};
-  if (o.json) {
-    std::cout << out.dump(2) << '\n';
-    return;
-  }
+  return out;
+}
+
+void print_report(const Options& o, const Loaded& l, const Played& played) {
+  const systems::RetargetReport& rep = l.rc.report;
   std::printf("%s on %s (%s names): %u frames at %.1f fps (%.2f s), %u of %u capture joints drive %u body joints\n",
-              file.string().c_str(), model_path.string().c_str(), rep.convention.c_str(), rep.frames, rep.fps,
+              l.file.string().c_str(), l.model_path.string().c_str(), rep.convention.c_str(), rep.frames, rep.fps,
               rep.frames / rep.fps, rep.joints_in_file - static_cast<unsigned>(rep.unmapped.size()), rep.joints_in_file,
               rep.joints_mapped);
   std::printf(
@@ -226,9 +255,22 @@ void run(const Options& o) {
       1000 * rep.max_foot_skate_before_ik_m, rep.root_distance_m, rep.scale);
   std::printf("played %.2f s: largest joint move in a tick %.1f cm; then %u walking steps, foot skate %.1f mm\n",
               played.seconds, 100 * played.max_joint_step, played.walk_steps, 1000 * played.walk_skate);
-  if (pipe)
-    std::printf("%s: %d frames at %g fps, %dx%d (%s)\n", o.video.c_str(), frame, o.fps, o.width, o.height,
-                gl->description().c_str());
+  if (!o.video.empty())
+    std::printf("%s: %d frames at %g fps, %dx%d (%s)\n", o.video.c_str(), played.frames, o.fps, o.width, o.height,
+                played.video_device.c_str());
+}
+
+void run(const Options& o) {
+  Loaded l = load(o);
+  if (!o.bvh_out.empty()) {
+    const BodyModel& model = l.rs.world->get<Person>(l.person).body->model;
+    io::write_bvh(systems::to_bvh(model, l.rc.poses, l.rc.root, l.bvh.motion.frame_time), o.bvh_out);
+  }
+  const Played played = play(o, l);
+  if (o.json)
+    std::cout << report_json(l, played).dump(2) << '\n';
+  else
+    print_report(o, l, played);
 }
 
 void setup(CLI::App& root) {

@@ -89,208 +89,242 @@ bool is_token(std::string_view s) {
   return true;
 }
 
+// The reader: the hierarchy block by block off an explicit stack, then the motion.
+class BvhParser {
+ public:
+  BvhParser(std::string_view text, std::string_view file_name)
+      : text_(text), file_(file_name), s_(text, file_name, options()) {}
+
+  BvhFile parse() {
+    Token t = s_.next();
+    if (!iequals(t.text, "HIERARCHY")) s_.fail_expected(t, "'HIERARCHY' (the first word of a BVH file)");
+    t = s_.next();
+    if (!iequals(t.text, "ROOT")) s_.fail_expected(t, "'ROOT' and the root joint's name after HIERARCHY");
+    open_joint(-1, t);
+    while (!stack_.empty()) block_item();
+    t = s_.next();
+    if (iequals(t.text, "ROOT"))
+      s_.fail_expected(t, "MOTION after the hierarchy (this reader takes one skeleton, one ROOT, per file)");
+    if (!iequals(t.text, "MOTION")) s_.fail_expected(t, "MOTION after the hierarchy");
+    motion_header();
+    frames();
+    return std::move(out_);
+  }
+
+ private:
+  static ScanOptions options() {
+    ScanOptions opt;
+    opt.vrml_punctuation = true;  // braces are tokens even when written against a word
+    return opt;
+  }
+  BvhMotion& m() { return out_.motion; }
+  std::string line_of(std::size_t offset) const { return std::to_string(s_.pos_at(offset).line); }
+
+  void open_joint(int parent, const Token& keyword) {
+    const Token name = s_.next_in_line();
+    if (name.empty() || name.text == "{" || name.text == "}")
+      s_.fail_expected(name, "a joint name after " + std::string(keyword.text), name.empty());
+    if (m().joints.size() >= kMaxJoints)
+      s_.fail(name.offset, "expected at most " + std::to_string(kMaxJoints) + " joints, found more");
+    const auto [it, fresh] = names_.emplace(std::string(name.text), name.offset);
+    if (!fresh)
+      s_.fail(name.offset, "expected a joint name used once, found " + in_quotes(name.text) + " again (first at line " +
+                               line_of(it->second) + ")");
+    BvhJoint j;
+    j.name = std::string(name.text);
+    j.parent = parent;
+    j.first_channel = m().channels;
+    m().joints.push_back(std::move(j));
+    const Token brace = s_.next();
+    if (brace.text != "{") s_.fail_expected(brace, "'{' opening joint " + in_quotes(name.text));
+    stack_.push_back(Open{static_cast<int>(m().joints.size() - 1)});
+  }
+
+  // One item of the innermost open block: OFFSET, CHANNELS, JOINT, End Site or '}'.
+  void block_item() {
+    const Token k = s_.next();
+    Open& top = stack_.back();
+    const std::string where = (top.end_site ? "the End Site of joint " : "joint ") +
+                              in_quotes(m().joints[top.joint].name);
+    if (k.empty()) s_.fail_expected(k, "'}' closing " + where + " (the file ends inside the hierarchy)");
+    if (iequals(k.text, "OFFSET")) {
+      offset(k, top, where);
+    } else if (iequals(k.text, "CHANNELS")) {
+      channels(k, top, where);
+    } else if (iequals(k.text, "JOINT") || iequals(k.text, "End")) {
+      if (top.end_site) s_.fail_expected(k, "OFFSET or '}' in " + where + " (an End Site has no children)");
+      if (!top.offset) s_.fail_expected(k, "OFFSET before the children of " + where);
+      top.children = true;
+      if (iequals(k.text, "JOINT"))
+        open_joint(top.joint, k);
+      else
+        end_site(k, top.joint, where);
+    } else if (k.text == "}") {
+      if (!top.offset) s_.fail_expected(k, "OFFSET in " + where);
+      if (top.end_site) m().joints[static_cast<std::size_t>(top.joint)].end_site = top.value;
+      stack_.pop_back();
+    } else if (iequals(k.text, "ROOT")) {
+      s_.fail_expected(k, "one ROOT inside the hierarchy (OFFSET, CHANNELS, JOINT, End Site or '}' in " + where + ")");
+    } else {
+      s_.fail_expected(k, "OFFSET, CHANNELS, JOINT, End Site or '}' in " + where);
+    }
+  }
+
+  void offset(const Token& k, Open& top, const std::string& where) {
+    if (top.children) s_.fail_expected(k, "OFFSET before the children of " + where);
+    glm::vec3 v;
+    for (int i = 0; i < 3; ++i) v[i] = read_number(s_, "3 numbers (x y z) after OFFSET in " + where);
+    if (top.offset) {
+      if (v != top.value)
+        s_.fail(k.offset, "expected one OFFSET in " + where + ", found a second one with another value");
+      out_.warnings.push_back(std::string(file_) + ":" + line_of(k.offset) + ": " + where +
+                              " states its OFFSET twice (the same value; the repeat is ignored)");
+    }
+    top.offset = true;
+    top.value = v;
+    if (!top.end_site) m().joints[static_cast<std::size_t>(top.joint)].offset = v;
+  }
+
+  void channels(const Token& k, Open& top, const std::string& where) {
+    if (top.end_site) s_.fail_expected(k, "OFFSET or '}' in " + where + " (an End Site has no channels)");
+    if (top.channels) s_.fail_expected(k, "one CHANNELS line in " + where);
+    if (top.children) s_.fail_expected(k, "CHANNELS before the children of " + where);
+    const Token count = s_.next_in_line();
+    std::int64_t n = 0;
+    if (count.empty()) s_.fail_expected(count, "a channel count (0 to 6) after CHANNELS", true);
+    if (parse_int(count.text, n, 0, 6) != NumberStatus::ok)
+      s_.fail_expected(count, "a channel count (0 to 6) after CHANNELS");
+    BvhJoint& j = m().joints[static_cast<std::size_t>(top.joint)];
+    for (std::int64_t i = 0; i < n; ++i) {
+      const Token c = s_.next_in_line();
+      const std::string what = std::to_string(n) + " channel names (Xposition, Yposition, Zposition, Xrotation, " +
+                               "Yrotation or Zrotation) after 'CHANNELS " + std::to_string(n) + "'";
+      if (c.empty()) s_.fail_expected(c, what, true);
+      const int ch = channel_of(c.text);
+      if (ch < 0) s_.fail_expected(c, what);
+      if (std::find(j.channels.begin(), j.channels.end(), static_cast<BvhChannel>(ch)) != j.channels.end())
+        s_.fail_expected(c, "each channel once in " + where);
+      j.channels.push_back(static_cast<BvhChannel>(ch));
+    }
+    if (!s_.at_line_end())
+      s_.fail_expected(s_.next_in_line(), "end of line after the " + std::to_string(n) + " channels of " + where);
+    top.channels = true;
+    j.first_channel = m().channels;
+    m().channels += static_cast<std::uint32_t>(n);
+  }
+
+  void end_site(const Token& k, int joint, const std::string& where) {
+    const Token site = s_.next_in_line();
+    if (!iequals(site.text, "Site")) s_.fail_expected(site, "'Site' after 'End'", site.empty());
+    BvhJoint& j = m().joints[static_cast<std::size_t>(joint)];
+    if (j.has_end_site) s_.fail_expected(k, "one End Site in " + where);
+    j.has_end_site = true;
+    const Token brace = s_.next();
+    if (brace.text != "{") s_.fail_expected(brace, "'{' opening the End Site of joint " + in_quotes(j.name));
+    stack_.push_back(Open{joint, true});
+  }
+
+  // "Frames: N" (also "Frames:N" and "Frames : N"), then "Frame Time: T".
+  void motion_header() {
+    Token t = s_.next();
+    std::string_view number;
+    std::size_t number_at = 0;
+    if (t.text.size() > 7 && iequals(t.text.substr(0, 7), "Frames:")) {
+      number = t.text.substr(7);
+      number_at = t.offset + 7;
+    } else {
+      if (iequals(t.text, "Frames")) {
+        const Token colon = s_.next_in_line();
+        if (colon.text != ":") s_.fail_expected(colon, "':' after Frames", colon.empty());
+      } else if (!iequals(t.text, "Frames:")) {
+        s_.fail_expected(t, "'Frames:' and the frame count after MOTION");
+      }
+      const Token n = s_.next_in_line();
+      if (n.empty()) s_.fail_expected(n, "the frame count after 'Frames:'", true);
+      number = n.text;
+      number_at = n.offset;
+    }
+    if (parse_int(number, frames_, 0, kMaxFrames) != NumberStatus::ok)
+      s_.fail(number_at, "expected the frame count after 'Frames:' (a whole number 0 to " + std::to_string(kMaxFrames) +
+                             "), found " + in_quotes(number));
+    frames_at_ = t.offset;
+
+    t = s_.next();
+    if (!iequals(t.text, "Frame")) s_.fail_expected(t, "'Frame Time:' after the frame count");
+    t = s_.next_in_line();
+    if (iequals(t.text, "Time")) {
+      const Token colon = s_.next_in_line();
+      if (colon.text != ":") s_.fail_expected(colon, "':' after 'Frame Time'", colon.empty());
+    } else if (!iequals(t.text, "Time:")) {
+      s_.fail_expected(t, "'Time:' after 'Frame'", t.empty());
+    }
+    const Token ft = s_.next_in_line();
+    double v = 0;
+    if (ft.empty()) s_.fail_expected(ft, "the seconds per frame after 'Frame Time:'", true);
+    if (parse_double(ft.text, v) != NumberStatus::ok || !(v > 0))
+      s_.fail_expected(ft, "the seconds per frame after 'Frame Time:' (a finite number > 0)");
+    m().frame_time = v;
+    if (m().channels == 0 && frames_ > 0)
+      s_.fail(frames_at_, "expected channels in the hierarchy for the " + std::to_string(frames_) +
+                              " frames 'Frames:' announces, found none (no joint has a CHANNELS line)");
+  }
+
+  // One line per frame, one value per channel, as many as Frames says.
+  void frames() {
+    BvhMotion& mo = m();
+    mo.frames = static_cast<std::uint32_t>(frames_);
+    // Reserve no more than the text could hold (two bytes a value at the least).
+    mo.values.reserve(std::min<std::size_t>(static_cast<std::size_t>(frames_) * mo.channels, text_.size() / 2 + 1));
+    for (std::int64_t f = 0; f < frames_; ++f) {
+      const Token first = s_.next();
+      if (first.empty())
+        s_.fail(first.offset, "expected " + std::to_string(frames_) + " frames ('Frames:' on line " +
+                                  line_of(frames_at_) + "), found " + std::to_string(f) + ": the file ends there");
+      const std::string which = "frame " + std::to_string(f + 1);
+      std::uint32_t count = 0;
+      for (Token v = first; !v.empty(); v = s_.next_in_line()) {
+        float x = 0;
+        if (count == mo.channels)
+          s_.fail(v.offset, "expected " + std::to_string(mo.channels) + " values on the line of " + which +
+                                " (one per channel of the hierarchy), found more");
+        const NumberStatus st = parse_float(v.text, x);
+        if (st != NumberStatus::ok)
+          s_.fail_expected(v, "a channel value of " + which +
+                                  (st == NumberStatus::not_a_number ? "" : " (a finite number within float range)"));
+        mo.values.push_back(x);
+        ++count;
+      }
+      if (count != mo.channels)
+        s_.fail(first.offset, "expected " + std::to_string(mo.channels) + " values on the line of " + which +
+                                  " (one per channel of the hierarchy), found " + std::to_string(count));
+    }
+    const Token t = s_.next();
+    if (!t.empty())
+      s_.fail_expected(t, "the end of the file after the " + std::to_string(frames_) + " frames 'Frames:' on line " +
+                              line_of(frames_at_) + " announces");
+  }
+
+  std::string_view text_, file_;
+  TextScanner s_;
+  BvhFile out_;
+  std::unordered_map<std::string, std::size_t> names_;  // name -> the offset it was declared at
+  std::vector<Open> stack_;
+  std::int64_t frames_ = 0;
+  std::size_t frames_at_ = 0;
+};
+
 }  // namespace
 
 const char* bvh_channel_name(BvhChannel c) { return kChannelNames[static_cast<std::size_t>(c)]; }
 
-BvhFile parse_bvh(std::string_view text, std::string_view file_name) {
-  ScanOptions opt;
-  opt.vrml_punctuation = true;  // braces are tokens even when written against a word
-  TextScanner s(text, file_name, opt);
-  BvhFile out;
-  BvhMotion& m = out.motion;
-  auto line_of = [&](std::size_t offset) { return std::to_string(s.pos_at(offset).line); };
-
-  Token t = s.next();
-  if (!iequals(t.text, "HIERARCHY")) s.fail_expected(t, "'HIERARCHY' (the first word of a BVH file)");
-  t = s.next();
-  if (!iequals(t.text, "ROOT")) s.fail_expected(t, "'ROOT' and the root joint's name after HIERARCHY");
-
-  std::unordered_map<std::string, std::size_t> names;  // name -> the offset it was declared at
-  std::vector<Open> stack;
-  auto open_joint = [&](int parent, const Token& keyword) {
-    const Token name = s.next_in_line();
-    if (name.empty() || name.text == "{" || name.text == "}")
-      s.fail_expected(name, "a joint name after " + std::string(keyword.text), name.empty());
-    if (m.joints.size() >= kMaxJoints)
-      s.fail(name.offset, "expected at most " + std::to_string(kMaxJoints) + " joints, found more");
-    const auto [it, fresh] = names.emplace(std::string(name.text), name.offset);
-    if (!fresh)
-      s.fail(name.offset, "expected a joint name used once, found " + in_quotes(name.text) + " again (first at line " +
-                              line_of(it->second) + ")");
-    BvhJoint j;
-    j.name = std::string(name.text);
-    j.parent = parent;
-    j.first_channel = m.channels;
-    m.joints.push_back(std::move(j));
-    const Token brace = s.next();
-    if (brace.text != "{") s.fail_expected(brace, "'{' opening joint " + in_quotes(name.text));
-    stack.push_back(Open{static_cast<int>(m.joints.size() - 1)});
-  };
-  open_joint(-1, t);
-
-  while (!stack.empty()) {
-    const Token k = s.next();
-    Open& top = stack.back();
-    const std::string where = (top.end_site ? "the End Site of joint " : "joint ") +
-                              in_quotes(m.joints[top.joint].name);
-    if (k.empty()) s.fail_expected(k, "'}' closing " + where + " (the file ends inside the hierarchy)");
-    if (iequals(k.text, "OFFSET")) {
-      if (top.children) s.fail_expected(k, "OFFSET before the children of " + where);
-      glm::vec3 v;
-      for (int i = 0; i < 3; ++i) v[i] = read_number(s, "3 numbers (x y z) after OFFSET in " + where);
-      if (top.offset) {
-        if (v != top.value)
-          s.fail(k.offset, "expected one OFFSET in " + where + ", found a second one with another value");
-        out.warnings.push_back(std::string(file_name) + ":" + line_of(k.offset) + ": " + where +
-                               " states its OFFSET twice (the same value; the repeat is ignored)");
-      }
-      top.offset = true;
-      top.value = v;
-      if (!top.end_site) m.joints[top.joint].offset = v;
-    } else if (iequals(k.text, "CHANNELS")) {
-      if (top.end_site) s.fail_expected(k, "OFFSET or '}' in " + where + " (an End Site has no channels)");
-      if (top.channels) s.fail_expected(k, "one CHANNELS line in " + where);
-      if (top.children) s.fail_expected(k, "CHANNELS before the children of " + where);
-      const Token count = s.next_in_line();
-      std::int64_t n = 0;
-      if (count.empty()) s.fail_expected(count, "a channel count (0 to 6) after CHANNELS", true);
-      if (parse_int(count.text, n, 0, 6) != NumberStatus::ok)
-        s.fail_expected(count, "a channel count (0 to 6) after CHANNELS");
-      BvhJoint& j = m.joints[top.joint];
-      for (std::int64_t i = 0; i < n; ++i) {
-        const Token c = s.next_in_line();
-        const std::string what = std::to_string(n) + " channel names (Xposition, Yposition, Zposition, Xrotation, " +
-                                 "Yrotation or Zrotation) after 'CHANNELS " + std::to_string(n) + "'";
-        if (c.empty()) s.fail_expected(c, what, true);
-        const int ch = channel_of(c.text);
-        if (ch < 0) s.fail_expected(c, what);
-        if (std::find(j.channels.begin(), j.channels.end(), static_cast<BvhChannel>(ch)) != j.channels.end())
-          s.fail_expected(c, "each channel once in " + where);
-        j.channels.push_back(static_cast<BvhChannel>(ch));
-      }
-      if (!s.at_line_end())
-        s.fail_expected(s.next_in_line(), "end of line after the " + std::to_string(n) + " channels of " + where);
-      top.channels = true;
-      j.first_channel = m.channels;
-      m.channels += static_cast<std::uint32_t>(n);
-    } else if (iequals(k.text, "JOINT")) {
-      if (top.end_site) s.fail_expected(k, "OFFSET or '}' in " + where + " (an End Site has no children)");
-      if (!top.offset) s.fail_expected(k, "OFFSET before the children of " + where);
-      top.children = true;
-      open_joint(top.joint, k);
-    } else if (iequals(k.text, "End")) {
-      if (top.end_site) s.fail_expected(k, "OFFSET or '}' in " + where + " (an End Site has no children)");
-      if (!top.offset) s.fail_expected(k, "OFFSET before the children of " + where);
-      const Token site = s.next_in_line();
-      if (!iequals(site.text, "Site")) s.fail_expected(site, "'Site' after 'End'", site.empty());
-      BvhJoint& j = m.joints[top.joint];
-      if (j.has_end_site) s.fail_expected(k, "one End Site in " + where);
-      j.has_end_site = true;
-      top.children = true;
-      const Token brace = s.next();
-      if (brace.text != "{") s.fail_expected(brace, "'{' opening the End Site of joint " + in_quotes(j.name));
-      stack.push_back(Open{top.joint, true});
-    } else if (k.text == "}") {
-      if (!top.offset) s.fail_expected(k, "OFFSET in " + where);
-      if (top.end_site) m.joints[top.joint].end_site = top.value;
-      stack.pop_back();
-    } else if (iequals(k.text, "ROOT")) {
-      s.fail_expected(k, "one ROOT inside the hierarchy (OFFSET, CHANNELS, JOINT, End Site or '}' in " + where + ")");
-    } else {
-      s.fail_expected(k, "OFFSET, CHANNELS, JOINT, End Site or '}' in " + where);
-    }
-  }
-
-  t = s.next();
-  if (iequals(t.text, "ROOT"))
-    s.fail_expected(t, "MOTION after the hierarchy (this reader takes one skeleton, one ROOT, per file)");
-  if (!iequals(t.text, "MOTION")) s.fail_expected(t, "MOTION after the hierarchy");
-
-  // "Frames: N" (also "Frames:N" and "Frames : N").
-  t = s.next();
-  std::string_view number;
-  std::size_t number_at = 0;
-  if (t.text.size() > 7 && iequals(t.text.substr(0, 7), "Frames:")) {
-    number = t.text.substr(7);
-    number_at = t.offset + 7;
-  } else {
-    if (iequals(t.text, "Frames")) {
-      const Token colon = s.next_in_line();
-      if (colon.text != ":") s.fail_expected(colon, "':' after Frames", colon.empty());
-    } else if (!iequals(t.text, "Frames:")) {
-      s.fail_expected(t, "'Frames:' and the frame count after MOTION");
-    }
-    const Token n = s.next_in_line();
-    if (n.empty()) s.fail_expected(n, "the frame count after 'Frames:'", true);
-    number = n.text;
-    number_at = n.offset;
-  }
-  std::int64_t frames = 0;
-  if (parse_int(number, frames, 0, kMaxFrames) != NumberStatus::ok)
-    s.fail(number_at, "expected the frame count after 'Frames:' (a whole number 0 to " + std::to_string(kMaxFrames) +
-                          "), found " + in_quotes(number));
-  const std::size_t frames_at = t.offset;
-
-  t = s.next();
-  if (!iequals(t.text, "Frame")) s.fail_expected(t, "'Frame Time:' after the frame count");
-  t = s.next_in_line();
-  if (iequals(t.text, "Time")) {
-    const Token colon = s.next_in_line();
-    if (colon.text != ":") s.fail_expected(colon, "':' after 'Frame Time'", colon.empty());
-  } else if (!iequals(t.text, "Time:")) {
-    s.fail_expected(t, "'Time:' after 'Frame'", t.empty());
-  }
-  {
-    const Token ft = s.next_in_line();
-    double v = 0;
-    if (ft.empty()) s.fail_expected(ft, "the seconds per frame after 'Frame Time:'", true);
-    if (parse_double(ft.text, v) != NumberStatus::ok || !(v > 0))
-      s.fail_expected(ft, "the seconds per frame after 'Frame Time:' (a finite number > 0)");
-    m.frame_time = v;
-  }
-  if (m.channels == 0 && frames > 0)
-    s.fail(frames_at, "expected channels in the hierarchy for the " + std::to_string(frames) +
-                          " frames 'Frames:' announces, found none (no joint has a CHANNELS line)");
-
-  m.frames = static_cast<std::uint32_t>(frames);
-  // Reserve no more than the text could hold (two bytes a value at the least).
-  m.values.reserve(std::min<std::size_t>(static_cast<std::size_t>(frames) * m.channels, text.size() / 2 + 1));
-  for (std::int64_t f = 0; f < frames; ++f) {
-    const Token first = s.next();
-    if (first.empty())
-      s.fail(first.offset, "expected " + std::to_string(frames) + " frames ('Frames:' on line " + line_of(frames_at) +
-                               "), found " + std::to_string(f) + ": the file ends there");
-    Token v = first;
-    std::uint32_t count = 0;
-    while (!v.empty()) {
-      float x = 0;
-      if (count == m.channels)
-        s.fail(v.offset, "expected " + std::to_string(m.channels) + " values on the line of frame " +
-                             std::to_string(f + 1) + " (one per channel of the hierarchy), found more");
-      const NumberStatus st = parse_float(v.text, x);
-      if (st != NumberStatus::ok)
-        s.fail_expected(v, std::string("a channel value of frame ") + std::to_string(f + 1) +
-                               (st == NumberStatus::not_a_number ? "" : " (a finite number within float range)"));
-      m.values.push_back(x);
-      ++count;
-      v = s.next_in_line();
-    }
-    if (count != m.channels)
-      s.fail(first.offset, "expected " + std::to_string(m.channels) + " values on the line of frame " +
-                               std::to_string(f + 1) + " (one per channel of the hierarchy), found " +
-                               std::to_string(count));
-  }
-  t = s.next();
-  if (!t.empty())
-    s.fail_expected(t, "the end of the file after the " + std::to_string(frames) + " frames 'Frames:' on line " +
-                           line_of(frames_at) + " announces");
-  return out;
-}
+BvhFile parse_bvh(std::string_view text, std::string_view file_name) { return BvhParser(text, file_name).parse(); }
 
 BvhFile read_bvh(const std::filesystem::path& path) { return parse_bvh(read_text_file(path), display_name(path)); }
 
-std::string to_bvh_text(const BvhMotion& m) {
+namespace {
+
+// Checks that the motion would read back as it is; returns each joint's children.
+std::vector<std::vector<std::size_t>> writable_children(const BvhMotion& m) {
   if (m.joints.empty()) throw std::invalid_argument("to_bvh_text: the motion has no joints");
   std::uint32_t channel = 0;
   std::vector<std::vector<std::size_t>> children(m.joints.size());
@@ -316,7 +350,13 @@ std::string to_bvh_text(const BvhMotion& m) {
     throw std::invalid_argument("to_bvh_text: the frame time must be a finite number of seconds > 0");
   for (float v : m.values)
     if (!std::isfinite(v)) throw std::invalid_argument("to_bvh_text: a non-finite channel value");
+  return children;
+}
 
+}  // namespace
+
+std::string to_bvh_text(const BvhMotion& m) {
+  const std::vector<std::vector<std::size_t>> children = writable_children(m);
   std::string out = "HIERARCHY\n";
   auto tabs = [&](std::size_t n) { out.append(n, '\t'); };
   auto vec = [&](const glm::vec3& v) {

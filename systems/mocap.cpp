@@ -128,9 +128,17 @@ dvec3 axis_of(BvhChannel c) {
 
 bool is_rotation(BvhChannel c) { return c >= BvhChannel::x_rotation; }
 
+// The capture's pose at one frame: each joint's global rotation and position.
+struct Frame {
+  std::vector<dquat> q;
+  std::vector<dvec3> p;
+};
+
 // Global rotations and positions of every capture joint at frame `frame` (the rest
 // pose when frame < 0).
-void capture_pose(const BvhMotion& m, long frame, std::vector<dquat>& q, std::vector<dvec3>& p) {
+void capture_pose(const BvhMotion& m, long frame, Frame& fr) {
+  std::vector<dquat>& q = fr.q;
+  std::vector<dvec3>& p = fr.p;
   q.resize(m.joints.size());
   p.resize(m.joints.size());
   for (std::size_t i = 0; i < m.joints.size(); ++i) {
@@ -171,13 +179,12 @@ std::vector<std::vector<int>> subtrees(const BvhMotion& m) {
   return sub;
 }
 
-void subtree_points(const BvhMotion& m, const std::vector<int>& sub, const std::vector<dquat>& q,
-                    const std::vector<dvec3>& p, std::vector<dvec3>& out) {
+void subtree_points(const BvhMotion& m, const std::vector<int>& sub, const Frame& fr, std::vector<dvec3>& out) {
   out.clear();
   for (int j : sub) {
     const auto u = static_cast<std::size_t>(j);
-    out.push_back(p[u]);
-    if (m.joints[u].has_end_site) out.push_back(p[u] + q[u] * dvec3(m.joints[u].end_site));
+    out.push_back(fr.p[u]);
+    if (m.joints[u].has_end_site) out.push_back(fr.p[u] + fr.q[u] * dvec3(m.joints[u].end_site));
   }
 }
 
@@ -304,6 +311,21 @@ void solve_leg(const BodyModel& body, const GaitLeg& leg, const std::vector<glm:
                               clamped);
 }
 
+// Calls f(a, b) for each run [a, b) of consecutive frames where c is set.
+template <class F>
+void for_each_run(const std::vector<std::uint8_t>& c, F&& f) {
+  for (std::size_t a = 0; a < c.size();) {
+    if (!c[a]) {
+      ++a;
+      continue;
+    }
+    std::size_t b = a;
+    while (b < c.size() && c[b]) ++b;
+    f(a, b);
+    a = b;
+  }
+}
+
 // Per contact run of one foot: how far its contact point slipped over the floor,
 // the largest over the runs. The contact point of a frame is the sole point lowest
 // in the capture as copied (`point`, the one the leg IK holds); its horizontal move
@@ -312,22 +334,14 @@ void solve_leg(const BodyModel& body, const GaitLeg& leg, const std::vector<glm:
 float max_slip(const std::vector<std::vector<glm::vec3>>& sole, const std::vector<std::uint8_t>& contact,
                const std::vector<std::size_t>& point) {
   float worst = 0;
-  const std::size_t n = contact.size();
-  for (std::size_t a = 0; a < n;) {
-    if (!contact[a]) {
-      ++a;
-      continue;
-    }
-    std::size_t b = a;
-    while (b < n && contact[b]) ++b;
+  for_each_run(contact, [&](std::size_t a, std::size_t b) {
     float slip = 0;
     for (std::size_t f = a + 1; f < b; ++f) {
       const std::size_t k = point[f];
       slip += std::hypot(sole[f][k].x - sole[f - 1][k].x, sole[f][k].z - sole[f - 1][k].z);
     }
     worst = std::max(worst, slip);
-    a = b;
-  }
+  });
   return worst;
 }
 
@@ -335,12 +349,13 @@ float max_slip(const std::vector<std::vector<glm::vec3>>& sole, const std::vecto
 // of the capture's bones rather than by copying their rotations, because the body's
 // elbow and knee are hinges and its hand and foot do not twist: a capture's own
 // joint axes (CMU's elbows turn about all three) would otherwise be clamped every
-// frame. The upper bone points where the capture's does, turned about itself so the
-// hinge's axis is the capture's bend axis (u × v; while the limb is nearly straight,
-// the axis the upper bone's copied rotation gives); the hinge bends by the capture's
-// angle between the bones (less the body's own in its rest pose); the hand or foot
-// swings, by the shortest arc, as the capture's tip (finger end, toe end) swings
-// relative to the lower bone from the capture's rest pose.
+// frame. The hinge bends so the body's two bones make the capture's angle; the
+// upper bone points where the capture's does, turned about itself so the lower bone
+// lies towards the capture's (while the limb is nearly straight, so the hinge's
+// axis lies where the capture's foot heading, or the upper bone's copied rotation,
+// puts it); the hand or foot swings, by the shortest arc, as the capture's tip
+// (knuckles, ball of the foot) swings relative to the lower bone from the capture's
+// rest pose.
 struct Limb {
   std::array<std::size_t, 3> joint{};  // body: upper, lower, end
   std::array<std::size_t, 3> cap{};    // capture joints
@@ -349,46 +364,34 @@ struct Limb {
   dvec3 d_u{0.0}, d_v{0.0};  // body rest: the upper and lower bones' directions
   dvec3 a_b{0.0};            // body rest: the hinge's flexing axis
   dvec3 tip_rest{0.0};       // the capture's tip direction at rest, on the body's lower bone (body axes)
-  /// A leg: the thigh's twist follows the foot's heading (the body's knee is a
-  /// hinge and its foot does not twist, so the toes point where the knee does);
-  /// `heading_rest` is the body's toe direction at rest, square to the thigh.
+  /// A leg: while it is straight its hinge's axis follows the foot's heading, and
+  /// it swivels so the toes point where the capture's do; `heading_rest` is the
+  /// body's toe direction at rest, square to the thigh.
   bool leg = false;
   dvec3 heading_rest{0.0};
 };
 
-dvec3 limb_point(const BvhMotion& m, const Limb& lb, const std::vector<dquat>& q, const std::vector<dvec3>& p) {
+// The capture's axes in the body's: W takes a capture vector to body axes.
+struct Axes {
+  dmat3 W{1.0};
+  dquat Wq{1, 0, 0, 0};
+  dvec3 up{0, 1, 0};  // in capture axes
+};
+
+dvec3 limb_point(const BvhMotion& m, const Limb& lb, const Frame& fr) {
   const BvhJoint& j = m.joints[lb.tip];
-  return lb.tip_site ? p[lb.tip] + q[lb.tip] * dvec3(j.end_site) : p[lb.tip];
+  return lb.tip_site ? fr.p[lb.tip] + fr.q[lb.tip] * dvec3(j.end_site) : fr.p[lb.tip];
 }
 
-std::optional<Limb> make_limb(const BodyModel& body, const BvhMotion& m, const std::vector<std::vector<int>>& sub,
-                              const std::vector<dquat>& q, const std::vector<dvec3>& p, const dmat3& W, const int b[3],
-                              const std::vector<int>& cap, bool leg) {
-  Limb lb;
-  lb.leg = leg;
-  for (int i = 0; i < 3; ++i) {
-    lb.joint[static_cast<std::size_t>(i)] = static_cast<std::size_t>(b[i]);
-    lb.cap[static_cast<std::size_t>(i)] = static_cast<std::size_t>(cap[static_cast<std::size_t>(b[i])]);
-  }
-  const JointDef& up = body.joints[lb.joint[0]];
-  const JointDef& lo = body.joints[lb.joint[1]];
-  const JointDef& en = body.joints[lb.joint[2]];
-  lb.d_u = glm::normalize(dvec3(lo.centre - up.centre));
-  const dvec3 d_v = glm::normalize(dvec3(en.centre - lo.centre));
-  lb.d_v = d_v;
-  // The hinge flexes by +rx (a knee) or −rx (an elbow): whichever way its range goes.
-  const double sign = lo.max.x >= -lo.min.x ? 1 : -1;
-  dvec3 flex = sign * glm::cross(dvec3(1, 0, 0), d_v);
-  flex -= glm::dot(flex, lb.d_u) * lb.d_u;
-  if (glm::length(flex) < 1e-9) return std::nullopt;
-  lb.a_b = glm::normalize(glm::cross(lb.d_u, glm::normalize(flex)));
-  // The tip: the joint of the end's subtree farthest from it (the knuckles, the
-  // ball of the foot), whose place the end's own rotation alone decides; a finger
-  // or toe bending does not move it. The end's End Site when it has no such joint.
+// The tip: the joint of the end's subtree farthest from it (the knuckles, the ball
+// of the foot), whose place the end's own rotation alone decides (a finger or toe
+// bending does not move it); the end's End Site when it has no such joint. False
+// when the end has neither.
+bool find_tip(const BvhMotion& m, const std::vector<int>& sub, const Frame& rest, Limb& lb) {
   double far = 0;
-  for (int j : sub[lb.cap[2]]) {
+  for (int j : sub) {
     const auto u = static_cast<std::size_t>(j);
-    const double dj = glm::length(p[u] - p[lb.cap[2]]);
+    const double dj = glm::length(rest.p[u] - rest.p[lb.cap[2]]);
     if (dj > far + 1e-9) far = dj, lb.tip = u, lb.tip_site = false;
   }
   if (far < 1e-9 && m.joints[lb.cap[2]].has_end_site) {
@@ -396,13 +399,33 @@ std::optional<Limb> make_limb(const BodyModel& body, const BvhMotion& m, const s
     lb.tip_site = true;
     far = glm::length(dvec3(m.joints[lb.cap[2]].end_site));
   }
-  if (far < 1e-9) return std::nullopt;
+  return far >= 1e-9;
+}
+
+std::optional<Limb> make_limb(const BodyModel& body, const BvhMotion& m, const std::vector<int>& end_subtree,
+                              const Frame& rest, const Axes& ax, std::array<std::size_t, 3> joints,
+                              const std::vector<int>& cap, bool leg) {
+  Limb lb;
+  lb.leg = leg;
+  lb.joint = joints;
+  for (std::size_t i = 0; i < 3; ++i) lb.cap[i] = static_cast<std::size_t>(cap[joints[i]]);
+  const JointDef& up = body.joints[lb.joint[0]];
+  const JointDef& lo = body.joints[lb.joint[1]];
+  const JointDef& en = body.joints[lb.joint[2]];
+  lb.d_u = glm::normalize(dvec3(lo.centre - up.centre));
+  lb.d_v = glm::normalize(dvec3(en.centre - lo.centre));
+  // The hinge flexes by +rx (a knee) or −rx (an elbow): whichever way its range goes.
+  const double sign = lo.max.x >= -lo.min.x ? 1 : -1;
+  dvec3 flex = sign * glm::cross(dvec3(1, 0, 0), lb.d_v);
+  flex -= glm::dot(flex, lb.d_u) * lb.d_u;
+  if (glm::length(flex) < 1e-9 || !find_tip(m, end_subtree, rest, lb)) return std::nullopt;
+  lb.a_b = glm::normalize(glm::cross(lb.d_u, glm::normalize(flex)));
   // The tip's rest direction, carried from the capture's rest lower bone onto the
   // axis the body's lower bone hangs along (a T-pose's forearm lies along x, the
   // body's along −y): the end's swing is then measured from there, and a swing
   // square to that axis is one the end's joint makes without twisting (about y).
-  const dvec3 v_rest = glm::normalize(W * (p[lb.cap[2]] - p[lb.cap[1]]));
-  lb.tip_rest = arc(v_rest, snap_axis(d_v)) * glm::normalize(W * (limb_point(m, lb, q, p) - p[lb.cap[2]]));
+  const dvec3 v_rest = glm::normalize(ax.W * (rest.p[lb.cap[2]] - rest.p[lb.cap[1]]));
+  lb.tip_rest = arc(v_rest, snap_axis(lb.d_v)) * glm::normalize(ax.W * (limb_point(m, lb, rest) - rest.p[lb.cap[2]]));
   glm::vec3 toe{0.0f};
   if (lb.leg && farthest_vertex(body, static_cast<int>(lb.joint[2]), toe) > 0) {
     dvec3 h = dvec3(toe - en.centre);
@@ -412,7 +435,8 @@ std::optional<Limb> make_limb(const BodyModel& body, const BvhMotion& m, const s
   } else {
     lb.leg = false;
   }
-  if (glm::length(p[lb.cap[1]] - p[lb.cap[0]]) < 1e-9 || glm::length(p[lb.cap[2]] - p[lb.cap[1]]) < 1e-9)
+  if (glm::length(rest.p[lb.cap[1]] - rest.p[lb.cap[0]]) < 1e-9 ||
+      glm::length(rest.p[lb.cap[2]] - rest.p[lb.cap[1]]) < 1e-9)
     return std::nullopt;
   return lb;
 }
@@ -420,125 +444,168 @@ std::optional<Limb> make_limb(const BodyModel& body, const BvhMotion& m, const s
 // The frame (x, y, x × y) as a rotation.
 dquat frame_of(dvec3 x, dvec3 y) { return glm::normalize(glm::quat_cast(dmat3(x, y, glm::cross(x, y)))); }
 
-void solve_limb(const BodyModel& body, const BvhMotion& m, const Limb& lb, const std::vector<dquat>& q,
-                const std::vector<dvec3>& p, const dquat& Wq, const dmat3& W, const std::vector<dquat>& corr,
-                std::vector<dquat>& achieved, const std::vector<glm::vec3>& prev, std::vector<glm::vec3>& pose,
-                double& swivel, const Clamps& clamps) {
-  const std::size_t ju = lb.joint[0], jl = lb.joint[1], je = lb.joint[2];
-  const auto par = static_cast<std::size_t>(body.joints[ju].parent);
-  const dvec3 u = glm::normalize(W * (p[lb.cap[1]] - p[lb.cap[0]]));
-  const dvec3 v = glm::normalize(W * (p[lb.cap[2]] - p[lb.cap[1]]));
-  const dvec3 tip = glm::normalize(W * (limb_point(m, lb, q, p) - p[lb.cap[2]]));
-  // The hinge's axis where the bend says nothing (the limb nearly straight): for a
-  // leg, the one that turns the toes where the capture's point; for an arm, the
-  // upper bone's copied rotation's.
-  dvec3 a_fb(0.0);
+// What every limb of a retargeting shares.
+struct LimbContext {
+  const BodyModel& body;
+  const BvhMotion& m;
+  const Axes& ax;
+  const std::vector<dquat>& corr;  // the rest-pose corrections of copied rotations
+  const Clamps& clamps;
+};
+
+// One frame's pose as it is being built: the angles so far, the previous frame's
+// (for continuity), and each joint's achieved world rotation.
+struct PoseState {
+  std::vector<glm::vec3>& pose;
+  const std::vector<glm::vec3>& prev;
+  std::vector<dquat>& achieved;
+};
+
+// The capture's limb at this frame, in body axes.
+struct LimbView {
+  dvec3 u, v, tip;  // upper bone, lower bone, the end's tip direction
+};
+
+// The hinge's axis where the bend says nothing (the limb nearly straight): for a
+// leg, the one that turns the toes where the capture's point; for an arm, the
+// upper bone's copied rotation's. Square to u.
+dvec3 straight_axis(const LimbContext& cx, const Limb& lb, const Frame& fr, const LimbView& lv) {
+  dvec3 a(0.0);
   if (lb.leg) {
-    dvec3 h = tip - glm::dot(tip, u) * u;
+    const dvec3 h = lv.tip - glm::dot(lv.tip, lv.u) * lv.u;
     if (glm::length(h) > 1e-6)
-      a_fb = frame_of(u, glm::normalize(h)) * (glm::inverse(frame_of(lb.d_u, lb.heading_rest)) * lb.a_b);
+      a = frame_of(lv.u, glm::normalize(h)) * (glm::inverse(frame_of(lb.d_u, lb.heading_rest)) * lb.a_b);
   }
-  if (glm::length(a_fb) < 1e-9) a_fb = (Wq * q[lb.cap[0]] * glm::inverse(Wq) * corr[ju]) * lb.a_b;
-  a_fb -= glm::dot(a_fb, u) * u;
-  a_fb = glm::length(a_fb) > 1e-9 ? glm::normalize(a_fb) : glm::normalize(glm::cross(u, dvec3(0, 0, 1)));
-  const JointDef& lower = body.joints[jl];
-  const dvec3 n = glm::cross(u, v);
+  if (glm::length(a) < 1e-9) a = (cx.ax.Wq * fr.q[lb.cap[0]] * glm::inverse(cx.ax.Wq) * cx.corr[lb.joint[0]]) * lb.a_b;
+  a -= glm::dot(a, lv.u) * lv.u;
+  return glm::length(a) > 1e-9 ? glm::normalize(a) : glm::normalize(glm::cross(lv.u, dvec3(0, 0, 1)));
+}
+
+// The hinge angle θ (within its limits, nearest the last frame's) that gives the
+// body's bones the angle whose cosine is `c`: d_u·Rx(θ)·d_v = c, i.e.
+// A + P·cos θ + Q·sin θ = c.
+double hinge_angle(const Limb& lb, const JointDef& lower, double c, double prev) {
+  const dvec3 d = lb.d_u, e = lb.d_v;
+  const double A = d.x * e.x, P = d.y * e.y + d.z * e.z, Q = d.z * e.y - d.y * e.z;
+  const double K = std::hypot(P, Q), phi = std::atan2(Q, P);
+  const double spread = std::acos(std::clamp(K > 0 ? (c - A) / K : 1.0, -1.0, 1.0));
+  const double lo = lower.min.x, hi = lower.max.x, tau = 2 * std::numbers::pi;
+  double theta = std::clamp(prev, lo, hi), best = std::numeric_limits<double>::infinity();
+  for (double cand :
+       {phi + spread, phi - spread, phi + spread - tau, phi - spread + tau, phi + spread + tau, phi - spread - tau}) {
+    const double k = std::clamp(cand, lo, hi);
+    const double miss = std::abs(k - cand) * 10 + std::abs(k - prev);
+    if (miss < best) best = miss, theta = k;
+  }
+  return theta;
+}
+
+// The foot cannot twist against the shin, nor the shin against the thigh (a hinge),
+// so a capture's toes turned in or out against its knee (its tibia rotating) would
+// be clamped at the foot. The whole leg swivels instead, about the line from the hip
+// to the ankle (the ankle stays), until the foot's twist is within its limits: the
+// toes point where the capture's do, the knee a few degrees off where the capture's
+// points. Searched near the last frame's swivel (so it never jumps: at most 3 rad/s,
+// and ±0.6 rad in all) for the least twist left over; a little weight on staying
+// put breaks ties. Returns the thigh's world rotation; updates `swivel`.
+dquat swivel_leg(const LimbContext& cx, const Limb& lb, const PoseState& st, const LimbView& lv, dquat g_u, float flex,
+                 double& swivel) {
+  const std::size_t ju = lb.joint[0], jl = lb.joint[1], je = lb.joint[2];
+  const auto par = static_cast<std::size_t>(cx.body.joints[ju].parent);
+  const JointDef& upper = cx.body.joints[ju];
+  const JointDef& lower = cx.body.joints[jl];
+  const JointDef& end = cx.body.joints[je];
+  const dvec3 a = dvec3(lower.centre - upper.centre), b = dvec3(end.centre - lower.centre);
+  // The foot's twist beyond its limits for the thigh's rotation g; `line` is set to
+  // the hip-to-ankle direction under it.
+  auto excess_for = [&](const dquat& g, dvec3& line) {
+    const dquat au = st.achieved[par] *
+                     joint_q(glm::clamp(rotation_angles(glm::quat(glm::inverse(st.achieved[par]) * g), st.prev[ju]),
+                                        upper.min, upper.max));
+    const dquat al = au * joint_q(glm::clamp(glm::vec3(flex, 0, 0), lower.min, lower.max));
+    const glm::vec3 want = rotation_angles(glm::quat(arc(lb.tip_rest, glm::inverse(al) * lv.tip)), st.prev[je]);
+    line = glm::normalize(au * (a + glm::angleAxis(double(flex), dvec3(1, 0, 0)) * b));
+    return want.y - std::clamp(want.y, end.min.y, end.max.y);
+  };
+  const dquat base = g_u;
+  const double start = swivel, reach = 3.0 * cx.m.frame_time;
+  dvec3 line(0.0), unused(0.0);
+  (void)excess_for(base, line);
+  double best = std::numeric_limits<double>::infinity();
+  for (int k = -8; k <= 8; ++k) {
+    const double c = std::clamp(start + reach * k / 8, -0.6, 0.6);
+    const dquat tried = glm::normalize(glm::angleAxis(c, line) * base);
+    const double score = std::abs(excess_for(tried, unused)) + 0.2 * std::abs(c - start);
+    if (score < best) best = score, g_u = tried, swivel = c;
+  }
+  return g_u;
+}
+
+// The forearm's twist (pronation) turns the hand's bend into the wrist's flexion
+// plane (about z), where the wrist bends farthest. The bend is the capture's own
+// (its tip off its forearm), not what the body's elbow could not follow; while the
+// hand is nearly straight the twist stays as it was. Returns the twist (the
+// forearm joint's y).
+float forearm_twist(const LimbContext& cx, const Limb& lb, const PoseState& st, const LimbView& lv, float flex) {
+  const std::size_t ju = lb.joint[0], jl = lb.joint[1], je = lb.joint[2];
+  const JointDef& lower = cx.body.joints[jl];
+  const dquat al = st.achieved[ju] * joint_q(glm::clamp(glm::vec3(flex, 0, 0), lower.min, lower.max));
+  const dvec3 bent = lv.tip - glm::dot(lv.tip, lv.v) * lv.v;
+  const double off = glm::length(bent);
+  const dvec3 d_v = glm::normalize(dvec3(cx.body.joints[je].centre - lower.centre));
+  dvec3 dfl = glm::inverse(al) * bent;
+  dfl -= glm::dot(dfl, d_v) * d_v;
+  const dvec3 plane = glm::normalize(glm::cross(dvec3(0, 0, 1), d_v));
+  double psi = std::atan2(glm::dot(glm::cross(plane, dfl), d_v), glm::dot(plane, dfl));
+  if (psi > std::numbers::pi / 2) psi -= std::numbers::pi;
+  if (psi < -std::numbers::pi / 2) psi += std::numbers::pi;
+  const double t = std::clamp((off - 0.09) / 0.17, 0.0, 1.0);
+  const double w = t * t * (3 - 2 * t);
+  // The twist about the forearm's own axis: the joint's y (the forearm hangs along −y).
+  return static_cast<float>(st.prev[jl].y + w * (psi * (d_v.y < 0 ? -1 : 1) - st.prev[jl].y));
+}
+
+void solve_limb(const LimbContext& cx, const Limb& lb, const Frame& fr, PoseState& st, double& swivel) {
+  const std::size_t ju = lb.joint[0], jl = lb.joint[1], je = lb.joint[2];
+  const auto par = static_cast<std::size_t>(cx.body.joints[ju].parent);
+  const dmat3& W = cx.ax.W;
+  const LimbView lv{glm::normalize(W * (fr.p[lb.cap[1]] - fr.p[lb.cap[0]])),
+                    glm::normalize(W * (fr.p[lb.cap[2]] - fr.p[lb.cap[1]])),
+                    glm::normalize(W * (limb_point(cx.m, lb, fr) - fr.p[lb.cap[2]]))};
+  const dvec3 a_fb = straight_axis(cx, lb, fr, lv);
+  const JointDef& lower = cx.body.joints[jl];
+  const dvec3 n = glm::cross(lv.u, lv.v);
   const double sn = glm::length(n);
-  const double bend = std::atan2(sn, glm::dot(u, v));
+  const double bend = std::atan2(sn, glm::dot(lv.u, lv.v));
   // From 6° to 20° of bend the capture's bones decide the upper bone's turn about
   // itself; below that the straight limb's axis does. A small bend against that
   // axis is the limb a little overstretched: straight, as far as the hinge goes.
   const double t = std::clamp((bend - 0.1) / 0.25, 0.0, 1.0);
   const bool over = sn > 1e-9 && t < 1 && glm::dot(n, a_fb) < 0;
   const double w = over ? 0.0 : t * t * (3 - 2 * t);
-  // The hinge angle θ that gives the body's bones the capture's angle between
-  // them: d_u·Rx(θ)·d_v = u·v, i.e. A + P·cos θ + Q·sin θ = u·v.
-  const dvec3 d = lb.d_u, e = lb.d_v;
-  const double A = d.x * e.x, P = d.y * e.y + d.z * e.z, Q = d.z * e.y - d.y * e.z;
-  const double K = std::hypot(P, Q), phi = std::atan2(Q, P);
-  const double spread = std::acos(std::clamp(K > 0 ? ((over ? 1.0 : glm::dot(u, v)) - A) / K : 1.0, -1.0, 1.0));
-  double theta = std::clamp(double(prev[jl].x), double(lower.min.x), double(lower.max.x));
-  double best = std::numeric_limits<double>::infinity();
-  for (double c : {phi + spread, phi - spread, phi + spread - 2 * std::numbers::pi, phi - spread + 2 * std::numbers::pi,
-                   phi + spread + 2 * std::numbers::pi, phi - spread - 2 * std::numbers::pi}) {
-    const double k = std::clamp(c, double(lower.min.x), double(lower.max.x));
-    const double miss = std::abs(k - c) * 10 + std::abs(k - prev[jl].x);
-    if (miss < best) best = miss, theta = k;
-  }
-  const float flex = static_cast<float>(theta);
-  // The upper bone's rotation: onto u, turned so the lower bone lies towards v;
-  // for a straight limb, onto u with the hinge's axis on a_fb.
-  dquat g_u = frame_of(u, a_fb) * glm::inverse(frame_of(d, lb.a_b));
+  const double theta = hinge_angle(lb, lower, over ? 1.0 : glm::dot(lv.u, lv.v), st.prev[jl].x);
+  const auto flex = static_cast<float>(theta);
+  // The upper bone's rotation: onto u, turned so the lower bone lies towards v; for
+  // a straight limb, onto u with the hinge's axis on a_fb.
+  dquat g_u = frame_of(lv.u, a_fb) * glm::inverse(frame_of(lb.d_u, lb.a_b));
   if (w > 0) {
-    const dvec3 wv = glm::angleAxis(theta, dvec3(1, 0, 0)) * e;
-    const dvec3 vp = v - glm::dot(v, u) * u, wp = wv - glm::dot(wv, d) * d;
+    const dvec3 wv = glm::angleAxis(theta, dvec3(1, 0, 0)) * lb.d_v;
+    const dvec3 vp = lv.v - glm::dot(lv.v, lv.u) * lv.u, wp = wv - glm::dot(wv, lb.d_u) * lb.d_u;
     if (glm::length(vp) > 1e-9 && glm::length(wp) > 1e-9)
-      g_u = glm::slerp(g_u, frame_of(u, glm::normalize(vp)) * glm::inverse(frame_of(d, glm::normalize(wp))), w);
+      g_u = glm::slerp(g_u, frame_of(lv.u, glm::normalize(vp)) * glm::inverse(frame_of(lb.d_u, glm::normalize(wp))), w);
   }
-  const JointDef& upper = body.joints[ju];
-  const JointDef& end = body.joints[je];
-  if (lb.leg && end.max.y <= end.min.y) {
-    // The foot cannot twist against the shin, nor the shin against the thigh (a
-    // hinge), so a capture's toes turned in or out against its knee (its tibia
-    // rotating) would be clamped at the foot. The whole leg swivels instead, about
-    // the line from the hip to the ankle (the ankle stays), until the foot's twist
-    // is within its limits: the toes point where the capture's do, the knee a few
-    // degrees off where the capture's points.
-    const dvec3 a = dvec3(lower.centre - upper.centre), b = dvec3(end.centre - lower.centre);
-    // The foot's twist beyond its limits for the thigh's rotation g; `line` is set
-    // to the hip-to-ankle direction under it.
-    auto excess_for = [&](const dquat& g, dvec3& line) {
-      const dquat au = achieved[par] *
-                       joint_q(glm::clamp(rotation_angles(glm::quat(glm::inverse(achieved[par]) * g), prev[ju]),
-                                          upper.min, upper.max));
-      const dquat al = au * joint_q(glm::clamp(glm::vec3(flex, 0, 0), lower.min, lower.max));
-      const glm::vec3 want = rotation_angles(glm::quat(arc(lb.tip_rest, glm::inverse(al) * tip)), prev[je]);
-      line = glm::normalize(au * (a + glm::angleAxis(double(flex), dvec3(1, 0, 0)) * b));
-      return want.y - std::clamp(want.y, end.min.y, end.max.y);
-    };
-    // Searched near the last frame's swivel (so it never jumps: at most 3 rad/s,
-    // and ±0.6 rad in all) for the least twist left over; a little weight on
-    // staying put breaks ties.
-    const dquat base = g_u;
-    const double start = swivel, reach = 3.0 * m.frame_time;
-    dvec3 line(0.0), unused(0.0);
-    (void)excess_for(base, line);
-    double best = std::numeric_limits<double>::infinity();
-    for (int k = -8; k <= 8; ++k) {
-      const double c = std::clamp(start + reach * k / 8, -0.6, 0.6);
-      const dquat tried = glm::normalize(glm::angleAxis(c, line) * base);
-      const double score = std::abs(excess_for(tried, unused)) + 0.2 * std::abs(c - start);
-      if (score < best) best = score, g_u = tried, swivel = c;
-    }
-  }
-  pose[ju] = clamp_to(body, ju, rotation_angles(glm::quat(glm::inverse(achieved[par]) * g_u), prev[ju]), clamps);
-  achieved[ju] = achieved[par] * joint_q(pose[ju]);
+  const JointDef& end = cx.body.joints[je];
+  if (lb.leg && end.max.y <= end.min.y) g_u = swivel_leg(cx, lb, st, lv, g_u, flex, swivel);
+  st.pose[ju] = clamp_to(cx.body, ju, rotation_angles(glm::quat(glm::inverse(st.achieved[par]) * g_u), st.prev[ju]),
+                         cx.clamps);
+  st.achieved[ju] = st.achieved[par] * joint_q(st.pose[ju]);
   glm::vec3 lower_angles(flex, 0, 0);
-  if (!lb.leg && lower.max.y > lower.min.y) {
-    // The forearm's twist (pronation) turns the hand's bend into the wrist's
-    // flexion plane (about z), where the wrist bends farthest. The bend is the
-    // capture's own (its tip off its forearm), not what the body's elbow could not
-    // follow; while the hand is nearly straight the twist stays as it was.
-    const dquat al = achieved[ju] * joint_q(glm::clamp(lower_angles, lower.min, lower.max));
-    const dvec3 bent = tip - glm::dot(tip, v) * v;
-    const double off = glm::length(bent);
-    const dvec3 d_v = glm::normalize(dvec3(end.centre - lower.centre));
-    dvec3 dfl = glm::inverse(al) * bent;
-    dfl -= glm::dot(dfl, d_v) * d_v;
-    const dvec3 plane = glm::normalize(glm::cross(dvec3(0, 0, 1), d_v));
-    double psi = std::atan2(glm::dot(glm::cross(plane, dfl), d_v), glm::dot(plane, dfl));
-    if (psi > std::numbers::pi / 2) psi -= std::numbers::pi;
-    if (psi < -std::numbers::pi / 2) psi += std::numbers::pi;
-    const double t = std::clamp((off - 0.09) / 0.17, 0.0, 1.0);
-    const double w = t * t * (3 - 2 * t);
-    // The twist about the forearm's own axis: the joint's y (the forearm hangs along −y).
-    lower_angles.y = static_cast<float>(prev[jl].y + w * (psi * (d_v.y < 0 ? -1 : 1) - prev[jl].y));
-  }
-  pose[jl] = clamp_to(body, jl, lower_angles, clamps);
-  achieved[jl] = achieved[ju] * joint_q(pose[jl]);
-  const dquat swing = arc(lb.tip_rest, glm::inverse(achieved[jl]) * tip);
-  pose[je] = clamp_to(body, je, rotation_angles(glm::quat(swing), prev[je]), clamps);
-  achieved[je] = achieved[jl] * joint_q(pose[je]);
+  if (!lb.leg && lower.max.y > lower.min.y) lower_angles.y = forearm_twist(cx, lb, st, lv, flex);
+  st.pose[jl] = clamp_to(cx.body, jl, lower_angles, cx.clamps);
+  st.achieved[jl] = st.achieved[ju] * joint_q(st.pose[jl]);
+  const dquat swing = arc(lb.tip_rest, glm::inverse(st.achieved[jl]) * lv.tip);
+  st.pose[je] = clamp_to(cx.body, je, rotation_angles(glm::quat(swing), st.prev[je]), cx.clamps);
+  st.achieved[je] = st.achieved[jl] * joint_q(st.pose[je]);
 }
 
 }  // namespace
@@ -573,9 +640,9 @@ std::vector<JointMapEntry> guess_joint_map(const BvhMotion& capture, const BodyM
       for (int j = capture.joints[static_cast<std::size_t>(neck)].parent; j > 0;
            j = capture.joints[static_cast<std::size_t>(j)].parent)
         chain.insert(chain.begin(), j);
-      std::vector<dquat> q;
-      std::vector<dvec3> p;
-      capture_pose(capture, -1, q, p);
+      Frame rest;
+      capture_pose(capture, -1, rest);
+      const std::vector<dvec3>& p = rest.p;
       const dvec3 up = snap_axis(p[static_cast<std::size_t>(neck)] - p[0]);
       const double span = glm::dot(p[static_cast<std::size_t>(neck)] - p[0], up);
       const float hip_y = body.joints[static_cast<std::size_t>(body.find_joint("Hip"))].centre.y;
@@ -624,475 +691,541 @@ std::vector<JointMapEntry> guess_joint_map(const BvhMotion& capture, const BodyM
       "with other names needs a joint map file (docs/mocap.md)");
 }
 
-RetargetedClip retarget(const BvhMotion& m, const BodyModel& body, const GaitAsset& gait, const RetargetOptions& opt) {
-  if (m.frames == 0 || m.joints.empty())
-    throw std::invalid_argument("retarget: the capture has no frames (expected at least one)");
-  if (!(m.frame_time > 0)) throw std::invalid_argument("retarget: the capture's frame time must be > 0");
-  if (gait.joint_count != body.joints.size())
-    throw std::invalid_argument("retarget: the walk asset is not for body '" + body.name + "'");
-  for (float f : {opt.contact_height, opt.contact_speed, opt.ik_fade, opt.blend_in, opt.blend_out})
-    if (!std::isfinite(f) || f < 0) throw std::invalid_argument("retarget: options must be finite and >= 0");
+namespace {
 
-  RetargetedClip out;
-  RetargetReport& rep = out.report;
-  std::vector<JointMapEntry> map = opt.map;
-  if (map.empty()) {
-    map = guess_joint_map(m, body, &rep.convention);
-  } else {
-    rep.convention = "file";
+// One retargeting, phase by phase (retarget() runs them in order); what a phase
+// finds, the later ones read.
+class Retargeter {
+ public:
+  Retargeter(const BvhMotion& m, const BodyModel& body, const GaitAsset& gait, const RetargetOptions& opt)
+      : m_(m), body_(body), gait_(gait), opt_(opt), nj_(body.joints.size()), nf_(m.frames) {
+    check_inputs();
+    map_joints();
+    rep().clamped_per_joint.assign(nj_, 0);
+    clamps_ = Clamps{&rep().clamped_joint_frames, &rep().clamped_per_joint};
   }
-  const std::size_t nj = body.joints.size();
-  std::vector<int> cap(nj, -1);  // body joint -> capture joint
-  for (const JointMapEntry& e : map) {
-    const int bj = body.find_joint(e.body);
-    if (bj < 0)
-      throw std::invalid_argument("retarget: the map names body joint '" + e.body + "', which body '" + body.name +
-                                  "' does not have");
-    if (e.capture.empty()) continue;
-    const int cj = m.find_joint(e.capture);
-    if (cj < 0)
-      throw std::invalid_argument("retarget: the map names capture joint '" + e.capture +
-                                  "', which the capture does not have");
-    cap[static_cast<std::size_t>(bj)] = cj;
-  }
-  if (cap[0] < 0) cap[0] = 0;
-  if (cap[0] != 0)
-    throw std::invalid_argument("retarget: the body's root '" + body.joints[0].name +
-                                "' must take the capture's root '" + m.joints[0].name + "'");
-  const GaitLeg* legs[2] = {&gait.legs[0], &gait.legs[1]};
-  for (const GaitLeg* leg : legs)
-    for (std::uint16_t j : {leg->thigh, leg->foot})
-      if (cap[j] < 0)
-        throw std::invalid_argument("retarget: body joint '" + body.joints[j].name +
-                                    "' has no capture joint (the legs and feet must be mapped)");
 
-  rep.clamped_per_joint.assign(nj, 0);
-  const Clamps clamps{&rep.clamped_joint_frames, &rep.clamped_per_joint};
-  rep.frames = m.frames;
-  rep.fps = 1 / m.frame_time;
-  rep.joints_in_file = static_cast<std::uint32_t>(m.joints.size());
-  {
-    std::vector<std::uint8_t> taken(m.joints.size(), 0);
-    for (std::size_t j = 0; j < nj; ++j) {
-      if (cap[j] >= 0) {
-        taken[static_cast<std::size_t>(cap[j])] = 1;
-        ++rep.joints_mapped;
+  RetargetedClip run() {
+    sub_ = subtrees(m_);
+    capture_pose(m_, -1, rest_);
+    find_axes_and_scale();
+    find_corrections();
+    find_floor();
+    find_limbs();
+    copy_frames();
+    find_contacts();
+    layout_ = make_skeleton_layout(body_);
+    sp_.world.resize(nj_);
+    measure(rep().max_foot_skate_before_ik_m, true);
+    if (opt_.fix_feet) {
+      fix_feet();
+      measure(rep().max_foot_skate_m, false);
+    } else {
+      rep().max_foot_skate_m = rep().max_foot_skate_before_ik_m;
+    }
+    build_clip();
+    return std::move(out_);
+  }
+
+ private:
+  RetargetReport& rep() { return out_.report; }
+  std::size_t cfoot(int side) const { return static_cast<std::size_t>(cap_[legs_[side]->foot]); }
+  std::size_t cthigh(int side) const { return static_cast<std::size_t>(cap_[legs_[side]->thigh]); }
+
+  void check_inputs() const {
+    if (m_.frames == 0 || m_.joints.empty())
+      throw std::invalid_argument("retarget: the capture has no frames (expected at least one)");
+    if (!(m_.frame_time > 0)) throw std::invalid_argument("retarget: the capture's frame time must be > 0");
+    if (gait_.joint_count != nj_)
+      throw std::invalid_argument("retarget: the walk asset is not for body '" + body_.name + "'");
+    for (float f : {opt_.contact_height, opt_.contact_speed, opt_.ik_fade, opt_.blend_in, opt_.blend_out})
+      if (!std::isfinite(f) || f < 0) throw std::invalid_argument("retarget: options must be finite and >= 0");
+  }
+
+  // The map, given or guessed, as cap_ (body joint -> capture joint), and what it
+  // leaves out either side.
+  void map_joints() {
+    std::vector<JointMapEntry> map = opt_.map;
+    if (map.empty())
+      map = guess_joint_map(m_, body_, &rep().convention);
+    else
+      rep().convention = "file";
+    cap_.assign(nj_, -1);
+    for (const JointMapEntry& e : map) {
+      const int bj = body_.find_joint(e.body);
+      if (bj < 0)
+        throw std::invalid_argument("retarget: the map names body joint '" + e.body + "', which body '" + body_.name +
+                                    "' does not have");
+      if (e.capture.empty()) continue;
+      const int cj = m_.find_joint(e.capture);
+      if (cj < 0)
+        throw std::invalid_argument("retarget: the map names capture joint '" + e.capture +
+                                    "', which the capture does not have");
+      cap_[static_cast<std::size_t>(bj)] = cj;
+    }
+    if (cap_[0] < 0) cap_[0] = 0;
+    if (cap_[0] != 0)
+      throw std::invalid_argument("retarget: the body's root '" + body_.joints[0].name +
+                                  "' must take the capture's root '" + m_.joints[0].name + "'");
+    for (const GaitLeg* leg : legs_)
+      for (std::uint16_t j : {leg->thigh, leg->foot})
+        if (cap_[j] < 0)
+          throw std::invalid_argument("retarget: body joint '" + body_.joints[j].name +
+                                      "' has no capture joint (the legs and feet must be mapped)");
+    rep().frames = m_.frames;
+    rep().fps = 1 / m_.frame_time;
+    rep().joints_in_file = static_cast<std::uint32_t>(m_.joints.size());
+    std::vector<std::uint8_t> taken(m_.joints.size(), 0);
+    for (std::size_t j = 0; j < nj_; ++j) {
+      if (cap_[j] >= 0) {
+        taken[static_cast<std::size_t>(cap_[j])] = 1;
+        ++rep().joints_mapped;
       } else {
-        rep.unmatched.push_back(body.joints[j].name);
+        rep().unmatched.push_back(body_.joints[j].name);
       }
     }
-    for (std::size_t i = 0; i < m.joints.size(); ++i)
-      if (!taken[i]) rep.unmapped.push_back(m.joints[i].name);
+    for (std::size_t i = 0; i < m_.joints.size(); ++i)
+      if (!taken[i]) rep().unmapped.push_back(m_.joints[i].name);
   }
 
   // The capture's axes and scale, from its rest pose.
-  const auto sub = subtrees(m);
-  std::vector<dquat> q;
-  std::vector<dvec3> p;
-  std::vector<dvec3> pts;
-  capture_pose(m, -1, q, p);
-  const auto cfoot = [&](int side) { return static_cast<std::size_t>(cap[legs[side]->foot]); };
-  const auto cthigh = [&](int side) { return static_cast<std::size_t>(cap[legs[side]->thigh]); };
-  const int head_b = body.find_joint("Head");
-  const dvec3 top = head_b >= 0 && cap[static_cast<std::size_t>(head_b)] >= 0
-                        ? p[static_cast<std::size_t>(cap[static_cast<std::size_t>(head_b)])]
-                        : p[0];
-  const dvec3 up = snap_axis(top - (p[cfoot(0)] + p[cfoot(1)]) / 2.0);
-  dvec3 left = p[cthigh(0)] - p[cthigh(1)];
-  left -= glm::dot(left, up) * up;
-  if (glm::dot(left, left) < 1e-12)
-    throw std::invalid_argument("retarget: the capture's thighs do not lie side by side in its rest pose");
-  left = snap_axis(left);
-  const dvec3 fwd = glm::cross(left, up);
-  const dmat3 W = glm::transpose(dmat3(left, up, fwd));  // capture axes -> body axes
-  const dquat Wq = glm::quat_cast(W);
-  subtree_points(m, sub[cfoot(0)], q, p, pts);
-  double low = std::numeric_limits<double>::infinity();
-  for (const dvec3& v : pts) low = std::min(low, glm::dot(v, up));
-  // The legs' length: thigh and shin bones end to end, then the ankle's height
-  // over the sole, so a rest pose with the legs apart (CMU's, 20° out) measures its
-  // legs as long as they are when they stand straight.
-  const int cknee = cap[legs[0]->shin];
-  const JointDef& bt = body.joints[legs[0]->thigh];
-  const JointDef& bs = body.joints[legs[0]->shin];
-  const JointDef& bf = body.joints[legs[0]->foot];
-  const double body_leg = glm::length(bs.centre - bt.centre) + glm::length(bf.centre - bs.centre) +
-                          (bf.centre.y - (bt.centre.y - gait.leg_length));
-  const double capture_leg = cknee >= 0 ? glm::length(p[static_cast<std::size_t>(cknee)] - p[cthigh(0)]) +
-                                              glm::length(p[cfoot(0)] - p[static_cast<std::size_t>(cknee)]) +
-                                              glm::dot(p[cfoot(0)], up) - low
-                                        : glm::dot(p[cthigh(0)], up) - low;
-  if (!(capture_leg > 0))
-    throw std::invalid_argument("retarget: the capture's left leg has no length in its rest pose");
-  const double s = body_leg / capture_leg;
-  rep.scale = static_cast<float>(s);
+  void find_axes_and_scale() {
+    const std::vector<dvec3>& p = rest_.p;
+    const int head_b = body_.find_joint("Head");
+    const dvec3 top = head_b >= 0 && cap_[static_cast<std::size_t>(head_b)] >= 0
+                          ? p[static_cast<std::size_t>(cap_[static_cast<std::size_t>(head_b)])]
+                          : p[0];
+    const dvec3 up = snap_axis(top - (p[cfoot(0)] + p[cfoot(1)]) / 2.0);
+    dvec3 left = p[cthigh(0)] - p[cthigh(1)];
+    left -= glm::dot(left, up) * up;
+    if (glm::dot(left, left) < 1e-12)
+      throw std::invalid_argument("retarget: the capture's thighs do not lie side by side in its rest pose");
+    left = snap_axis(left);
+    const dvec3 fwd = glm::cross(left, up);
+    ax_.up = up;
+    ax_.W = glm::transpose(dmat3(left, up, fwd));  // capture axes -> body axes
+    ax_.Wq = glm::quat_cast(ax_.W);
+    subtree_points(m_, sub_[cfoot(0)], rest_, pts_);
+    double low = std::numeric_limits<double>::infinity();
+    for (const dvec3& v : pts_) low = std::min(low, glm::dot(v, up));
+    // The legs' length: thigh and shin bones end to end, then the ankle's height
+    // over the sole, so a rest pose with the legs apart (CMU's, 20° out) measures
+    // its legs as long as they are when they stand straight.
+    const int cknee = cap_[legs_[0]->shin];
+    const JointDef& bt = body_.joints[legs_[0]->thigh];
+    const JointDef& bs = body_.joints[legs_[0]->shin];
+    const JointDef& bf = body_.joints[legs_[0]->foot];
+    const double body_leg = glm::length(bs.centre - bt.centre) + glm::length(bf.centre - bs.centre) +
+                            (bf.centre.y - (bt.centre.y - gait_.leg_length));
+    const double capture_leg = cknee >= 0 ? glm::length(p[static_cast<std::size_t>(cknee)] - p[cthigh(0)]) +
+                                                glm::length(p[cfoot(0)] - p[static_cast<std::size_t>(cknee)]) +
+                                                glm::dot(p[cfoot(0)], up) - low
+                                          : glm::dot(p[cthigh(0)], up) - low;
+    if (!(capture_leg > 0))
+      throw std::invalid_argument("retarget: the capture's left leg has no length in its rest pose");
+    s_ = body_leg / capture_leg;
+    rep().scale = static_cast<float>(s_);
+    // The most a leg reaches from hip to ankle (thigh and shin end to end, a hair short).
+    reach_ = 0.995 * (glm::length(dvec3(bs.centre - bt.centre)) + glm::length(dvec3(bf.centre - bs.centre)));
+  }
 
-  // The rest-pose corrections of the limbs.
-  std::vector<dquat> corr(nj, dquat(1, 0, 0, 0));
-  for (const char* side : {"Left_", "Right_"})
-    for (const char* limb : {"Shoulder", "Forearm", "Hand", "Thigh", "Shin"}) {
-      const int bj = body.find_joint(std::string(side) + limb);
-      if (bj < 0 || cap[static_cast<std::size_t>(bj)] < 0) continue;
-      const auto cj = static_cast<std::size_t>(cap[static_cast<std::size_t>(bj)]);
-      glm::vec3 body_end{0.0f};
-      dvec3 cap_dir(0.0);
-      bool have = false;
-      for (std::size_t c = 0; c < nj && !have; ++c)
-        if (body.joints[c].parent == bj && cap[c] >= 0) {
-          body_end = body.joints[c].centre;
-          cap_dir = p[static_cast<std::size_t>(cap[c])] - p[cj];
-          have = true;
+  // The rest-pose corrections of the limbs' copied rotations: each body limb turns
+  // by what takes its rest direction onto the capture limb's (used where a limb is
+  // straight and its hinge's axis comes from the copied rotation).
+  void find_corrections() {
+    corr_.assign(nj_, dquat(1, 0, 0, 0));
+    const std::vector<dvec3>& p = rest_.p;
+    for (const char* side : {"Left_", "Right_"})
+      for (const char* limb : {"Shoulder", "Forearm", "Hand", "Thigh", "Shin"}) {
+        const int bj = body_.find_joint(std::string(side) + limb);
+        if (bj < 0 || cap_[static_cast<std::size_t>(bj)] < 0) continue;
+        const auto cj = static_cast<std::size_t>(cap_[static_cast<std::size_t>(bj)]);
+        glm::vec3 body_end{0.0f};
+        dvec3 cap_dir(0.0);
+        bool have = false;
+        for (std::size_t c = 0; c < nj_ && !have; ++c)
+          if (body_.joints[c].parent == bj && cap_[c] >= 0) {
+            body_end = body_.joints[c].centre;
+            cap_dir = p[static_cast<std::size_t>(cap_[c])] - p[cj];
+            have = true;
+          }
+        if (!have) {
+          if (farthest_vertex(body_, bj, body_end) < 0) continue;
+          subtree_points(m_, sub_[cj], rest_, pts_);
+          double far = 0;
+          for (const dvec3& v : pts_)
+            if (glm::length(v - p[cj]) > far) far = glm::length(v - p[cj]), cap_dir = v - p[cj];
         }
-      if (!have) {
-        if (farthest_vertex(body, bj, body_end) < 0) continue;
-        subtree_points(m, sub[cj], q, p, pts);
-        double far = 0;
-        for (const dvec3& v : pts)
-          if (glm::length(v - p[cj]) > far) far = glm::length(v - p[cj]), cap_dir = v - p[cj];
+        const dvec3 body_dir = dvec3(body_end - body_.joints[static_cast<std::size_t>(bj)].centre);
+        if (glm::length(cap_dir) < 1e-9 || glm::length(body_dir) < 1e-9) continue;
+        corr_[static_cast<std::size_t>(bj)] = arc(body_dir, ax_.W * cap_dir);
       }
-      const dvec3 body_dir = dvec3(body_end - body.joints[static_cast<std::size_t>(bj)].centre);
-      if (glm::length(cap_dir) < 1e-9 || glm::length(body_dir) < 1e-9) continue;
-      corr[static_cast<std::size_t>(bj)] = arc(body_dir, W * cap_dir);
-    }
+  }
 
   // The capture's floor: where its lowest foot point is in the frames it is lowest
   // (the 10th percentile of each frame's lowest). Not the lowest it ever comes: a
   // foot marker that dips through the floor in a few frames would lift the whole
   // capture; and most frames have a foot down.
-  std::vector<double> lowest(m.frames, std::numeric_limits<double>::infinity());
-  for (long f = 0; f < static_cast<long>(m.frames); ++f) {
-    capture_pose(m, f, q, p);
-    for (int side = 0; side < 2; ++side) {
-      subtree_points(m, sub[cfoot(side)], q, p, pts);
-      for (const dvec3& v : pts)
-        lowest[static_cast<std::size_t>(f)] = std::min(lowest[static_cast<std::size_t>(f)], glm::dot(v, up));
+  void find_floor() {
+    std::vector<double> lowest(nf_, std::numeric_limits<double>::infinity());
+    Frame fr;
+    for (std::size_t f = 0; f < nf_; ++f) {
+      capture_pose(m_, static_cast<long>(f), fr);
+      for (int side = 0; side < 2; ++side) {
+        subtree_points(m_, sub_[cfoot(side)], fr, pts_);
+        for (const dvec3& v : pts_) lowest[f] = std::min(lowest[f], glm::dot(v, ax_.up));
+      }
+    }
+    const auto tenth = lowest.begin() + static_cast<long>(lowest.size() / 10);
+    std::nth_element(lowest.begin(), tenth, lowest.end());
+    floor_ = *tenth;
+  }
+
+  // The limbs, solved by their bones' directions (see Limb).
+  void find_limbs() {
+    in_limb_.assign(nj_, -1);
+    for (const char* side : {"Left_", "Right_"})
+      for (const auto& names : {std::array<const char*, 3>{"Shoulder", "Forearm", "Hand"},
+                                std::array<const char*, 3>{"Thigh", "Shin", "Foot"}}) {
+        std::array<std::size_t, 3> b{};
+        bool ok = true;
+        for (std::size_t i = 0; i < 3; ++i) {
+          const int j = body_.find_joint(std::string(side) + names[i]);
+          ok = ok && j >= 0 && cap_[static_cast<std::size_t>(j)] >= 0;
+          b[i] = static_cast<std::size_t>(std::max(j, 0));
+        }
+        if (!ok || body_.joints[b[1]].parent != static_cast<int>(b[0]) ||
+            body_.joints[b[2]].parent != static_cast<int>(b[1]))
+          continue;
+        const bool leg = names[0] == std::string("Thigh");
+        if (const auto limb = make_limb(body_, m_, sub_[static_cast<std::size_t>(cap_[b[2]])], rest_, ax_, b, cap_,
+                                        leg)) {
+          for (std::size_t i : b) in_limb_[i] = static_cast<int>(limbs_.size());
+          limbs_.push_back(*limb);
+        }
+      }
+  }
+
+  // Every frame: the pose copied, clamped, with its root; and the capture's foot
+  // points on the body's scale for the contacts.
+  void copy_frames() {
+    std::vector<glm::vec3> prev(nj_, glm::vec3(0.0f));
+    std::vector<dquat> achieved(nj_);
+    std::vector<double> swivels(limbs_.size(), 0.0);  // each leg's swivel at the last frame
+    out_.poses.resize(nf_);
+    out_.root.resize(nf_);
+    foot_low_.resize(nf_);
+    const LimbContext cx{body_, m_, ax_, corr_, clamps_};
+    double heading_prev = 0;
+    glm::dvec2 mid_prev(0.0);
+    Frame fr;
+    for (std::size_t f = 0; f < nf_; ++f) {
+      capture_pose(m_, static_cast<long>(f), fr);
+      std::vector<glm::vec3>& pose = out_.poses[f];
+      pose.assign(nj_, glm::vec3(0.0f));
+      const dquat g_hip = ax_.Wq * fr.q[0] * glm::inverse(ax_.Wq);
+      const dvec3 l = g_hip * dvec3(1, 0, 0);
+      double h = std::atan2(-l.z, l.x);
+      h += 2 * std::numbers::pi * std::round((heading_prev - h) / (2 * std::numbers::pi));
+      heading_prev = h;
+      const dquat yaw = rot_y(h);
+      pose[0] = clamp_to(body_, 0, rotation_angles(glm::quat(glm::inverse(yaw) * g_hip), prev[0]), clamps_);
+      achieved[0] = yaw * joint_q(pose[0]);
+      PoseState st{pose, prev, achieved};
+      for (std::size_t j = 1; j < nj_; ++j) {
+        const auto par = static_cast<std::size_t>(body_.joints[j].parent);
+        if (in_limb_[j] >= 0) {
+          const auto li = static_cast<std::size_t>(in_limb_[j]);
+          if (j == limbs_[li].joint[0]) solve_limb(cx, limbs_[li], fr, st, swivels[li]);
+          continue;
+        }
+        if (cap_[j] >= 0) {
+          const dquat g = ax_.Wq * fr.q[static_cast<std::size_t>(cap_[j])] * glm::inverse(ax_.Wq) * corr_[j];
+          pose[j] = clamp_to(body_, j, rotation_angles(glm::quat(glm::inverse(achieved[par]) * g), prev[j]), clamps_);
+        } else {
+          pose[j] = clamp_to(body_, j, glm::vec3(0.0f), clamps_);
+        }
+        achieved[j] = achieved[par] * joint_q(pose[j]);
+      }
+      prev = pose;
+      place_root(f, fr, yaw, h, mid_prev);
     }
   }
-  std::vector<double> sorted = lowest;
-  const auto tenth = sorted.begin() + static_cast<long>(sorted.size() / 10);
-  std::nth_element(sorted.begin(), tenth, sorted.end());
-  const double floor = *tenth;
 
-  // The limbs, solved by their bones' directions (see Limb), from the rest pose.
-  capture_pose(m, -1, q, p);
-  std::vector<Limb> limbs;
-  std::vector<std::int8_t> in_limb(nj, -1);  // which limb a body joint belongs to
-  for (const char* side : {"Left_", "Right_"})
-    for (const auto& names : {std::array<const char*, 3>{"Shoulder", "Forearm", "Hand"},
-                              std::array<const char*, 3>{"Thigh", "Shin", "Foot"}}) {
-      int b[3];
-      bool ok = true;
-      for (int i = 0; i < 3; ++i) {
-        b[i] = body.find_joint(std::string(side) + names[static_cast<std::size_t>(i)]);
-        ok = ok && b[i] >= 0 && cap[static_cast<std::size_t>(b[i])] >= 0;
-      }
-      if (!ok || body.joints[static_cast<std::size_t>(b[1])].parent != b[0] ||
-          body.joints[static_cast<std::size_t>(b[2])].parent != b[1])
-        continue;
-      if (const auto limb = make_limb(body, m, sub, q, p, W, b, cap, names[0] == std::string("Thigh"))) {
-        for (int i = 0; i < 3; ++i) in_limb[static_cast<std::size_t>(b[i])] = static_cast<std::int8_t>(limbs.size());
-        limbs.push_back(*limb);
-      }
-    }
-
-  std::vector<double> swivels(limbs.size(), 0.0);  // each leg's swivel at the last frame
-
-  // Every frame: the pose copied, clamped, with its root.
-  const glm::vec3 hip_c = body.joints[0].centre;
-  const glm::vec3 mid_body = (body.joints[legs[0]->thigh].centre + body.joints[legs[1]->thigh].centre) / 2.0f;
-  std::vector<glm::vec3> prev(nj, glm::vec3(0.0f));
-  std::vector<dquat> achieved(nj);
-  out.poses.resize(m.frames);
-  out.root.resize(m.frames);
-  std::vector<std::array<std::vector<glm::vec3>, 2>> foot_low(m.frames);  // capture foot points, body metres
-  double heading_prev = 0;
-  glm::dvec2 mid_prev(0.0);
-  for (long f = 0; f < static_cast<long>(m.frames); ++f) {
-    capture_pose(m, f, q, p);
-    std::vector<glm::vec3>& pose = out.poses[static_cast<std::size_t>(f)];
-    pose.assign(nj, glm::vec3(0.0f));
-    const dquat g_hip = Wq * q[0] * glm::inverse(Wq);
-    const dvec3 l = g_hip * dvec3(1, 0, 0);
-    double h = std::atan2(-l.z, l.x);
-    h += 2 * std::numbers::pi * std::round((heading_prev - h) / (2 * std::numbers::pi));
-    heading_prev = h;
-    const dquat yaw = rot_y(h);
-    pose[0] = clamp_to(body, 0, rotation_angles(glm::quat(glm::inverse(yaw) * g_hip), prev[0]), clamps);
-    achieved[0] = yaw * joint_q(pose[0]);
-    for (std::size_t j = 1; j < nj; ++j) {
-      const auto par = static_cast<std::size_t>(body.joints[j].parent);
-      if (in_limb[j] >= 0) {
-        const Limb& lb = limbs[static_cast<std::size_t>(in_limb[j])];
-        if (j == lb.joint[0])
-          solve_limb(body, m, lb, q, p, Wq, W, corr, achieved, prev, pose,
-                     swivels[static_cast<std::size_t>(in_limb[j])], clamps);
-        continue;
-      }
-      if (cap[j] >= 0) {
-        const dquat g = Wq * q[static_cast<std::size_t>(cap[j])] * glm::inverse(Wq) * corr[j];
-        pose[j] = clamp_to(body, j, rotation_angles(glm::quat(glm::inverse(achieved[par]) * g), prev[j]), clamps);
-      } else {
-        pose[j] = clamp_to(body, j, glm::vec3(0.0f), clamps);
-      }
-      achieved[j] = achieved[par] * joint_q(pose[j]);
-    }
-    prev = pose;
-    // The thighs' midpoint, on the body's scale over the capture's floor.
-    const dvec3 mid_cap = (p[cthigh(0)] + p[cthigh(1)]) / 2.0;
-    dvec3 target = s * (W * mid_cap);
-    target.y = s * (glm::dot(mid_cap, up) - floor);
-    const dvec3 hip_to_mid = yaw * (dvec3(hip_c) + joint_q(pose[0]) * dvec3(mid_body - hip_c));
-    RootKey& rk = out.root[static_cast<std::size_t>(f)];
+  // Frame f's root: the thighs' midpoint on the body's scale over the capture's
+  // floor; and the capture's foot points for the contacts.
+  void place_root(std::size_t f, const Frame& fr, const dquat& yaw, double h, glm::dvec2& mid_prev) {
+    const glm::vec3 hip_c = body_.joints[0].centre;
+    const dvec3 mid_cap = (fr.p[cthigh(0)] + fr.p[cthigh(1)]) / 2.0;
+    dvec3 target = s_ * (ax_.W * mid_cap);
+    target.y = s_ * (glm::dot(mid_cap, ax_.up) - floor_);
+    const dvec3 hip_to_mid = yaw * (dvec3(hip_c) + joint_q(out_.poses[f][0]) * dvec3(mid_body() - hip_c));
+    RootKey& rk = out_.root[f];
     rk.translation = glm::vec3(target - hip_to_mid);
     rk.heading = static_cast<float>(h);
     const glm::dvec2 mid_xz(target.x, target.z);
-    if (f > 0) rep.root_distance_m += static_cast<float>(glm::length(mid_xz - mid_prev));
+    if (f > 0) rep().root_distance_m += static_cast<float>(glm::length(mid_xz - mid_prev));
     mid_prev = mid_xz;
-    for (int side = 0; side < 2; ++side) {
-      subtree_points(m, sub[cfoot(side)], q, p, pts);
-      for (const dvec3& v : pts) {
-        dvec3 b = s * (W * v);
-        b.y = s * (glm::dot(v, up) - floor);
-        foot_low[static_cast<std::size_t>(f)][static_cast<std::size_t>(side)].push_back(glm::vec3(b));
+    for (std::size_t side = 0; side < 2; ++side) {
+      subtree_points(m_, sub_[cfoot(static_cast<int>(side))], fr, pts_);
+      for (const dvec3& v : pts_) {
+        dvec3 b = s_ * (ax_.W * v);
+        b.y = s_ * (glm::dot(v, ax_.up) - floor_);
+        foot_low_[f][side].push_back(glm::vec3(b));
       }
     }
   }
 
-  // Contacts: the capture's foot near its floor and slow.
-  const std::size_t nf = m.frames;
-  for (int side = 0; side < 2; ++side) {
-    auto& c = out.contact[side];
-    c.assign(nf, 0);
-    for (std::size_t f = 0; f < nf; ++f) {
-      const auto& now = foot_low[f][static_cast<std::size_t>(side)];
-      std::size_t k = 0;
-      for (std::size_t i = 1; i < now.size(); ++i)
-        if (now[i].y < now[k].y) k = i;
-      const auto& a = foot_low[f > 0 ? f - 1 : f][static_cast<std::size_t>(side)];
-      const auto& b = foot_low[f + 1 < nf ? f + 1 : f][static_cast<std::size_t>(side)];
-      const double span = (f + 1 < nf ? 1 : 0) + (f > 0 ? 1 : 0);
-      const double speed = span > 0 ? std::hypot(b[k].x - a[k].x, b[k].z - a[k].z) / (span * m.frame_time) : 0.0;
-      c[f] = now[k].y < opt.contact_height && speed < opt.contact_speed ? 1 : 0;
-    }
-    // Gaps of a frame or two are noise; so are contacts of a frame or two.
-    for (std::size_t f = 1; f + 2 < nf; ++f)
-      if (c[f - 1] && !c[f] && (c[f + 1] || c[f + 2])) c[f] = 1;
-    for (std::size_t a = 0; a < nf;) {
-      if (!c[a]) {
-        ++a;
-        continue;
-      }
-      std::size_t b = a;
-      while (b < nf && c[b]) ++b;
-      if (b - a < 3) std::fill(c.begin() + static_cast<long>(a), c.begin() + static_cast<long>(b), 0);
-      a = b;
-    }
-    rep.contact_frames[side] = static_cast<std::uint32_t>(std::count(c.begin(), c.end(), 1));
+  glm::vec3 mid_body() const {
+    return (body_.joints[legs_[0]->thigh].centre + body_.joints[legs_[1]->thigh].centre) / 2.0f;
   }
 
-  // The feet: measured before, then held by the leg IK, then measured again.
-  const auto layout = make_skeleton_layout(body);
-  SkeletonPose sp;
-  sp.world.resize(nj);
-  auto fk = [&](std::size_t f) {
-    sp.angles = out.poses[f];
-    compute_pose(*layout, sp, root_matrix(RootTransform{out.root[f].translation, out.root[f].heading}));
+  // Contacts: the capture's foot near its floor and slow; gaps of a frame or two
+  // are noise, and so are contacts of a frame or two.
+  void find_contacts() {
+    for (std::size_t side = 0; side < 2; ++side) {
+      auto& c = out_.contact[side];
+      c.assign(nf_, 0);
+      for (std::size_t f = 0; f < nf_; ++f) {
+        const auto& now = foot_low_[f][side];
+        std::size_t k = 0;
+        for (std::size_t i = 1; i < now.size(); ++i)
+          if (now[i].y < now[k].y) k = i;
+        const auto& a = foot_low_[f > 0 ? f - 1 : f][side];
+        const auto& b = foot_low_[f + 1 < nf_ ? f + 1 : f][side];
+        const double span = (f + 1 < nf_ ? 1 : 0) + (f > 0 ? 1 : 0);
+        const double speed = span > 0 ? std::hypot(b[k].x - a[k].x, b[k].z - a[k].z) / (span * m_.frame_time) : 0.0;
+        c[f] = now[k].y < opt_.contact_height && speed < opt_.contact_speed ? 1 : 0;
+      }
+      for (std::size_t f = 1; f + 2 < nf_; ++f)
+        if (c[f - 1] && !c[f] && (c[f + 1] || c[f + 2])) c[f] = 1;
+      for_each_run(c, [&](std::size_t a, std::size_t b) {
+        if (b - a < 3) std::fill(c.begin() + static_cast<long>(a), c.begin() + static_cast<long>(b), 0);
+      });
+      rep().contact_frames[side] = static_cast<std::uint32_t>(std::count(c.begin(), c.end(), 1));
+    }
+  }
+
+  void fk(std::size_t f) {
+    sp_.angles = out_.poses[f];
+    compute_pose(*layout_, sp_, root_matrix(RootTransform{out_.root[f].translation, out_.root[f].heading}));
+  }
+
+  // The feet's slip over their contacts (max_slip). The first call, on the pose as
+  // copied, also takes each frame's contact point.
+  void measure(float& into, bool copied) {
+    std::array<std::vector<std::vector<glm::vec3>>, 2> points;
+    for (auto& pts : points) pts.resize(nf_);
+    for (std::size_t f = 0; f < nf_; ++f) {
+      fk(f);
+      for (std::size_t side = 0; side < 2; ++side) {
+        const GaitLeg& leg = *legs_[side];
+        for (const glm::vec3& v : leg.sole) points[side][f].push_back(apply(sp_.world[leg.foot], v));
+      }
+    }
+    if (copied)
+      for (std::size_t side = 0; side < 2; ++side) {
+        contact_point_[side].resize(nf_);
+        for (std::size_t f = 0; f < nf_; ++f) {
+          const auto& at = points[side][f];
+          std::size_t k = 0;
+          for (std::size_t i = 1; i < at.size(); ++i)
+            if (at[i].y < at[k].y) k = i;
+          contact_point_[side][f] = k;
+        }
+      }
+    into = 0;
+    for (std::size_t side = 0; side < 2; ++side)
+      into = std::max(into, max_slip(points[side], out_.contact[side], contact_point_[side]));
+  }
+
+  // A foot's contact runs: each frame's leg IK weight (1 in a run, fading over
+  // `fade` frames either side) and the run it belongs to.
+  struct Runs {
+    std::vector<double> weight;
+    std::vector<long> run_of;
+    std::vector<std::size_t> start;
   };
-  auto sole_points = [&](const GaitLeg& leg, std::vector<glm::vec3>& to) {
-    const glm::mat4& w = sp.world[leg.foot];
-    to.clear();
-    for (const glm::vec3& v : leg.sole) to.push_back(apply(w, v));
-  };
-  std::array<std::vector<std::vector<glm::vec3>>, 2> points;
-  for (int side = 0; side < 2; ++side) points[static_cast<std::size_t>(side)].resize(nf);
-  for (std::size_t f = 0; f < nf; ++f) {
-    fk(f);
-    for (int side = 0; side < 2; ++side) sole_points(*legs[side], points[static_cast<std::size_t>(side)][f]);
+
+  Runs runs_of(const std::vector<std::uint8_t>& c) const {
+    Runs r{std::vector<double>(nf_, 0.0), std::vector<long>(nf_, -1), {}};
+    const long n = static_cast<long>(nf_);
+    for_each_run(c, [&](std::size_t a, std::size_t b) {
+      const long id = static_cast<long>(r.start.size());
+      r.start.push_back(a);
+      const long la = static_cast<long>(a), lb = static_cast<long>(b);
+      for (long f = la - fade_; f < lb + fade_; ++f) {
+        if (f < 0 || f >= n) continue;
+        const double w = f < la    ? double(f - (la - fade_)) / double(fade_)
+                         : f >= lb ? double(lb + fade_ - f) / double(fade_)
+                                   : 1.0;
+        if (w > r.weight[static_cast<std::size_t>(f)])
+          r.weight[static_cast<std::size_t>(f)] = w, r.run_of[static_cast<std::size_t>(f)] = id;
+      }
+    });
+    return r;
   }
-  // Each frame's contact point, in the capture as copied.
-  std::array<std::vector<std::size_t>, 2> contact_point;
-  for (std::size_t side = 0; side < 2; ++side) {
-    contact_point[side].resize(nf);
-    for (std::size_t f = 0; f < nf; ++f) {
-      const auto& pts_f = points[side][f];
-      std::size_t k = 0;
-      for (std::size_t i = 1; i < pts_f.size(); ++i)
-        if (pts_f[i].y < pts_f[k].y) k = i;
-      contact_point[side][f] = k;
+
+  // The sole point lowest under the foot matrix w.
+  static int lowest_sole_point(const GaitLeg& leg, const glm::mat4& w) {
+    int k = 0;
+    for (std::size_t i = 1; i < leg.sole.size(); ++i)
+      if (apply(w, leg.sole[i]).y < apply(w, leg.sole[static_cast<std::size_t>(k)]).y) k = static_cast<int>(i);
+    return k;
+  }
+
+  // One pass of the leg IK over every frame of one leg; `need` collects how far the
+  // hips would have to come down, per frame, for a held foot out of reach.
+  void ik_leg(const GaitLeg& leg, const std::vector<std::uint8_t>& c, const Clamps& cl, std::vector<double>& need) {
+    const JointDef& fj = body_.joints[leg.foot];
+    const Runs runs = runs_of(c);
+    // Where each run holds its sole point: the lowest one where it begins, on the floor.
+    std::vector<glm::dvec3> hold(runs.start.size());
+    std::vector<int> held(runs.start.size(), 0);
+    for (std::size_t r = 0; r < runs.start.size(); ++r) {
+      fk(runs.start[r]);
+      held[r] = lowest_sole_point(leg, sp_.world[leg.foot]);
+      hold[r] = glm::dvec3(apply(sp_.world[leg.foot], leg.sole[static_cast<std::size_t>(held[r])]));
+      hold[r].y = 0;
+    }
+    glm::mat4 last_foot(1.0f);
+    long last_run = -1;
+    for (std::size_t f = 0; f < nf_; ++f) {
+      fk(f);
+      const glm::mat4 wf = sp_.world[leg.foot];
+      const dquat gf = rotation_of(wf);
+      const dvec3 ankle(apply(wf, fj.centre));
+      dvec3 want = ankle;
+      const long r = runs.run_of[f];
+      if (r >= 0) {
+        const auto ru = static_cast<std::size_t>(r);
+        // Rolling onto another sole point: hold that one from where it is now.
+        const int k = lowest_sole_point(leg, wf);
+        if (c[f] && k != held[ru] && last_run == r) {
+          held[ru] = k;
+          hold[ru] = glm::dvec3(apply(last_foot, leg.sole[static_cast<std::size_t>(k)]));
+          hold[ru].y = 0;
+        }
+        const dvec3 pinned = hold[ru] - gf * dvec3(leg.sole[static_cast<std::size_t>(held[ru])] - fj.centre);
+        want = ankle + runs.weight[f] * (pinned - ankle);
+      }
+      // No sole point under the floor.
+      double lowest = std::numeric_limits<double>::infinity();
+      for (const glm::vec3& pt : leg.sole) lowest = std::min(lowest, want.y + (gf * dvec3(pt - fj.centre)).y);
+      if (lowest < 0) want.y -= lowest;
+      if (glm::length(want - ankle) > 1e-6) {
+        // How far the hips would have to come down for the leg to reach.
+        const dvec3 hip(apply(sp_.world[leg.thigh], body_.joints[leg.thigh].centre));
+        const double horiz = std::hypot(want.x - hip.x, want.z - hip.z);
+        if (horiz < reach_) {
+          const double drop = (hip.y - want.y) - std::sqrt(reach_ * reach_ - horiz * horiz);
+          if (drop > 0) need[f] = std::max(need[f], drop * runs.weight[f]);
+        }
+        solve_leg(body_, leg, sp_.world, want, gf, out_.poses[f], cl);
+        fk(f);
+      }
+      last_foot = sp_.world[leg.foot];
+      last_run = c[f] ? r : -1;
     }
   }
-  for (int side = 0; side < 2; ++side)
-    rep.max_foot_skate_before_ik_m = std::max(rep.max_foot_skate_before_ik_m,
-                                              max_slip(points[static_cast<std::size_t>(side)], out.contact[side],
-                                                       contact_point[static_cast<std::size_t>(side)]));
 
-  if (opt.fix_feet) {
-    const long fade = std::max(1L, std::lround(opt.ik_fade / m.frame_time));
-    // The most a leg reaches from hip to ankle (thigh and shin end to end, a hair short).
-    const double reach = 0.995 *
-                         (glm::length(dvec3(bs.centre - bt.centre)) + glm::length(dvec3(bf.centre - bs.centre)));
-    const std::vector<std::vector<glm::vec3>> copied = out.poses;
-    // One pass of the leg IK over every frame; `need` collects how far the hips
-    // would have to come down, per frame, for a held foot out of reach.
-    auto ik_pass = [&](const Clamps& cl, std::vector<double>& need) {
-      for (int side = 0; side < 2; ++side) {
-        const GaitLeg& leg = *legs[side];
-        const auto& c = out.contact[side];
-        const JointDef& fj = body.joints[leg.foot];
-        // Each frame's weight and the contact run it belongs to (nearest).
-        std::vector<double> weight(nf, 0);
-        std::vector<long> run_of(nf, -1);
-        std::vector<std::size_t> run_start;
-        for (std::size_t a = 0; a < nf;) {
-          if (!c[a]) {
-            ++a;
-            continue;
-          }
-          std::size_t b = a;
-          while (b < nf && c[b]) ++b;
-          const long r = static_cast<long>(run_start.size());
-          run_start.push_back(a);
-          for (long f = static_cast<long>(a) - fade; f < static_cast<long>(b) + fade; ++f) {
-            if (f < 0 || f >= static_cast<long>(nf)) continue;
-            const double w = f < static_cast<long>(a)    ? double(f - (static_cast<long>(a) - fade)) / double(fade)
-                             : f >= static_cast<long>(b) ? double(static_cast<long>(b) + fade - f) / double(fade)
-                                                         : 1.0;
-            if (w > weight[static_cast<std::size_t>(f)])
-              weight[static_cast<std::size_t>(f)] = w, run_of[static_cast<std::size_t>(f)] = r;
-          }
-          a = b;
-        }
-        // Where each run holds its sole point: the lowest one where it begins, on the floor.
-        std::vector<glm::dvec3> hold(run_start.size());
-        std::vector<int> held(run_start.size(), 0);
-        for (std::size_t r = 0; r < run_start.size(); ++r) {
-          fk(run_start[r]);
-          const std::vector<glm::vec3>& sole = leg.sole;
-          int k = 0;
-          for (std::size_t i = 1; i < sole.size(); ++i)
-            if (apply(sp.world[leg.foot], sole[i]).y < apply(sp.world[leg.foot], sole[static_cast<std::size_t>(k)]).y)
-              k = static_cast<int>(i);
-          held[r] = k;
-          hold[r] = glm::dvec3(apply(sp.world[leg.foot], sole[static_cast<std::size_t>(k)]));
-          hold[r].y = 0;
-        }
-        glm::mat4 last_foot(1.0f);
-        long last_run = -1;
-        for (std::size_t f = 0; f < nf; ++f) {
-          fk(f);
-          const glm::mat4 wf = sp.world[leg.foot];
-          const dquat gf = rotation_of(wf);
-          const dvec3 ankle(apply(wf, fj.centre));
-          dvec3 want = ankle;
-          const long r = run_of[f];
-          if (r >= 0) {
-            const auto ru = static_cast<std::size_t>(r);
-            if (c[f]) {
-              // Rolling onto another sole point: hold that one from where it is now.
-              int k = 0;
-              for (std::size_t i = 1; i < leg.sole.size(); ++i)
-                if (apply(wf, leg.sole[i]).y < apply(wf, leg.sole[static_cast<std::size_t>(k)]).y)
-                  k = static_cast<int>(i);
-              if (k != held[ru] && last_run == r) {
-                held[ru] = k;
-                hold[ru] = glm::dvec3(apply(last_foot, leg.sole[static_cast<std::size_t>(k)]));
-                hold[ru].y = 0;
-              }
-            }
-            const dvec3 pinned = hold[ru] - gf * dvec3(leg.sole[static_cast<std::size_t>(held[ru])] - fj.centre);
-            want = ankle + weight[f] * (pinned - ankle);
-          }
-          // No sole point under the floor.
-          double lowest = std::numeric_limits<double>::infinity();
-          for (const glm::vec3& sp_pt : leg.sole) lowest = std::min(lowest, want.y + (gf * dvec3(sp_pt - fj.centre)).y);
-          if (lowest < 0) want.y -= lowest;
-          if (glm::length(want - ankle) > 1e-6) {
-            // How far the hips would have to come down for the leg to reach.
-            const dvec3 hipw(apply(sp.world[leg.thigh], body.joints[leg.thigh].centre));
-            const double horiz = std::hypot(want.x - hipw.x, want.z - hipw.z);
-            if (horiz < reach) {
-              const double drop = (hipw.y - want.y) - std::sqrt(reach * reach - horiz * horiz);
-              if (drop > 0) need[f] = std::max(need[f], drop * weight[f]);
-            }
-            solve_leg(body, leg, sp.world, want, gf, out.poses[f], cl);
-            fk(f);
-          }
-          last_foot = sp.world[leg.foot];
-          last_run = c[f] ? r : -1;
-        }
-      }
-    };
-    // A capture whose legs are relatively longer than the body's, or whose feet
-    // stay put while the hips move on, holds feet the body cannot reach: the hips
-    // come down by what the legs lack (the largest need within a fade either side,
-    // then averaged over it, so they sink and rise smoothly), and the legs are
-    // solved again from the copied pose.
-    std::vector<double> need(nf, 0.0);
+  // The leg IK over both legs. A capture whose legs are relatively longer than the
+  // body's, or whose feet stay put while the hips move on, holds feet the body
+  // cannot reach: the hips come down by what the legs lack (the largest need within
+  // a fade either side, then averaged over it, so they sink and rise smoothly), and
+  // the legs are solved again from the copied pose.
+  void fix_feet() {
+    fade_ = std::max(1L, std::lround(opt_.ik_fade / m_.frame_time));
+    const std::vector<std::vector<glm::vec3>> copied = out_.poses;
+    std::vector<double> need(nf_, 0.0);
     std::uint32_t scratch_total = 0;
-    std::vector<std::uint32_t> scratch_per(nj, 0);
-    ik_pass(Clamps{&scratch_total, &scratch_per}, need);
+    std::vector<std::uint32_t> scratch_per(nj_, 0);
+    const Clamps scratch{&scratch_total, &scratch_per};
+    for (std::size_t side = 0; side < 2; ++side) ik_leg(*legs_[side], out_.contact[side], scratch, need);
     if (*std::max_element(need.begin(), need.end()) > 1e-3) {
-      std::vector<double> widest(nf, 0.0), drop(nf, 0.0);
-      for (std::size_t f = 0; f < nf; ++f)
-        for (long g = static_cast<long>(f) - fade; g <= static_cast<long>(f) + fade; ++g)
-          if (g >= 0 && g < static_cast<long>(nf)) widest[f] = std::max(widest[f], need[static_cast<std::size_t>(g)]);
-      for (std::size_t f = 0; f < nf; ++f) {
+      const long n = static_cast<long>(nf_);
+      std::vector<double> widest(nf_, 0.0);
+      for (long f = 0; f < n; ++f)
+        for (long g = std::max(0L, f - fade_); g <= std::min(n - 1, f + fade_); ++g)
+          widest[static_cast<std::size_t>(f)] = std::max(widest[static_cast<std::size_t>(f)],
+                                                         need[static_cast<std::size_t>(g)]);
+      for (long f = 0; f < n; ++f) {
         double sum = 0;
-        int n = 0;
-        for (long g = static_cast<long>(f) - fade; g <= static_cast<long>(f) + fade; ++g)
-          if (g >= 0 && g < static_cast<long>(nf)) sum += widest[static_cast<std::size_t>(g)], ++n;
-        drop[f] = sum / n;
-        out.root[f].translation.y -= static_cast<float>(drop[f]);
-        rep.max_hip_drop_m = std::max(rep.max_hip_drop_m, static_cast<float>(drop[f]));
+        int count = 0;
+        for (long g = std::max(0L, f - fade_); g <= std::min(n - 1, f + fade_); ++g)
+          sum += widest[static_cast<std::size_t>(g)], ++count;
+        const auto drop = static_cast<float>(sum / count);
+        out_.root[static_cast<std::size_t>(f)].translation.y -= drop;
+        rep().max_hip_drop_m = std::max(rep().max_hip_drop_m, drop);
       }
-      out.poses = copied;
+      out_.poses = copied;
     }
     std::fill(need.begin(), need.end(), 0.0);
-    ik_pass(clamps, need);
-    for (std::size_t f = 0; f < nf; ++f) {
-      fk(f);
-      for (int side = 0; side < 2; ++side) sole_points(*legs[side], points[static_cast<std::size_t>(side)][f]);
-    }
+    for (std::size_t side = 0; side < 2; ++side) ik_leg(*legs_[side], out_.contact[side], clamps_, need);
   }
-  for (int side = 0; side < 2; ++side)
-    rep.max_foot_skate_m = std::max(rep.max_foot_skate_m,
-                                    max_slip(points[static_cast<std::size_t>(side)], out.contact[side],
-                                             contact_point[static_cast<std::size_t>(side)]));
 
-  // The clip: one key per frame, the first reached over the blend.
-  auto clip = std::make_shared<KeyframeClip>();
-  clip->name = "mocap";
-  clip->keys.reserve(nf);
-  for (std::size_t f = 0; f < nf; ++f) {
-    auto key = std::make_shared<PoseKey>();
-    key->name = "frame " + std::to_string(f + 1);
-    key->angles = out.poses[f];
-    key->mask.assign(nj, 1);
-    clip->keys.push_back({std::move(key), f == 0 ? opt.blend_in : static_cast<float>(m.frame_time),
-                          f == 0 ? Easing::ease_in_out : Easing::linear});
+  // The clip: one key per frame, the first reached over the blend in, then one more
+  // to stand in the walk's rest pose.
+  void build_clip() {
+    auto clip = std::make_shared<KeyframeClip>();
+    clip->name = "mocap";
+    clip->keys.reserve(nf_ + 1);
+    for (std::size_t f = 0; f < nf_; ++f) {
+      auto key = std::make_shared<PoseKey>();
+      key->name = "frame " + std::to_string(f + 1);
+      key->angles = out_.poses[f];
+      key->mask.assign(nj_, 1);
+      clip->keys.push_back({std::move(key), f == 0 ? opt_.blend_in : static_cast<float>(m_.frame_time),
+                            f == 0 ? Easing::ease_in_out : Easing::linear});
+    }
+    clip->root = out_.root;
+    if (opt_.blend_out > 0 && gait_.rest) {
+      // Standing with the thighs' midpoint over the last frame's, on the floor,
+      // facing as the capture ended.
+      const RootKey& last = out_.root.back();
+      fk(nf_ - 1);
+      const glm::vec3 mid_end = (apply(sp_.world[legs_[0]->thigh], body_.joints[legs_[0]->thigh].centre) +
+                                 apply(sp_.world[legs_[1]->thigh], body_.joints[legs_[1]->thigh].centre)) /
+                                2.0f;
+      const glm::vec3 under = glm::vec3(rot_y(last.heading) * dvec3(mid_body()));
+      auto key = std::make_shared<PoseKey>();
+      key->name = "stand";
+      key->angles = gait_.rest->angles;
+      key->mask.assign(nj_, 1);
+      clip->keys.push_back({std::move(key), opt_.blend_out, Easing::ease_in_out});
+      clip->root.push_back({{mid_end.x - under.x, 0.0f, mid_end.z - under.z}, last.heading});
+    }
+    out_.clip = std::move(clip);
   }
-  clip->root = out.root;
-  if (opt.blend_out > 0 && gait.rest) {
-    // Standing in the walk's rest pose with the thighs' midpoint over the last
-    // frame's, on the floor, facing as the capture ended.
-    const RootKey& last = out.root.back();
-    SkeletonPose end;
-    end.world.resize(nj);
-    end.angles = out.poses.back();
-    compute_pose(*layout, end, root_matrix(RootTransform{last.translation, last.heading}));
-    const glm::vec3 mid_end = (apply(end.world[legs[0]->thigh], body.joints[legs[0]->thigh].centre) +
-                               apply(end.world[legs[1]->thigh], body.joints[legs[1]->thigh].centre)) /
-                              2.0f;
-    const glm::vec3 under = glm::vec3(rot_y(last.heading) * dvec3(mid_body));
-    auto key = std::make_shared<PoseKey>();
-    key->name = "stand";
-    key->angles = gait.rest->angles;
-    key->mask.assign(nj, 1);
-    clip->keys.push_back({std::move(key), opt.blend_out, Easing::ease_in_out});
-    clip->root.push_back({{mid_end.x - under.x, 0.0f, mid_end.z - under.z}, last.heading});
-  }
-  out.clip = std::move(clip);
-  return out;
+
+  const BvhMotion& m_;
+  const BodyModel& body_;
+  const GaitAsset& gait_;
+  const RetargetOptions& opt_;
+  const std::size_t nj_, nf_;
+  const std::array<const GaitLeg*, 2> legs_{&gait_.legs[0], &gait_.legs[1]};
+  RetargetedClip out_;
+  Clamps clamps_{nullptr, nullptr};
+  std::vector<int> cap_;  // body joint -> capture joint, −1 for none
+  std::vector<std::vector<int>> sub_;
+  Frame rest_;
+  std::vector<dvec3> pts_;  // scratch
+  Axes ax_;
+  double s_ = 1, reach_ = 0, floor_ = 0;
+  std::vector<dquat> corr_;
+  std::vector<Limb> limbs_;
+  std::vector<int> in_limb_;                                     // which limb a body joint belongs to, −1 none
+  std::vector<std::array<std::vector<glm::vec3>, 2>> foot_low_;  // the capture's foot points, body metres
+  std::array<std::vector<std::size_t>, 2> contact_point_;        // each frame's contact point per foot
+  std::shared_ptr<const SkeletonLayout> layout_;
+  SkeletonPose sp_;
+  long fade_ = 1;
+};
+
+}  // namespace
+
+RetargetedClip retarget(const BvhMotion& m, const BodyModel& body, const GaitAsset& gait, const RetargetOptions& opt) {
+  return Retargeter(m, body, gait, opt).run();
 }
 
 BvhMotion to_bvh(const BodyModel& body, const std::vector<std::vector<glm::vec3>>& poses,

@@ -47,6 +47,7 @@
 //   capture as copied) over each contact, before and after the leg IK; a foot
 //   rolling over its sole or turning on its ball slips nothing.
 #pragma once
+#include <array>
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -83,11 +84,11 @@ struct RetargetReport {
   std::vector<std::string> unmapped;   ///< capture joints no body joint takes
   std::vector<std::string> unmatched;  ///< body joints left to follow their parents
   std::uint32_t clamped_joint_frames = 0;
-  std::vector<std::uint32_t> clamped_per_joint;  ///< the same per body joint (BodyModel order)
-  float scale = 0;                               ///< body metres per capture unit
-  float root_distance_m = 0;                     ///< the thighs' midpoint's path over the floor
-  float max_hip_drop_m = 0;                      ///< the most the hips were lowered so the legs reach held feet
-  std::uint32_t contact_frames[2] = {0, 0};      ///< frames each foot (left, right) is in contact
+  std::vector<std::uint32_t> clamped_per_joint;   ///< the same per body joint (BodyModel order)
+  float scale = 0;                                ///< body metres per capture unit
+  float root_distance_m = 0;                      ///< the thighs' midpoint's path over the floor
+  float max_hip_drop_m = 0;                       ///< the most the hips were lowered so the legs reach held feet
+  std::array<std::uint32_t, 2> contact_frames{};  ///< frames each foot (left, right) is in contact
   float max_foot_skate_m = 0;            ///< m: the largest slip of a contact point over a contact, after the leg IK
   float max_foot_skate_before_ik_m = 0;  ///< the same before it
 };
@@ -95,9 +96,9 @@ struct RetargetReport {
 struct RetargetedClip {
   /// One key per frame, with root motion, and one more to stand (blend_out).
   std::shared_ptr<const KeyframeClip> clip;
-  std::vector<std::vector<glm::vec3>> poses;  ///< the angles of each frame (radians, per body joint)
-  std::vector<RootKey> root;                  ///< the root of each frame, in the capture's floor frame
-  std::vector<std::uint8_t> contact[2];       ///< per frame, 1 where the left / right foot is in contact
+  std::vector<std::vector<glm::vec3>> poses;         ///< the angles of each frame (radians, per body joint)
+  std::vector<RootKey> root;                         ///< the root of each frame, in the capture's floor frame
+  std::array<std::vector<std::uint8_t>, 2> contact;  ///< per frame, 1 where the left / right foot is in contact
   RetargetReport report;
 };
 
