@@ -22,6 +22,7 @@
 #include <nlohmann/json.hpp>
 
 #include "app/command.hpp"
+#include "app/demo_game.hpp"
 #include "app/render_scene.hpp"
 #include "app/sim/scene_world.hpp"
 #include "app/sim/simulation.hpp"
@@ -63,71 +64,18 @@ struct Report {
   std::uint64_t frames = 0;
 };
 
-/// Everything the game needs, over a world built from the scene (a RenderScene's
-/// when rendering, so the renderer has its stage).
-struct Game {
-  RenderScene scene;  // world, stage, camera, humans, balls
-  std::unique_ptr<Simulation> sim;
-  double half_x = 4, half_z = 4;
-};
-
-/// Starts the game as the dissertation's does, with one of them trying to catch the
-/// ball: it is tossed from where it is to the nearer human's hands (a serve, not
-/// counted as a throw).
-void serve(Game& g) {
-  ecs::World& w = *g.scene.world;
-  const ecs::Entity ball = g.scene.balls[0];
-  BallState& b = w.get<BallState>(ball);
-  ecs::Entity to = g.scene.humans[0];
-  for (ecs::Entity h : g.scene.humans)
-    if (glm::length(glm::dvec3(w.get<RootTransform>(h).translation) - b.position) <
-        glm::length(glm::dvec3(w.get<RootTransform>(to).translation) - b.position))
-      to = h;
-  const RootTransform& r = w.get<RootTransform>(to);
-  const Agent& a = w.get<Agent>(to);
-  const glm::vec3 aim = r.translation + glm::vec3(std::sin(r.heading), 0, std::cos(r.heading)) * 0.38f +
-                        glm::vec3(0, a.actions->shoulder_height - 0.22f, 0);
-  const double flight = 0.9;
-  b.velocity = systems::throw_velocity(b.position, glm::dvec3(aim), flight, w.resource<PhysicsSettings>(),
-                                       w.get<RigidBall>(ball));
-  b.resting = false;
-  BallPlay& play = w.get<BallPlay>(ball);
-  play.in_flight = true;
-  play.receiver = to;
-  play.thrower = ecs::null_entity;
-  play.chaser = ecs::null_entity;
-  play.aim = aim;
-}
+using app::DemoGame;
+using Game = DemoGame;
 
 Game make_game(const DemoOptions& o) {
-  const std::filesystem::path path = o.scene.empty() ? app::data_dir() / "scenes" / "room.json"
-                                                     : std::filesystem::path(o.scene);
-  const io::Scene scene = io::read_scene(path);
-  Game g;
-  g.scene = app::build_render_scene(scene);
-  g.half_x = scene.room.half_x;
-  g.half_z = scene.room.half_z;
-  if (g.scene.humans.size() < 2 || g.scene.balls.empty())
-    throw std::runtime_error(path.string() + ": the demo needs two humans and a ball, the scene has " +
-                             std::to_string(g.scene.humans.size()) + " humans and " +
-                             std::to_string(g.scene.balls.size()) + " balls");
-  SimulationOptions so;
-  so.threads = o.threads;
-  so.data_dir = app::data_dir();
-  g.sim = std::make_unique<Simulation>(*g.scene.world, so);
-  for (ecs::Entity h : g.scene.humans) g.sim->make_actor(h);
-  g.sim->play_catch(g.scene.humans[0], g.scene.humans[1], g.scene.balls[0]);
-  // People do not throw perfectly: the catcher has to step for some of them.
-  std::uint32_t seed = 0x2545F491u ^ static_cast<std::uint32_t>(o.seed);
-  for (ecs::Entity h : g.scene.humans) {
-    if (Agent* a = g.scene.world->try_get<Agent>(h)) {
-      a->throw_spread = static_cast<float>(o.spread);
-      a->kick_passes = o.kick_passes;
-      a->rng = (seed = seed * 1664525u + 1013904223u) | 1u;
-    }
-  }
-  if (o.serve) serve(g);
-  return g;
+  app::DemoGameOptions g;
+  g.scene = o.scene;
+  g.threads = o.threads;
+  g.spread = o.spread;
+  g.serve = o.serve;
+  g.kick_passes = o.kick_passes;
+  g.seed = o.seed;
+  return app::make_demo_game(g);
 }
 
 /// Who the Trace camera follows: whoever chases, receives or holds the ball.

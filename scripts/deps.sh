@@ -16,6 +16,7 @@ PACKAGES=(
   libglm-dev
   librecast-dev
   nlohmann-json3-dev
+  libtinygltf-dev
   libepoxy-dev
   pkgconf
   libegl-dev
@@ -28,6 +29,13 @@ PACKAGES=(
   libimgui-dev
   xvfb
   xauth
+  nodejs
+)
+# Commands whose package is installed only when the command is missing: a Node.js
+# from elsewhere (NodeSource) brings its own npm, which Debian's npm would fight.
+#   command:package
+COMMAND_PACKAGES=(
+  npm:npm
 )
 FUZZ_PACKAGES=(
   clang
@@ -50,6 +58,9 @@ missing=()
 for pkg in "${wanted[@]}"; do
   status=$(dpkg-query -W -f='${Status}' "$pkg" 2>/dev/null || true)
   [[ "$status" == "install ok installed" ]] || missing+=("$pkg")
+done
+for entry in "${COMMAND_PACKAGES[@]}"; do
+  command -v "${entry%%:*}" >/dev/null 2>&1 || missing+=("${entry#*:}")
 done
 [[ ${#missing[@]} -eq 0 ]] && exit 0
 

@@ -26,3 +26,9 @@ set_tests_properties(Examples.HelloHuman PROPERTIES TIMEOUT 120 PASS_REGULAR_EXP
 # The composition example: plugins plus its own greeting system, in strict mode.
 add_test(NAME Examples.Greeting COMMAND greeting ${PROJECT_SOURCE_DIR}/data)
 set_tests_properties(Examples.Greeting PROPERTIES TIMEOUT 120 PASS_REGULAR_EXPRESSION "^.*ok\n$")
+
+# glTF export (app/cmd_export.cpp) checked by the Khronos glTF-Validator (npm,
+# installed into the build tree by the script on first use).
+add_test(NAME Gltf.ExportsPassTheKhronosValidator
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/gltf_validate.sh $<TARGET_FILE:simhuman> ${PROJECT_BINARY_DIR}/npm ${PROJECT_SOURCE_DIR})
+set_tests_properties(Gltf.ExportsPassTheKhronosValidator PROPERTIES TIMEOUT 600)
