@@ -54,13 +54,13 @@ class Recorder {
       }
       io::GltfPerson gp;
       gp.body = it->second;
-      gp.name = "person " + std::to_string(i);
+      gp.name = "person_" + std::to_string(i);
       if (const Appearance* a = w.try_get<Appearance>(people_[i])) gp.tint = a->tint;
       e_.people.push_back(std::move(gp));
     }
     for (std::size_t i = 0; i < balls_.size(); ++i) {
       io::GltfBall b;
-      b.name = "ball " + std::to_string(i);
+      b.name = "ball_" + std::to_string(i);
       if (const RigidBall* rb = w.try_get<RigidBall>(balls_[i])) b.radius = static_cast<float>(rb->radius);
       e_.balls.push_back(b);
     }

@@ -268,7 +268,7 @@ void add_person(tinygltf::Model& m, Builder& b, const GltfExport& e, const GltfP
   for (std::size_t j = 0; j < nj; ++j) {
     const JointDef& jd = model.joints[j];
     tinygltf::Node n;
-    n.name = p.name + "/" + jd.name;
+    n.name = p.name + "_" + jd.name;
     const glm::vec3 from = jd.parent < 0 ? glm::vec3(0.0f) : model.joints[static_cast<std::size_t>(jd.parent)].centre;
     const glm::vec3 t = jd.centre - from;
     n.translation = {t.x, t.y, t.z};
@@ -286,7 +286,7 @@ void add_person(tinygltf::Model& m, Builder& b, const GltfExport& e, const GltfP
   for (std::size_t j = 0; j < nj; ++j) skin.joints.push_back(first_joint + static_cast<int>(j));
   m.skins.push_back(skin);
   tinygltf::Node body_node;
-  body_node.name = p.name + "/body";
+  body_node.name = p.name + "_body";
   body_node.mesh = mesh;
   body_node.skin = static_cast<int>(m.skins.size() - 1);
   roots.push_back(root_index);
@@ -340,7 +340,7 @@ std::vector<std::uint8_t> to_glb(const GltfExport& e) {
                            {"JOINTS_0", d.joints},
                            {"WEIGHTS_0", d.weights}};
         prim.indices = d.groups[g].second;
-        prim.material = add_material(m, d.groups[g].first * p.tint, mesh.name + "/" + std::to_string(g));
+        prim.material = add_material(m, d.groups[g].first * p.tint, mesh.name + "_" + std::to_string(g));
         prim.mode = TINYGLTF_MODE_TRIANGLES;
         mesh.primitives.push_back(prim);
       }

@@ -37,6 +37,9 @@ struct GltfBody {
 
 struct GltfPerson {
   std::size_t body = 0;  ///< index into GltfExport::bodies
+  /// Its root node's name; its joints' are NAME_JOINT and its mesh node's NAME_body.
+  /// (Viewers such as three.js turn spaces and the characters []./: in names into
+  /// others, so `simhuman export` names people person_0, person_1, ...)
   std::string name;
   glm::vec3 tint{1.0f};                        ///< multiplies the body's colours (components/appearance.hpp)
   std::vector<std::vector<glm::vec3>> angles;  ///< [frame][joint], radians (Rx·Ry·Rz)

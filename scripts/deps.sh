@@ -30,6 +30,7 @@ PACKAGES=(
   xvfb
   xauth
   nodejs
+  chromium
 )
 # Commands whose package is installed only when the command is missing: a Node.js
 # from elsewhere (NodeSource) brings its own npm, which Debian's npm would fight.

@@ -32,3 +32,10 @@ set_tests_properties(Examples.Greeting PROPERTIES TIMEOUT 120 PASS_REGULAR_EXPRE
 add_test(NAME Gltf.ExportsPassTheKhronosValidator
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/gltf_validate.sh $<TARGET_FILE:simhuman> ${PROJECT_BINARY_DIR}/npm ${PROJECT_SOURCE_DIR})
 set_tests_properties(Gltf.ExportsPassTheKhronosValidator PROPERTIES TIMEOUT 600)
+
+# The browser viewer (web/viewer/) playing an exported run in headless Chromium
+# (Debian's chromium, puppeteer-core and three.js from npm into the build tree).
+add_test(NAME Web.ViewerPlaysAnExportedRunInChromium
+  COMMAND ${PROJECT_SOURCE_DIR}/tests/web/viewer_test.sh $<TARGET_FILE:simhuman> ${PROJECT_BINARY_DIR}/npm
+          ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/web-test)
+set_tests_properties(Web.ViewerPlaysAnExportedRunInChromium PROPERTIES TIMEOUT 600)
