@@ -20,6 +20,7 @@
 #include "app/command.hpp"
 #include "app/crowd_view.hpp"
 #include "app/demo_game.hpp"
+#include "app/gltf_recorder.hpp"
 #include "app/render_scene.hpp"
 #include "app/sim/simulation.hpp"
 #include "components/appearance.hpp"
@@ -38,73 +39,10 @@ struct Options {
   double seconds = -1, fps = 30;
 };
 
-// Samples a world's people and balls, frame by frame, into an export.
-class Recorder {
- public:
-  Recorder(const ecs::World& w, std::vector<ecs::Entity> people, std::vector<ecs::Entity> balls)
-      : people_(std::move(people)), balls_(std::move(balls)) {
-    for (std::size_t i = 0; i < people_.size(); ++i) {
-      const Person& p = w.get<Person>(people_[i]);
-      auto it = body_of_.find(p.body.get());
-      if (it == body_of_.end()) {
-        assets_.push_back(p.body);
-        skins_.push_back(systems::make_skin(*p.body, SkinMode::linear_blend));
-        e_.bodies.push_back({&p.body->model, skins_.back().get()});
-        it = body_of_.emplace(p.body.get(), e_.bodies.size() - 1).first;
-      }
-      io::GltfPerson gp;
-      gp.body = it->second;
-      gp.name = "person_" + std::to_string(i);
-      if (const Appearance* a = w.try_get<Appearance>(people_[i])) gp.tint = a->tint;
-      e_.people.push_back(std::move(gp));
-    }
-    for (std::size_t i = 0; i < balls_.size(); ++i) {
-      io::GltfBall b;
-      b.name = "ball_" + std::to_string(i);
-      if (const RigidBall* rb = w.try_get<RigidBall>(balls_[i])) b.radius = static_cast<float>(rb->radius);
-      e_.balls.push_back(b);
-    }
-    e_.times.clear();
-  }
-
-  // One frame at simulated time t. A person or ball no longer in the world (a crowd's
-  // who left) keeps its last frame.
-  void sample(const ecs::World& w, double t) {
-    e_.times.push_back(static_cast<float>(t));
-    for (std::size_t i = 0; i < people_.size(); ++i) {
-      io::GltfPerson& gp = e_.people[i];
-      if (!w.alive(people_[i]) || !w.has<Person>(people_[i])) {
-        gp.angles.push_back(gp.angles.empty() ? std::vector<glm::vec3>(e_.bodies[gp.body].model->joints.size())
-                                              : gp.angles.back());
-        gp.root.push_back(gp.root.empty() ? RootTransform{} : gp.root.back());
-        continue;
-      }
-      std::vector<glm::vec3> a;
-      for (ecs::Entity j : w.get<Person>(people_[i]).joints) a.push_back(w.get<Joint>(j).angles);
-      gp.angles.push_back(std::move(a));
-      gp.root.push_back(w.get<RootTransform>(people_[i]));
-    }
-    for (std::size_t i = 0; i < balls_.size(); ++i) {
-      io::GltfBall& b = e_.balls[i];
-      const BallState* s = w.alive(balls_[i]) ? w.try_get<BallState>(balls_[i]) : nullptr;
-      b.position.push_back(s ? glm::vec3(s->position) : (b.position.empty() ? glm::vec3(0.0f) : b.position.back()));
-    }
-  }
-
-  const io::GltfExport& result() const { return e_; }
-
- private:
-  std::vector<ecs::Entity> people_, balls_;
-  std::map<const BodyAsset*, std::size_t> body_of_;
-  std::vector<std::shared_ptr<const BodyAsset>> assets_;  // keeps the models alive
-  std::vector<std::shared_ptr<const SkinAsset>> skins_;
-  io::GltfExport e_;
-};
-
 // Steps `seconds` of simulation with `step` (one tick of `dt`), sampling every
 // 1/fps simulated seconds, with a progress line on the terminal.
 template <class Step>
-void record_run(Recorder& rec, const ecs::World& w, double seconds, double fps, double dt, Step step) {
+void record_run(app::GltfRecorder& rec, const ecs::World& w, double seconds, double fps, double dt, Step step) {
   const int frames = std::max(2, static_cast<int>(std::lround(seconds * fps)) + 1);
   double t = 0;
   rec.sample(w, 0);
@@ -122,16 +60,16 @@ void run(const Options& o) {
   if (o.demo == !o.input.empty())
     throw CLI::ValidationError("INPUT", "give a model or scene file, or --demo (not both)");
   if (!o.posture.empty() && o.demo) throw CLI::ValidationError("--posture", "goes with a model or scene, not --demo");
-  std::unique_ptr<Recorder> rec;
+  std::unique_ptr<app::GltfRecorder> rec;
   if (o.demo) {
     app::DemoGame g = app::make_demo_game({});
-    rec = std::make_unique<Recorder>(*g.scene.world, g.scene.humans, g.scene.balls);
+    rec = std::make_unique<app::GltfRecorder>(*g.scene.world, g.scene.humans, g.scene.balls);
     record_run(*rec, *g.scene.world, o.seconds >= 0 ? o.seconds : 20, o.fps, 1.0 / 60, [&] { g.sim->step(1.0 / 60); });
   } else {
     app::RenderScene rs = app::load_render_scene(o.input, o.posture);
     ecs::World& w = *rs.world;
     const std::vector<ecs::Entity> people = rs.crowd ? rs.crowd->people() : rs.humans;
-    rec = std::make_unique<Recorder>(w, people, rs.balls);
+    rec = std::make_unique<app::GltfRecorder>(w, people, rs.balls);
     if (o.seconds <= 0) {
       rec->sample(w, 0);
     } else if (rs.crowd) {

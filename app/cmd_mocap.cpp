@@ -1,5 +1,5 @@
 // `simhuman mocap [FILE.bvh] [--model data/man.dat] [--map FILE.map] [--json] [--video FILE]
-// [--bvh-out FILE] [--walk-after S] [--no-fix-feet]`: plays a motion capture on a body.
+// [--bvh-out FILE] [--glb FILE] [--walk-after S] [--no-fix-feet]`: plays a motion capture on a body.
 // The capture (default: the shipped CMU clip, data/mocap/131_01.bvh) is retargeted
 // (systems/mocap.hpp, docs/mocap.md), then played the way any clip plays: a person
 // stands in the default room, the keyframe system blends from its standing pose into
@@ -18,7 +18,8 @@
 //     "played": { "seconds", "max_joint_step_m" (the largest move of any joint centre
 //     in one 1/60 s tick, blends included), "walk_steps", "walk_max_foot_skate_m" } }
 // --video films it with the camera following the person; --bvh-out writes the
-// motion as it plays on the body, as BVH on the body's own skeleton (centimetres).
+// motion as it plays on the body, as BVH on the body's own skeleton (centimetres);
+// --glb writes the whole run (blends and walk included) as animated glTF 2.0.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -33,10 +34,12 @@
 
 #include "app/command.hpp"
 #include "app/crowd_view.hpp"
+#include "app/gltf_recorder.hpp"
 #include "app/render_scene.hpp"
 #include "ecs/app.hpp"
 #include "io/bvh_file.hpp"
 #include "io/gait_file.hpp"
+#include "io/gltf_file.hpp"
 #include "io/joint_file.hpp"
 #include "io/joint_map_file.hpp"
 #include "systems/keyframe.hpp"
@@ -53,7 +56,7 @@ using namespace simhuman;
 constexpr double kDt = 1.0 / 60;
 
 struct Options {
-  std::string file, model, map, video, bvh_out;
+  std::string file, model, map, video, bvh_out, glb;
   bool json = false, no_fix_feet = false;
   double walk_after = 2;
   double contact_height = systems::RetargetOptions{}.contact_height;
@@ -75,8 +78,9 @@ struct Played {
   float max_joint_step = 0;
   std::uint32_t walk_steps = 0;
   float walk_skate = 0;
-  int frames = 0;            // video frames written
-  std::string video_device;  // the OpenGL that drew them
+  int frames = 0;              // video frames written
+  std::string video_device;    // the OpenGL that drew them
+  std::size_t glb_frames = 0;  // frames written to --glb
 };
 
 // The capture read and retargeted, the person standing in the default room.
@@ -171,6 +175,11 @@ Played play(const Options& o, Loaded& l) {
   std::optional<Film> film;
   if (!o.video.empty()) film.emplace(o, l.rs, glm::vec3(0.0f), static_cast<int>(std::lround(total * o.fps)));
 
+  std::optional<app::GltfRecorder> rec;
+  if (!o.glb.empty()) {
+    rec.emplace(w, std::vector<ecs::Entity>{person}, std::vector<ecs::Entity>{});
+    rec->sample(w, 0);
+  }
   Played played;
   auto joint_centres = [&] {
     std::vector<glm::vec3> c;
@@ -183,6 +192,7 @@ Played play(const Options& o, Loaded& l) {
   std::vector<glm::vec3> last = joint_centres();
   enum class Phase { clip, walk, stop } phase = Phase::clip;
   double walked = 0;
+  long ticks = 0;
   while (played.seconds < total + 30) {
     sim.run_for(kDt);
     played.seconds += kDt;
@@ -199,10 +209,15 @@ Played play(const Options& o, Loaded& l) {
       phase = Phase::stop;
     }
     if (film) film->catch_up(w, person, played.seconds);
+    if (rec && ++ticks % 2 == 0) rec->sample(w, played.seconds);  // 30 frames a second
     if (phase == Phase::stop && systems::walk_state(w, person) == WalkState::stationary && (!film || film->done()))
       break;
   }
   if (film) played.frames = film->close(played.video_device);
+  if (rec) {
+    io::write_glb(rec->result(), o.glb);
+    played.glb_frames = rec->result().times.size();
+  }
   played.walk_steps = w.get<Walker>(person).steps;
   const FootSkate& sk = w.get<FootSkate>(person);
   played.walk_skate = std::max(sk.max, sk.current);
@@ -258,6 +273,7 @@ void print_report(const Options& o, const Loaded& l, const Played& played) {
   if (!o.video.empty())
     std::printf("%s: %d frames at %g fps, %dx%d (%s)\n", o.video.c_str(), played.frames, o.fps, o.width, o.height,
                 played.video_device.c_str());
+  if (!o.glb.empty()) std::printf("%s: glTF, %zu frames at 30 fps\n", o.glb.c_str(), played.glb_frames);
 }
 
 void run(const Options& o) {
@@ -285,6 +301,7 @@ void setup(CLI::App& root) {
   cmd->add_flag("--json", o->json, "Print JSON (see app/cmd_mocap.cpp)");
   cmd->add_option("--video", o->video, "Film it into this MP4 (headless, EGL, through ffmpeg)");
   cmd->add_option("--bvh-out", o->bvh_out, "Write the motion as played on the body as BVH");
+  cmd->add_option("--glb", o->glb, "Write the run (capture, blends and walk) as animated glTF 2.0 (docs/gltf.md)");
   cmd->add_option("--walk-after", o->walk_after, "Seconds to walk on after the capture (0: stand)")
       ->check(simhuman::app::FiniteRange(0, 600));
   cmd->add_flag("--no-fix-feet", o->no_fix_feet, "Play the capture as copied, without the leg IK in contacts");

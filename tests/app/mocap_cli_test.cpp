@@ -69,6 +69,18 @@ TEST(MocapCommand, TheBvhItWritesPlaysBackOnTheSameBody) {
   fs::remove(bvh);
 }
 
+TEST(MocapCommand, WritesTheRunAsGltf) {
+  const std::string glb = tmp("run.glb");
+  const auto [rc, text] = run_simhuman("mocap --walk-after 0 --glb " + glb);
+  ASSERT_EQ(rc, 0) << text;
+  // 0.25 s of blending in, 8.28 s of capture, 0.3 s to stand, then until it stands
+  // still: sampled every other 1/60 s tick, plus the first frame.
+  EXPECT_NE(text.find(glb + ": glTF, 2"), std::string::npos) << text;
+  ASSERT_TRUE(fs::exists(glb));
+  EXPECT_GT(fs::file_size(glb), 100000u);
+  fs::remove(glb);
+}
+
 TEST(MocapCommand, FilmsAVideo) {
   const std::string mp4 = tmp("m.mp4");
   const auto [rc, text] = run_simhuman("mocap --walk-after 0 --video " + mp4 + " --fps 2 --width 64 --height 36");
