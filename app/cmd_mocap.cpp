@@ -4,7 +4,8 @@
 // (systems/mocap.hpp, docs/mocap.md), then played the way any clip plays: a person
 // stands in the default room, the keyframe system blends from its standing pose into
 // the capture's first frame and plays it with its root motion, then the walk machine
-// takes over from the capture's last pose and walks --walk-after seconds, then stops.
+// takes over from the capture's last pose, turns towards the room's middle and walks
+// --walk-after seconds, then stops.
 // Every tick runs the same plugins a simulation runs (locomotion and posing).
 //
 // --json prints one object (metres, seconds):
@@ -203,8 +204,16 @@ Played play(const Options& o, Loaded& l) {
     if (phase == Phase::clip && w.get<KeyframePlayer>(person).finished) {
       w.remove<KeyframePlayer>(person);
       phase = Phase::walk;
-      if (o.walk_after > 0) systems::walk(w, person, WalkCommand::forward);
-    } else if (phase == Phase::walk && (walked += kDt) >= o.walk_after) {
+      if (o.walk_after > 0) {
+        // The room's walls do not stop a lone walker: it turns towards the room's
+        // middle first (on the planted foot), then walks.
+        const RootTransform& r = w.get<RootTransform>(person);
+        if (glm::length(glm::vec2(r.translation.x, r.translation.z)) > 1.0f)
+          systems::turn_by(w, person, wrap_angle(std::atan2(-r.translation.x, -r.translation.z) - r.heading));
+        systems::walk(w, person, WalkCommand::forward);
+      }
+    } else if (phase == Phase::walk && !systems::is_turning(w.get<Walker>(person)) &&
+               (walked += kDt) >= o.walk_after) {  // the walk's time counts once it has turned
       systems::walk(w, person, WalkCommand::stop);
       phase = Phase::stop;
     }
