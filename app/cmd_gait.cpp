@@ -65,14 +65,6 @@ struct Result {
   float heading_change = 0, max_skate = 0;
 };
 
-float stature_of(const BodyModel& m) {
-  float lo = INFINITY, hi = -INFINITY;
-  for (const Mesh& mesh : m.meshes)
-    for (const glm::vec3& p : mesh.positions) lo = std::min(lo, p.y), hi = std::max(hi, p.y);
-  if (!(hi > lo)) throw std::invalid_argument("gait: the model has no vertices to measure its stature from");
-  return hi - lo;
-}
-
 Result run_mode(const Mode& mode, const std::shared_ptr<const BodyAsset>& asset,
                 const std::shared_ptr<const GaitAsset>& gait, float stature, double seconds) {
   ecs::World w;
@@ -121,7 +113,7 @@ void run(const GaitOptions& o) {
   const auto gait = systems::make_gait(model,
                                        io::read_gait_postures(model, data.empty() ? std::filesystem::path(".") : data));
   const auto asset = make_body_asset(model);
-  const float stature = stature_of(model);
+  const float stature = model_stature(model);
   const systems::GaitSize size = systems::gait_size(stature);
 
   const std::vector<Mode> modes{

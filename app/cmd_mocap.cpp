@@ -66,14 +66,6 @@ struct Options {
   double fps = 30;
 };
 
-float stature_of(const BodyModel& m) {
-  float lo = INFINITY, hi = -INFINITY;
-  for (const Mesh& mesh : m.meshes)
-    for (const glm::vec3& p : mesh.positions) lo = std::min(lo, p.y), hi = std::max(hi, p.y);
-  if (!(hi > lo)) throw std::invalid_argument("mocap: the model has no vertices to measure its stature from");
-  return hi - lo;
-}
-
 struct Played {
   double seconds = 0;
   float max_joint_step = 0;
@@ -165,7 +157,7 @@ Played play(const Options& o, Loaded& l) {
   const ecs::Entity person = l.person;
   const BodyModel& model = w.get<Person>(person).body->model;
   w.set<RootTransform>(person, RootTransform{});
-  systems::attach_walker(w, person, l.gait, stature_of(model));
+  systems::attach_walker(w, person, l.gait, model_stature(model));
   ecs::App sim(w, {.threads = 1});
   sim.add_plugin<systems::LocomotionPlugin>();
   sim.add_plugin<systems::PosingPlugin>();

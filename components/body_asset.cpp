@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <limits>
 #include <set>
 #include <stdexcept>
 #include <unordered_map>
@@ -212,6 +213,14 @@ int joint_index(const BodyModel& model, std::string_view name) {
   for (std::size_t i = 0; i < model.joints.size(); ++i)
     if (model.joints[i].name == name) return static_cast<int>(i);
   return -1;
+}
+
+float model_stature(const BodyModel& model) {
+  float lo = std::numeric_limits<float>::infinity(), hi = -std::numeric_limits<float>::infinity();
+  for (const Mesh& mesh : model.meshes)
+    for (const glm::vec3& p : mesh.positions) lo = std::min(lo, p.y), hi = std::max(hi, p.y);
+  if (!(hi > lo)) throw std::invalid_argument("body '" + model.name + "' has no vertices to measure its stature from");
+  return hi - lo;
 }
 
 }  // namespace simhuman

@@ -54,6 +54,10 @@ struct BodyAsset {
 /// setting things up, not for every tick (use JointRoles or keep the index).
 int joint_index(const BodyModel& model, std::string_view name);
 
+/// The body's height in its rest pose: its highest vertex above its lowest, metres.
+/// Throws std::invalid_argument naming the body when it has no vertices.
+float model_stature(const BodyModel& model);
+
 struct BodyAssetOptions {
   float weld_tolerance = 1e-5f;  ///< metres: vertices closer than this are the same point
 };
