@@ -41,17 +41,12 @@ using namespace simhuman;
 using app::RenderScene;
 
 struct DemoOptions {
-  std::string scene;
-  double seconds = -1;  // default: 600 simulated without rendering, 30 for a video
+  app::DemoGameOptions game;  // the scene, threads, throws' spread, serve, kicks, seed
+  double seconds = -1;        // default: 600 simulated without rendering, 30 for a video
   bool headless = false, no_render = false, json = false;
   std::string video = "demo.mp4";
   int width = 960, height = 540;
   double fps = 25;
-  unsigned threads = 1;
-  double spread = 0.25;
-  bool serve = true;
-  bool kick_passes = true;
-  std::uint64_t seed = 1;
 };
 
 struct Report {
@@ -67,16 +62,7 @@ struct Report {
 using app::DemoGame;
 using Game = DemoGame;
 
-Game make_game(const DemoOptions& o) {
-  app::DemoGameOptions g;
-  g.scene = o.scene;
-  g.threads = o.threads;
-  g.spread = o.spread;
-  g.serve = o.serve;
-  g.kick_passes = o.kick_passes;
-  g.seed = o.seed;
-  return app::make_demo_game(g);
-}
+Game make_game(const DemoOptions& o) { return app::make_demo_game(o.game); }
 
 /// Who the Trace camera follows: whoever chases, receives or holds the ball.
 ecs::Entity focus(const Game& g) {
@@ -233,7 +219,7 @@ void setup(CLI::App& root) {
   auto o = std::make_shared<DemoOptions>();
   CLI::App* cmd = root.add_subcommand(
       "demo", "Two humans throw a ball to each other (the dissertation's demo): viewer, video, or --no-render numbers");
-  cmd->add_option("--scene", o->scene, "Scene file with two humans and a ball (default: data/scenes/room.json)")
+  cmd->add_option("--scene", o->game.scene, "Scene file with two humans and a ball (default: data/scenes/room.json)")
       ->check(CLI::ExistingFile);
   cmd->add_option("--seconds", o->seconds, "Simulated seconds (default: 600 with --no-render, else 30)")
       ->check(simhuman::app::FiniteRange(0.0, 86400.0));
@@ -248,18 +234,18 @@ void setup(CLI::App& root) {
   cmd->add_option("--fps", o->fps, "Video frame rate")
       ->check(simhuman::app::FiniteRange(1.0, 120.0))
       ->capture_default_str();
-  cmd->add_option("--threads", o->threads, "Threads (0: all cores)")->check(CLI::Range(0u, 256u));
-  cmd->add_option("--spread", o->spread, "How far off the throws come down, standard deviation in metres")
+  cmd->add_option("--threads", o->game.threads, "Threads (0: all cores)")->check(CLI::Range(0u, 256u));
+  cmd->add_option("--spread", o->game.spread, "How far off the throws come down, standard deviation in metres")
       ->check(simhuman::app::FiniteRange(0.0, 2.0))
       ->capture_default_str();
-  cmd->add_option("--seed", o->seed, "Seed of the throws' spread")->capture_default_str();
-  cmd->add_flag("!--no-kicks", o->kick_passes, "Pick a dropped ball up instead of kicking it to the other");
-  cmd->add_flag("!--no-serve", o->serve,
+  cmd->add_option("--seed", o->game.seed, "Seed of the throws' spread")->capture_default_str();
+  cmd->add_flag("!--no-kicks", o->game.kick_passes, "Pick a dropped ball up instead of kicking it to the other");
+  cmd->add_flag("!--no-serve", o->game.serve,
                 "Let the ball fall where the scene has it instead of tossing it to the nearer human");
   cmd->callback([o] {
     const bool display = std::getenv("DISPLAY") && *std::getenv("DISPLAY");
     if (!o->headless && !o->no_render && display) {
-      if (simhuman::app::run_viewer_demo(o->scene) != 0) throw std::runtime_error("the viewer failed");
+      if (simhuman::app::run_viewer_demo(o->game.scene) != 0) throw std::runtime_error("the viewer failed");
       return;
     }
     const Report r = o->no_render ? simulate(*o) : render_video(*o);
