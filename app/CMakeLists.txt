@@ -18,6 +18,11 @@ find_path(SIMHUMAN_IMGUI_INCLUDE imgui.h PATH_SUFFIXES imgui REQUIRED)
 find_library(SIMHUMAN_IMGUI_LIBRARY imgui REQUIRED)
 target_include_directories(simhuman SYSTEM PRIVATE ${SIMHUMAN_IMGUI_INCLUDE} ${SIMHUMAN_IMGUI_INCLUDE}/backends)
 target_link_libraries(simhuman PRIVATE glfw ${SIMHUMAN_IMGUI_LIBRARY} stb epoxy ${CMAKE_DL_LIBS})
+# `mpirun -np N simhuman crowd SCENE`: the crowd over N processes (systems/crowd/mpi/).
+if(SIMHUMAN_WITH_MPI)
+  target_link_libraries(simhuman PRIVATE simhuman::crowd_mpi)
+  set_property(SOURCE ${CMAKE_CURRENT_SOURCE_DIR}/cmd_crowd.cpp APPEND PROPERTY COMPILE_DEFINITIONS SIMHUMAN_WITH_MPI=1)
+endif()
 # The app includes "app/command.hpp" like the libraries' "ecs/world.hpp".
 target_include_directories(simhuman PRIVATE ${PROJECT_SOURCE_DIR})
 simhuman_warnings(simhuman)

@@ -23,9 +23,13 @@
 #include "app/command.hpp"
 #include "app/crowd_view.hpp"
 #include "io/scene.hpp"
+#include "systems/crowd/distributed.hpp"
 #include "systems/crowd/plots.hpp"
 #include "systems/crowd/run.hpp"
 #include "systems/render/context.hpp"
+#ifdef SIMHUMAN_WITH_MPI
+#include "systems/crowd/mpi/mpi_comm.hpp"
+#endif
 
 namespace {
 
@@ -46,6 +50,8 @@ struct CrowdOptions {
   double fps = 25;
   int follow = -1;
   double video_seconds = 0;
+  double mpi_timeout = 120;
+  double rebalance_s = 10;
 };
 
 // The main run's ticks with the video filmed after each; the same ticks as
@@ -111,33 +117,24 @@ json area_report(const FloorPlan& plan, const crowd::CrowdStats& st) {
   return out;
 }
 
-Outcome run(const io::Scene& scene, const CrowdOptions& o, unsigned threads, bool show_progress) {
-  crowd::CrowdRunOptions ro;
-  ro.threads = threads;
-  if (o.seed >= 0) ro.seed = static_cast<std::uint64_t>(o.seed);
-  if (o.points) ro.walkers = false;
-  const auto t0 = std::chrono::steady_clock::now();
-  crowd::CrowdRun r(scene, ro);
-  const double build_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  if (show_progress)
-    for (const std::string& w : r.warnings()) std::fprintf(stderr, "simhuman crowd: warning: %s\n", w.c_str());
-  const bool tty = isatty(STDERR_FILENO) != 0;
-  const std::size_t people = r.people().size();
-  const auto t1 = std::chrono::steady_clock::now();
-  const auto progress = [&](double t, std::size_t inside) {
-    if (!show_progress) return;
-    std::fprintf(stderr, "%scrowd: t = %6.1f s, %zu of %zu people still inside%s", tty ? "\r" : "", t, inside, people,
-                 tty ? "" : "\n");
-  };
-  if (!o.video.empty() && show_progress)
-    run_filmed(r, scene, o, progress);
-  else
-    r.run_for(o.seconds, progress);
-  const double run_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
-  if (show_progress && tty) std::fprintf(stderr, "\n");
+std::string hex(std::uint64_t h) {
+  char buf[17];
+  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
+  return buf;
+}
 
-  const crowd::CrowdStats& st = r.stats();
-  const FloorPlan& plan = *r.scene().plan;
+// What a run knows beyond its statistics.
+struct RunFacts {
+  std::size_t humans = 0, still_inside = 0;
+  double seconds = 0, build_s = 0, run_s = 0;
+  unsigned threads = 1;
+  json ms = json::object();
+  std::uint64_t world_hash = 0, people_hash = 0;
+  std::vector<std::string> warnings, plots;
+};
+
+json make_report(const io::Scene& scene, const CrowdOptions& o, const FloorPlan& plan, const crowd::CrowdStats& st,
+                 const RunFacts& f) {
   json exits = json::array();
   double evacuation = 0;
   for (std::size_t k = 0; k < plan.exits.size(); ++k) {
@@ -156,54 +153,99 @@ Outcome run(const io::Scene& scene, const CrowdOptions& o, unsigned threads, boo
   }
   double travel_max = 0;
   for (double t : st.travel_times) travel_max = std::max(travel_max, t);
-  float skate = st.max_foot_skate;
-  r.world().each<const FootSkate>([&](const FootSkate& f) { skate = std::max(skate, f.max); });
+  json report = {{"scene", scene.file.string()},
+                 {"humans", f.humans},
+                 {"locomotion",
+                  o.points ? "points"
+                           : (scene.crowd.locomotion == io::SceneCrowd::Locomotion::walker ? "walker" : "kinematic")},
+                 {"threads", f.threads},
+                 {"seconds", f.seconds},
+                 {"left", st.left},
+                 {"arrived", st.arrived + st.left},
+                 {"stayed", st.arrived},
+                 {"still_inside", f.still_inside},
+                 {"evacuation_time_s", st.left ? evacuation : 0.0},
+                 {"travel_time_s", {{"mean", mean(st.travel_times)}, {"max", travel_max}}},
+                 {"exits", exits},
+                 {"lines", json::array()},
+                 {"overlaps", {{"deeper_than_1cm", st.overlaps_deeper_than_1cm}, {"max_depth_m", st.max_overlap}}},
+                 {"inside_walls", st.inside_walls},
+                 {"max_wall_depth_m", st.max_wall_depth},
+                 {"max_foot_skate_m", st.max_foot_skate},
+                 {"areas", area_report(plan, st)},
+                 {"world_hash", hex(f.world_hash)},
+                 {"people_hash", hex(f.people_hash)},
+                 {"ms_per_tick", f.ms},
+                 {"build_s", f.build_s},
+                 {"run_s", f.run_s},
+                 {"warnings", f.warnings},
+                 {"plots", f.plots}};
+  for (std::size_t l = 0; l < plan.lines.size(); ++l)
+    report["lines"].push_back(
+        {{"name", plan.lines[l].name}, {"crossings", l < st.line_crossings.size() ? st.line_crossings[l] : 0u}});
+  return report;
+}
+
+// The per-system mean cost of a tick, ms, and their total.
+json tick_costs(ecs::Scheduler& s) {
   json ms = json::object();
   double total_us = 0;
-  for (const std::string& name : r.app().scheduler().systems()) {
-    const double us = r.app().scheduler().stats(name).mean_us();
+  for (const std::string& name : s.systems()) {
+    const double us = s.stats(name).mean_us();
     if (us <= 0) continue;
     ms[name] = us / 1000.0;
     total_us += us;
   }
   ms["total"] = total_us / 1000.0;
+  return ms;
+}
+
+Outcome run(const io::Scene& scene, const CrowdOptions& o, unsigned threads, bool show_progress) {
+  crowd::CrowdRunOptions ro;
+  ro.threads = threads;
+  if (o.seed >= 0) ro.seed = static_cast<std::uint64_t>(o.seed);
+  if (o.points) ro.walkers = false;
+  const auto t0 = std::chrono::steady_clock::now();
+  crowd::CrowdRun r(scene, ro);
+  RunFacts f;
+  f.build_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (show_progress)
+    for (const std::string& w : r.warnings()) std::fprintf(stderr, "simhuman crowd: warning: %s\n", w.c_str());
+  const bool tty = isatty(STDERR_FILENO) != 0;
+  const std::size_t people = r.people().size();
+  const auto t1 = std::chrono::steady_clock::now();
+  const auto progress = [&](double t, std::size_t inside) {
+    if (!show_progress) return;
+    std::fprintf(stderr, "%scrowd: t = %6.1f s, %zu of %zu people still inside%s", tty ? "\r" : "", t, inside, people,
+                 tty ? "" : "\n");
+  };
+  if (!o.video.empty() && show_progress)
+    run_filmed(r, scene, o, progress);
+  else
+    r.run_for(o.seconds, progress);
+  f.run_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
+  if (show_progress && tty) std::fprintf(stderr, "\n");
+
+  crowd::CrowdStats st = r.stats();
+  r.world().each<const FootSkate>(
+      [&](const FootSkate& fs) { st.max_foot_skate = std::max(st.max_foot_skate, fs.max); });
+  const FloorPlan& plan = *r.scene().plan;
   Outcome out;
   if (!o.plots.empty() && threads == o.threads) {  // the main run, not the replay
     const std::string title = scene.file.stem().string();
     for (const auto& p : crowd::write_crowd_plots(o.plots, plan, st, title)) out.plots.push_back(p.string());
   }
   out.hash = r.world_hash();
-  char hash[17];
-  std::snprintf(hash, sizeof hash, "%016llx", static_cast<unsigned long long>(out.hash));
-  out.report = {{"scene", scene.file.string()},
-                {"humans", people},
-                {"locomotion",
-                 o.points ? "points"
-                          : (scene.crowd.locomotion == io::SceneCrowd::Locomotion::walker ? "walker" : "kinematic")},
-                {"threads", r.app().scheduler().pool().size()},
-                {"seconds", r.time()},
-                {"left", st.left},
-                {"arrived", st.arrived + st.left},
-                {"stayed", st.arrived},
-                {"still_inside", r.remaining()},
-                {"evacuation_time_s", st.left ? evacuation : 0.0},
-                {"travel_time_s", {{"mean", mean(st.travel_times)}, {"max", travel_max}}},
-                {"exits", exits},
-                {"lines", json::array()},
-                {"overlaps", {{"deeper_than_1cm", st.overlaps_deeper_than_1cm}, {"max_depth_m", st.max_overlap}}},
-                {"inside_walls", st.inside_walls},
-                {"max_wall_depth_m", st.max_wall_depth},
-                {"max_foot_skate_m", skate},
-                {"areas", area_report(plan, st)},
-                {"world_hash", hash},
-                {"ms_per_tick", ms},
-                {"build_s", build_s},
-                {"run_s", run_s},
-                {"warnings", r.warnings()},
-                {"plots", out.plots}};
-  for (std::size_t l = 0; l < plan.lines.size(); ++l)
-    out.report["lines"].push_back(
-        {{"name", plan.lines[l].name}, {"crossings", l < st.line_crossings.size() ? st.line_crossings[l] : 0u}});
+  f.humans = people;
+  f.still_inside = r.remaining();
+  f.seconds = r.time();
+  f.threads = r.app().scheduler().pool().size();
+  f.ms = tick_costs(r.app().scheduler());
+  f.world_hash = out.hash;
+  f.people_hash = crowd::people_hash(r.person_hashes(), r.stats());
+  f.warnings = r.warnings();
+  f.plots = out.plots;
+  out.report = make_report(scene, o, plan, st, f);
   return out;
 }
 
@@ -233,12 +275,109 @@ void print_text(const json& j) {
   std::printf("ms per tick: total %.3f", j["ms_per_tick"]["total"].get<double>());
   for (const auto& [k, v] : j["ms_per_tick"].items())
     if (k != "total") std::printf(", %s %.3f", k.c_str(), v.get<double>());
-  std::printf("\nworld hash: %s\n", j["world_hash"].get<std::string>().c_str());
+  std::printf("\nworld hash: %s, people hash: %s\n", j["world_hash"].get<std::string>().c_str(),
+              j["people_hash"].get<std::string>().c_str());
   for (const json& p : j["plots"]) std::printf("plot: %s\n", p.get<std::string>().c_str());
   if (j.contains("deterministic"))
     std::printf("one-thread replay hash: %s -> %s\n", j["replay_hash"].get<std::string>().c_str(),
                 j["deterministic"].get<bool>() ? "identical, the run is deterministic" : "DIFFERENT");
 }
+
+#ifdef SIMHUMAN_WITH_MPI
+// `mpirun -np N simhuman crowd SCENE`: this process's share of the crowd
+// (systems/crowd/distributed.hpp); process 0 prints the report of all of them.
+void run_distributed(const io::Scene& scene, const CrowdOptions& o) {
+  crowd::MpiComm comm(nullptr, nullptr, {.timeout_s = o.mpi_timeout});
+  const bool lead = comm.rank() == 0;
+  try {
+    crowd::DistributedOptions d;
+    d.run.threads = o.threads;
+    if (o.seed >= 0) d.run.seed = static_cast<std::uint64_t>(o.seed);
+    if (o.points) d.run.walkers = false;
+    d.rebalance_interval = o.rebalance_s;
+    const auto t0 = std::chrono::steady_clock::now();
+    crowd::DistributedCrowd dc(scene, comm, d);
+    RunFacts f;
+    f.build_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    if (lead)
+      for (const std::string& w : dc.local().warnings())
+        std::fprintf(stderr, "simhuman crowd: warning: %s\n", w.c_str());
+    const bool tty = isatty(STDERR_FILENO) != 0;
+    const std::size_t people = dc.local().placements().size();
+    const auto t1 = std::chrono::steady_clock::now();
+    dc.run_for(o.seconds, [&](double t, std::size_t inside) {
+      if (lead)
+        std::fprintf(stderr, "%scrowd: t = %6.1f s, %zu of %zu people still inside (%d processes)%s", tty ? "\r" : "",
+                     t, inside, people, comm.size(), tty ? "" : "\n");
+    });
+    f.run_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
+    if (lead && tty) std::fprintf(stderr, "\n");
+    const crowd::CrowdStats st = dc.stats();
+    const crowd::DistributedCounters c = dc.totals();
+    f.people_hash = dc.people_hash();
+    f.world_hash = f.people_hash;  // no world spans the processes: the people's hash stands for it
+    f.still_inside = dc.remaining();
+    const std::vector<std::uint64_t> per = dc.people_per_process();
+    // Each system's cost on the slowest process (the others wait for it).
+    ecs::Scheduler& sched = dc.local().app().scheduler();
+    std::vector<double> us;
+    for (const std::string& name : sched.systems()) us.push_back(sched.stats(name).mean_us());
+    comm.max(us, "the systems' costs");
+    if (!lead) return;
+    f.humans = people;
+    f.seconds = dc.local().time();
+    f.threads = sched.pool().size();
+    double total = 0;
+    std::size_t k = 0;
+    for (const std::string& name : sched.systems()) {
+      const double v = us[k++];
+      if (v <= 0) continue;
+      f.ms[name] = v / 1000.0;
+      total += v;
+    }
+    const double ticks = static_cast<double>(std::max<std::uint64_t>(c.ticks, 1));
+    // The halo exchange runs inside crowd.halo (already above); the migration after the tick.
+    f.ms["halo"] = 1000.0 * c.halo_s / ticks;
+    f.ms["migration"] = 1000.0 * c.migrate_s / ticks;
+    f.ms["total"] = total / 1000.0 + 1000.0 * c.migrate_s / ticks;
+    f.warnings = dc.local().warnings();
+    if (!o.plots.empty())
+      for (const auto& p : crowd::write_crowd_plots(o.plots, *dc.local().scene().plan, st, scene.file.stem().string()))
+        f.plots.push_back(p.string());
+    json report = make_report(scene, o, *dc.local().scene().plan, st, f);
+    const crowd::Balance& b = dc.balance();
+    json recuts = json::array();
+    for (const auto& r : b.recuts) recuts.push_back({{"time_s", r[0]}, {"before", r[1]}, {"after", r[2]}});
+    report["ranks"] = comm.size();
+    report["people_per_rank"] = per;
+    report["ghosts_per_step"] = static_cast<double>(c.ghosts) / ticks;
+    report["bytes_per_step"] = static_cast<double>(c.halo_bytes + c.migration_bytes) / ticks;
+    report["halo_bytes_per_step"] = static_cast<double>(c.halo_bytes) / ticks;
+    report["bytes_per_ghost"] = sizeof(crowd::Ghost);
+    report["halo_m"] = dc.halo();
+    report["migrations"] = c.migrations;
+    report["migration_bytes"] = c.migration_bytes;
+    report["imbalance"] = {{"initial", b.initial}, {"worst", b.worst}, {"last", b.last}, {"recuts", recuts}};
+    if (o.json)
+      std::cout << report.dump(2) << '\n';
+    else {
+      print_text(report);
+      std::printf(
+          "%d processes: %.0f ghosts and %.0f bytes per step (%zu bytes a ghost), %llu migrations, "
+          "imbalance %.2f at the start, %.2f at worst, %.2f at the end (%zu re-cuts)\n",
+          comm.size(), report["ghosts_per_step"].get<double>(), report["bytes_per_step"].get<double>(),
+          sizeof(crowd::Ghost), static_cast<unsigned long long>(c.migrations), b.initial, b.worst, b.last,
+          b.recuts.size());
+    }
+  } catch (const std::exception& e) {
+    // One process's failure must end them all, not leave the others waiting.
+    std::fprintf(stderr, "simhuman crowd: process %d of %d: %s\n", comm.rank(), comm.size(), e.what());
+    std::fflush(stderr);
+    if (comm.size() > 1) comm.abort(2);
+    throw;
+  }
+}
+#endif
 
 void setup(CLI::App& root) {
   auto o = std::make_shared<CrowdOptions>();
@@ -273,6 +412,14 @@ void setup(CLI::App& root) {
                   "The person the video's Trace camera follows (from 0, as docs/crowds.md §1 numbers them; default: "
                   "the scene's crowd.camera_follow, else an overview of the plan)")
       ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--mpi-timeout", o->mpi_timeout,
+                  "Under mpirun: seconds a process waits for the others before it stops the run naming them")
+      ->check(simhuman::app::FiniteRange(1.0, 86400.0))
+      ->capture_default_str();
+  cmd->add_option("--rebalance", o->rebalance_s,
+                  "Under mpirun: simulated seconds between checks of the people per process (0: never re-cut)")
+      ->check(simhuman::app::FiniteRange(0.0, 36000.0))
+      ->capture_default_str();
   cmd->add_option("--video-seconds", o->video_seconds,
                   "Simulated seconds to film from the start (default: the whole run; the run goes on after it)")
       ->check(simhuman::app::FiniteRange(0.0, 36000.0));
@@ -284,12 +431,19 @@ void setup(CLI::App& root) {
       for (const char* flag : {"--fps", "--width", "--height", "--follow", "--video-seconds"})
         if (cmd->count(flag) > 0) throw CLI::ValidationError(flag, "only with --video FILE");
     const io::Scene scene = io::read_scene(o->scene);
+#ifdef SIMHUMAN_WITH_MPI
+    if (crowd::MpiComm::launched()) {
+      if (!o->video.empty() || o->verify)
+        throw CLI::ValidationError(o->video.empty() ? "--verify" : "--video",
+                                   "not under mpirun (run one process for it)");
+      run_distributed(scene, *o);
+      return;
+    }
+#endif
     Outcome main = run(scene, *o, o->threads, true);
     if (o->verify) {
       const Outcome replay = run(scene, *o, 1, false);
-      char hash[17];
-      std::snprintf(hash, sizeof hash, "%016llx", static_cast<unsigned long long>(replay.hash));
-      main.report["replay_hash"] = hash;
+      main.report["replay_hash"] = hex(replay.hash);
       main.report["deterministic"] = replay.hash == main.hash;
     }
     if (o->json)

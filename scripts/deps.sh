@@ -31,6 +31,8 @@ PACKAGES=(
   xauth
   nodejs
   chromium
+  libopenmpi-dev
+  openmpi-bin
 )
 # Commands whose package is installed only when the command is missing: a Node.js
 # from elsewhere (NodeSource) brings its own npm, which Debian's npm would fight.

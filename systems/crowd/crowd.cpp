@@ -5,6 +5,8 @@
 #include <atomic>
 #include <cmath>
 #include <limits>
+#include <stdexcept>
+#include <string>
 
 #include "ecs/thread_pool.hpp"
 #include "systems/sets.hpp"
@@ -537,17 +539,56 @@ float room_among_people(AvoidScratch& sc, std::size_t i, float reach, float hit_
 
 }  // namespace
 
+namespace {
+
+// The avoidance's snapshot in id order: this process's people (query order in
+// sc.gathered[0, nq)) and the ghosts after them. Every tie and every per-person
+// choice of the kernels then falls the same whatever the order of the query (it
+// shifts as people leave) and however the crowd is split over processes.
+void order_by_id(AvoidScratch& sc, std::size_t nq) {
+  const std::size_t n = sc.gathered.size();
+  std::uint32_t top = 0;
+  for (const OrcaAgent& a : sc.gathered) top = std::max(top, a.id);
+  constexpr std::uint32_t none = 0xFFFFFFFFu;
+  sc.slot.assign(n == 0 ? 0 : std::size_t{top} + 1, none);
+  for (std::size_t k = 0; k < n; ++k) {
+    std::uint32_t& at = sc.slot[sc.gathered[k].id];
+    if (at != none)
+      throw std::logic_error("crowd.avoid: person " + std::to_string(sc.gathered[k].id) +
+                             " is both here and a ghost (or twice in one of them)");
+    at = static_cast<std::uint32_t>(k);
+  }
+  sc.agents.clear();
+  sc.body.clear();
+  sc.walks.clear();
+  sc.owned.clear();
+  sc.at.resize(nq);
+  for (const std::uint32_t k : sc.slot) {
+    if (k == none) continue;
+    const auto idx = static_cast<std::uint32_t>(sc.agents.size());
+    sc.agents.push_back(sc.gathered[k]);
+    sc.body.push_back(sc.gathered_body[k]);
+    sc.walks.push_back(sc.gathered_walks[k]);
+    if (k < nq) {
+      sc.at[k] = idx;
+      sc.owned.push_back(idx);
+    }
+  }
+}
+
+}  // namespace
+
 void crowd_avoid_system(ecs::Query<const CrowdMember, const CrowdMotion, const PreferredVelocity, RequestedVelocity,
                                    ecs::Opt<const PointMover>>
                             people,
                         ecs::Res<const CrowdScene> scene, ecs::Res<const ecs::Time> time,
-                        ecs::Local<AvoidScratch> scratch) {
+                        ecs::OptRes<const CrowdGhosts> ghosts, ecs::Local<AvoidScratch> scratch) {
   AvoidScratch& sc = *scratch;
   const CrowdScene& s = *scene;
   const CrowdSettings& cs = s.settings;
-  sc.agents.clear();
-  sc.body.clear();
-  sc.walks.clear();
+  sc.gathered.clear();
+  sc.gathered_body.clear();
+  sc.gathered_walks.clear();
   people.each([&](const CrowdMember& m, const CrowdMotion& mo, const PreferredVelocity& pv, RequestedVelocity&,
                   const PointMover* pm) {
     OrcaAgent a;
@@ -557,10 +598,28 @@ void crowd_avoid_system(ecs::Query<const CrowdMember, const CrowdMotion, const P
     a.radius = avoidance_radius(cs, m.radius);
     // Standing people (waiting, arrived) are obstacles that do not move.
     a.max_speed = m.phase == CrowdPhase::moving ? m.free_speed : 0.0f;
-    sc.agents.push_back(a);
-    sc.body.push_back(m.radius);
-    sc.walks.push_back(pm ? 0 : 1);
+    a.id = m.id;
+    sc.gathered.push_back(a);
+    sc.gathered_body.push_back(m.radius);
+    sc.gathered_walks.push_back(pm ? 0 : 1);
   });
+  const std::size_t nq = sc.gathered.size();
+  if (ghosts)
+    for (const Ghost& g : ghosts->people) {
+      // Only where they are and go: a neighbour's own wishes and limits are its
+      // process's business (the kernels read them for the agent itself alone).
+      OrcaAgent a;
+      a.position = g.position;
+      a.velocity = g.velocity;
+      a.preferred = glm::vec2(0.0f);
+      a.radius = avoidance_radius(cs, g.radius);
+      a.max_speed = 0;
+      a.id = g.id;
+      sc.gathered.push_back(a);
+      sc.gathered_body.push_back(g.radius);
+      sc.gathered_walks.push_back(0);
+    }
+  order_by_id(sc, nq);
   const std::size_t n = sc.agents.size();
   sc.out.resize(n);
   sc.brake.assign(n, 0);
@@ -569,12 +628,13 @@ void crowd_avoid_system(ecs::Query<const CrowdMember, const CrowdMotion, const P
   sc.nearby.resize(n * RequestedVelocity::kNearby);
   sc.nearby_count.assign(n, 0);
   const float dt = static_cast<float>(time->dt);
-  orca_step(sc.agents, sc.out, s.obstacles, cs.orca, dt, sc.orca, people.pool());
+  orca_step(sc.agents, sc.out, s.obstacles, cs.orca, dt, sc.orca, people.pool(), sc.owned);
   // Walkers change their motion only at footfalls: those that would meet a wall or
   // someone before they could stand brake now (the grid orca_step built is reused).
   auto brake = [&](std::size_t b, std::size_t e) {
     thread_local std::vector<std::uint32_t> edges;
-    for (std::size_t i = b; i < e; ++i) {
+    for (std::size_t k = b; k < e; ++k) {
+      const std::size_t i = sc.owned[k];
       if (!sc.walks[i]) continue;
       float people_reach = 0;
       bool hit = false;
@@ -584,21 +644,34 @@ void crowd_avoid_system(ecs::Query<const CrowdMember, const CrowdMotion, const P
     }
   };
   if (people.pool())
-    people.pool()->parallel_for(n, 256, brake);
+    people.pool()->parallel_for(nq, 256, brake);
   else
-    brake(0, n);
-  std::size_t i = 0;
+    brake(0, nq);
+  std::size_t k = 0;
   people.each(
       [&](const CrowdMember&, const CrowdMotion&, const PreferredVelocity&, RequestedVelocity& rv, const PointMover*) {
+        const std::size_t i = sc.at[k++];
         rv.value = sc.out[i];
         rv.brake = sc.brake[i] != 0;
         rv.room = sc.room[i];
         rv.ahead = sc.ahead[i];
         rv.nearby_count = sc.nearby_count[i];
-        for (std::size_t k = 0; k < rv.nearby_count; ++k) rv.nearby[k] = sc.nearby[i * RequestedVelocity::kNearby + k];
+        for (std::size_t j = 0; j < rv.nearby_count; ++j) rv.nearby[j] = sc.nearby[i * RequestedVelocity::kNearby + j];
         rv.preferred = sc.agents[i].preferred;
-        ++i;
       });
+}
+
+// ---- crowd.halo --------------------------------------------------------------------
+
+void crowd_halo_system(ecs::Query<const CrowdMember, const CrowdMotion> people, ecs::Res<const HaloLink> link,
+                       ecs::Res<CrowdGhosts> ghosts, ecs::Local<std::vector<Ghost>> mine) {
+  mine->clear();
+  people.each([&](const CrowdMember& m, const CrowdMotion& mo) {
+    if (m.phase == CrowdPhase::left) return;  // out, removed at the end of this tick
+    mine->push_back({m.id, mo.position, mo.velocity, m.radius});
+  });
+  ghosts->people.clear();
+  if (link->exchange) link->exchange(*mine, *ghosts);
 }
 
 // ---- crowd.exits -------------------------------------------------------------------
@@ -665,8 +738,11 @@ struct Partial {
   float max_overlap = 0, max_wall = 0;
 };
 
+// Each pair of bodies once: of two people here, by the first in query order; of
+// one here and a ghost, by the process of the lower id (the ghost's own process
+// sees the pair the other way round).
 void measure_contacts(const MeasureScratch& sc, const CrowdScene& s, ecs::ThreadPool* pool, Partial& total) {
-  const std::size_t n = sc.position.size();
+  const std::size_t n = sc.previous.size();  // people here; the ghosts follow them in position and radius
   float r_max = 0;
   for (float r : sc.radius) r_max = std::max(r_max, r);
   std::mutex mutex;
@@ -677,7 +753,7 @@ void measure_contacts(const MeasureScratch& sc, const CrowdScene& s, ecs::Thread
       const glm::vec2 at = sc.position[i];
       const float ri = sc.radius[i];
       sc.grid.for_each_near(at, ri + r_max, [&](std::size_t j, float d2) {
-        if (j <= i) return;
+        if (j < n ? j <= i : sc.id[j] < sc.id[i]) return;
         const float depth = ri + sc.radius[j] - std::sqrt(d2);
         if (depth > 0.01f) ++p.overlaps;
         p.max_overlap = std::max(p.max_overlap, depth);
@@ -706,12 +782,13 @@ void measure_contacts(const MeasureScratch& sc, const CrowdScene& s, ecs::Thread
 
 void sample(const MeasureScratch& sc, const FloorPlan& plan, double now, double interval, CrowdStats& st) {
   if (st.areas.size() != plan.areas.size()) st.areas.resize(plan.areas.size());
+  const std::size_t n = sc.previous.size();  // the people here, not the ghosts
   for (std::size_t a = 0; a < plan.areas.size(); ++a) {
     const PlanPolygon& poly = plan.areas[a].polygon;
     AreaSample smp;
     smp.time = now;
     double speed = 0;
-    for (std::size_t i = 0; i < sc.position.size(); ++i)
+    for (std::size_t i = 0; i < n; ++i)
       if (contains(poly, sc.position[i])) {
         ++smp.people;
         speed += length(sc.velocity[i]);
@@ -720,7 +797,7 @@ void sample(const MeasureScratch& sc, const FloorPlan& plan, double now, double 
     smp.speed = smp.people ? static_cast<float>(speed / smp.people) : 0.0f;
     st.areas[a].push_back(smp);
   }
-  st.inside.emplace_back(now, static_cast<std::uint32_t>(sc.position.size()));
+  st.inside.emplace_back(now, static_cast<std::uint32_t>(n));
   DensityMap& m = st.density;
   if (m.width == 0) {
     PlanBounds b;
@@ -731,7 +808,8 @@ void sample(const MeasureScratch& sc, const FloorPlan& plan, double now, double 
     m.height = std::max(1, static_cast<int>(std::ceil((hi.y - lo.y) / m.cell)));
     m.person_seconds.assign(static_cast<std::size_t>(m.width) * static_cast<std::size_t>(m.height), 0.0f);
   }
-  for (glm::vec2 p : sc.position) {
+  for (std::size_t i = 0; i < n; ++i) {
+    const glm::vec2 p = sc.position[i];
     const int x = static_cast<int>(std::floor((p.x - m.origin.x) / m.cell));
     const int z = static_cast<int>(std::floor((p.y - m.origin.y) / m.cell));
     if (x >= 0 && z >= 0 && x < m.width && z < m.height)
@@ -745,7 +823,7 @@ void sample(const MeasureScratch& sc, const FloorPlan& plan, double now, double 
 
 void crowd_measure_system(ecs::Query<const CrowdMember, const CrowdMotion, ecs::Opt<const FootSkate>> people,
                           ecs::Res<const CrowdScene> scene, ecs::Res<CrowdStats> stats, ecs::Res<const ecs::Time> time,
-                          ecs::Local<MeasureScratch> scratch) {
+                          ecs::OptRes<const CrowdGhosts> ghosts, ecs::Local<MeasureScratch> scratch) {
   MeasureScratch& sc = *scratch;
   const CrowdScene& s = *scene;
   const FloorPlan& plan = *s.plan;
@@ -754,6 +832,7 @@ void crowd_measure_system(ecs::Query<const CrowdMember, const CrowdMotion, ecs::
   sc.velocity.clear();
   sc.previous.clear();
   sc.radius.clear();
+  sc.id.clear();
   float skate = 0;
   people.each([&](const CrowdMember& m, const CrowdMotion& mo, const FootSkate* fs) {
     if (fs) skate = std::max(skate, fs->max);
@@ -762,7 +841,14 @@ void crowd_measure_system(ecs::Query<const CrowdMember, const CrowdMotion, ecs::
     sc.velocity.push_back(mo.velocity);
     sc.previous.push_back(mo.previous);
     sc.radius.push_back(m.radius);
+    sc.id.push_back(m.id);
   });
+  if (ghosts)
+    for (const Ghost& g : ghosts->people) {
+      sc.position.push_back(g.position);
+      sc.radius.push_back(g.radius);
+      sc.id.push_back(g.id);
+    }
   sc.grid.build(sc.position, 1.0f);
   Partial p;
   measure_contacts(sc, s, people.pool(), p);
@@ -773,7 +859,7 @@ void crowd_measure_system(ecs::Query<const CrowdMember, const CrowdMotion, ecs::
   st.max_foot_skate = std::max(st.max_foot_skate, skate);
   if (st.line_crossings.size() != plan.lines.size()) st.line_crossings.resize(plan.lines.size());
   for (std::size_t l = 0; l < plan.lines.size(); ++l)
-    for (std::size_t i = 0; i < sc.position.size(); ++i)
+    for (std::size_t i = 0; i < sc.previous.size(); ++i)
       if (sc.previous[i] != sc.position[i] && crosses(sc.previous[i], sc.position[i], plan.lines[l].a, plan.lines[l].b))
         ++st.line_crossings[l];
   const double now = time->sim_time + time->dt;
@@ -806,9 +892,16 @@ void CrowdPlugin::build(ecs::App& app) {
   s.add("crowd.points", Stage::FixedUpdate, point_mover_system).in_set(sets::locomotion);
   s.add("crowd.sense", Stage::FixedUpdate, crowd_sense_system).in_set(sets::measure);
   s.add("crowd.exits", Stage::FixedUpdate, crowd_exit_system).in_set(sets::record).run_if(has_scene);
+  // A distributed crowd's halo exchange, after the people who left are known and
+  // before the measurements, which count contacts with the ghosts.
+  s.add("crowd.halo", Stage::FixedUpdate, crowd_halo_system)
+      .in_set(sets::record)
+      .after("crowd.exits")
+      .run_if(ecs::conditions::resource_exists<HaloLink>());
   s.add("crowd.measure", Stage::FixedUpdate, crowd_measure_system)
       .in_set(sets::record)
       .after("crowd.exits")
+      .after("crowd.halo")
       .run_if(has_scene);
 }
 

@@ -19,8 +19,10 @@
 #pragma once
 #include <algorithm>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <mutex>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -168,13 +170,45 @@ struct CrowdStats {
   std::uint64_t ticks = 0;
 };
 
+/// Someone another process moves, near enough to this one's people to matter (a
+/// distributed crowd's halo, systems/crowd/distributed.hpp): what the avoidance
+/// and the measurements read of a neighbour, as crowd.sense left it at the end of
+/// the last tick (its CrowdMotion and body radius). 24 bytes.
+struct Ghost {
+  std::uint32_t id = 0;      ///< CrowdMember::id
+  glm::vec2 position{0.0f};  ///< m, CrowdMotion::position
+  glm::vec2 velocity{0.0f};  ///< m/s, CrowdMotion::velocity
+  float radius = 0.2f;       ///< m, CrowdMember::radius
+};
+/// The ghosts for this tick (a resource that only a rank of a distributed crowd
+/// has): crowd.avoid takes them as neighbours, crowd.measure as the other side of
+/// a contact. They are written between crowd.exits and crowd.measure (by the halo
+/// exchange, HaloLink), so they hold the same tick's positions as the people here.
+struct CrowdGhosts {
+  std::vector<Ghost> people;
+};
+/// The halo exchange's hook (a resource of a distributed crowd's rank): called
+/// once per tick by crowd.halo with this process's people that are still on the
+/// plan, as ghosts, to fill CrowdGhosts with the other processes' people near this
+/// one's region. Every rank calls it in the same tick (it is a collective).
+struct HaloLink {
+  std::function<void(std::span<const Ghost> mine, CrowdGhosts& ghosts)> exchange;
+};
+
 /// The systems (see the table above). Each is a plain function over queries.
 void crowd_events_system(ecs::Res<CrowdScene> scene, ecs::Res<const ecs::Time> time);
 void crowd_navigate_system(ecs::Query<CrowdMember, const CrowdMotion, NavPath, PreferredVelocity> people,
                            ecs::Res<const CrowdScene> scene, ecs::Res<const ecs::Time> time);
 /// The avoidance's working memory (a Local of crowd.avoid).
 struct AvoidScratch {
+  /// The snapshot in id order, this process's people and the ghosts together.
   std::vector<OrcaAgent> agents;
+  std::vector<std::uint32_t> owned;  ///< snapshot indices of this process's people, in id order
+  std::vector<std::uint32_t> at;     ///< per person in query order, its snapshot index
+  std::vector<std::uint32_t> slot;   ///< per id, its place among the gathered (kept for its capacity)
+  std::vector<OrcaAgent> gathered;   ///< in query order, then the ghosts
+  std::vector<float> gathered_body;
+  std::vector<std::uint8_t> gathered_walks;
   std::vector<glm::vec2> out;
   std::vector<float> body;          ///< body radii, m
   std::vector<std::uint8_t> walks;  ///< 1: a walker (brakes), 0: a point mover
@@ -190,7 +224,11 @@ void crowd_avoid_system(ecs::Query<const CrowdMember, const CrowdMotion, const P
                                    ecs::Opt<const PointMover>>
                             people,
                         ecs::Res<const CrowdScene> scene, ecs::Res<const ecs::Time> time,
-                        ecs::Local<AvoidScratch> scratch);
+                        ecs::OptRes<const CrowdGhosts> ghosts, ecs::Local<AvoidScratch> scratch);
+/// The halo exchange (with a HaloLink): this process's people still on the plan
+/// go out as ghosts, the others' near this region come in.
+void crowd_halo_system(ecs::Query<const CrowdMember, const CrowdMotion> people, ecs::Res<const HaloLink> link,
+                       ecs::Res<CrowdGhosts> ghosts, ecs::Local<std::vector<Ghost>> mine);
 void crowd_exit_system(ecs::Query<CrowdMember, const CrowdMotion, ecs::Opt<const FootSkate>> people,
                        ecs::Res<const CrowdScene> scene, ecs::Res<CrowdStats> stats, ecs::Res<const ecs::Time> time,
                        ecs::EventWriter<PersonLeft> left, ecs::EventWriter<PersonArrived> arrived, ecs::Commands cmd,
@@ -199,12 +237,14 @@ void crowd_exit_system(ecs::Query<CrowdMember, const CrowdMotion, ecs::Opt<const
 struct MeasureScratch {
   std::vector<glm::vec2> position, velocity, previous;
   std::vector<float> radius;
+  /// Ids of the people above; after them in position and radius (and the grid), the ghosts.
+  std::vector<std::uint32_t> id;
   SpatialGrid grid;
   std::vector<std::uint32_t> edges;
 };
 void crowd_measure_system(ecs::Query<const CrowdMember, const CrowdMotion, ecs::Opt<const FootSkate>> people,
                           ecs::Res<const CrowdScene> scene, ecs::Res<CrowdStats> stats, ecs::Res<const ecs::Time> time,
-                          ecs::Local<MeasureScratch> scratch);
+                          ecs::OptRes<const CrowdGhosts> ghosts, ecs::Local<MeasureScratch> scratch);
 
 /// The crowd plugin: the CrowdStats resource, the PersonLeft / PersonArrived events
 /// and the systems above. The CrowdScene resource is the caller's (make_crowd_scene).

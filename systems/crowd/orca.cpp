@@ -11,6 +11,7 @@
 #include <cmath>
 
 #include <stdexcept>
+#include <string>
 
 #include <glm/geometric.hpp>
 #include <glm/gtc/constants.hpp>
@@ -70,9 +71,15 @@ bool program1(std::span<const OrcaLine> lines, std::size_t li, float max_speed, 
   return true;
 }
 
+// The agent's stable number: its id, or its index when it has none.
+std::uint32_t who(std::span<const OrcaAgent> agents, std::size_t i) {
+  const std::uint32_t id = agents[i].id;
+  return id == OrcaAgent::kIndexId ? static_cast<std::uint32_t>(i) : id;
+}
+
 // The preferred velocity turned clockwise by 0.2–0.3 rad, the angle a fixed
-// function of the agent's index (see orca_velocity in orca.hpp).
-glm::vec2 keep_right(glm::vec2 v, std::size_t i) {
+// function of the agent's number (see orca_velocity in orca.hpp).
+glm::vec2 keep_right(glm::vec2 v, std::uint32_t i) {
   const float angle = 0.2f + 0.1f * person_fraction(static_cast<std::uint32_t>(i));
   // Taylor series (to float precision at these angles), the same on every machine.
   const float a2 = angle * angle;
@@ -126,8 +133,8 @@ void append_agent_lines(std::size_t i, std::span<const OrcaAgent> agents, std::s
         n = w / wl;
       else if (d2 > 0)
         n = -p / std::sqrt(d2);
-      else  // the same point: part by index, each the opposite way
-        n = glm::vec2(i < other_index ? -1.0f : 1.0f, 0.0f);
+      else  // the same point: part by number, each the opposite way
+        n = glm::vec2(who(agents, i) < who(agents, other_index) ? -1.0f : 1.0f, 0.0f);
       u = n * (r * inv_dt - wl);
     }
     // Reciprocity: this agent takes half of u, trusting the other with the rest.
@@ -136,12 +143,12 @@ void append_agent_lines(std::size_t i, std::span<const OrcaAgent> agents, std::s
 }
 
 // A stuck agent's way out (orca_velocity): a rotation (cos, sin) by an angle that
-// looks random but is a function of the agent's index and position alone, so it is
+// looks random but is a function of the agent's number and position alone, so it is
 // the same on any thread and changes as soon as the agent has moved. Drawn from a
 // hash as a point in the square, normalised: portable (no libm), and any angle can
 // come out.
-glm::vec2 unstick_turn(std::size_t i, glm::vec2 position) {
-  std::uint32_t h = static_cast<std::uint32_t>(i) * 0x9E3779B1u;
+glm::vec2 unstick_turn(std::uint32_t i, glm::vec2 position) {
+  std::uint32_t h = i * 0x9E3779B1u;
   h ^= std::bit_cast<std::uint32_t>(position.x) * 0x85EBCA77u;
   h ^= std::bit_cast<std::uint32_t>(position.y) * 0xC2B2AE3Du;
   h ^= h >> 15;  // a final mix (as in murmur3) so nearby positions spread
@@ -288,7 +295,8 @@ std::size_t orca_lines(std::size_t i, std::span<const OrcaAgent> agents, const S
     const float d = std::sqrt(nb.distance_sq);
     const float gap = d - self.radius - other.radius + orca_compression;
     if (gap * half_step >= self.max_speed) continue;
-    const glm::vec2 n = d > 1e-6f ? (self.position - other.position) / d : glm::vec2(i < nb.index ? -1.0f : 1.0f, 0.0f);
+    const glm::vec2 n = d > 1e-6f ? (self.position - other.position) / d
+                                  : glm::vec2(who(agents, i) < who(agents, nb.index) ? -1.0f : 1.0f, 0.0f);
     lines.push_back(line_with_normal(n, n * (-std::max(gap, 0.0f) * half_step)));
   }
   const std::size_t hard = lines.size();
@@ -362,7 +370,7 @@ glm::vec2 orca_velocity(std::size_t i, std::span<const OrcaAgent> agents, const 
       break;
     }
   }
-  const glm::vec2 aim = oncoming ? keep_right(preferred, i) : preferred;
+  const glm::vec2 aim = oncoming ? keep_right(preferred, who(agents, i)) : preferred;
   glm::vec2 result;
   const std::size_t failed = orca_linear_program2(lines, self.max_speed, aim, false, result);
   // Stuck (well under the preferred speed although the program is feasible) among
@@ -372,7 +380,7 @@ glm::vec2 orca_velocity(std::size_t i, std::span<const OrcaAgent> agents, const 
   if (failed == lines.size() && scratch.neighbour_count > 0 && preferred2 > stuck_walk * stuck_walk &&
       glm::dot(result, result) < stuck_fraction * stuck_fraction * preferred2) {
     glm::vec2 other;
-    const glm::vec2 turn = unstick_turn(i, self.position), t = aim;
+    const glm::vec2 turn = unstick_turn(who(agents, i), self.position), t = aim;
     if (orca_linear_program2(lines, self.max_speed, {turn.x * t.x - turn.y * t.y, turn.y * t.x + turn.x * t.y}, false,
                              other) == lines.size())
       return other;
@@ -389,11 +397,16 @@ glm::vec2 orca_velocity(std::size_t i, std::span<const OrcaAgent> agents, const 
 float orca_grid_cell(const OrcaSettings& settings) { return std::max(0.25f, settings.neighbour_distance / 3); }
 
 void orca_step(std::span<const OrcaAgent> agents, std::span<glm::vec2> out, const ObstacleSet& obstacles,
-               const OrcaSettings& settings, float dt, OrcaStepScratch& scratch, ecs::ThreadPool* pool) {
-  const std::size_t n = agents.size();
-  if (out.size() < n) throw std::invalid_argument("orca_step: out is smaller than agents");
+               const OrcaSettings& settings, float dt, OrcaStepScratch& scratch, ecs::ThreadPool* pool,
+               std::span<const std::uint32_t> only) {
+  if (out.size() < agents.size()) throw std::invalid_argument("orca_step: out is smaller than agents");
+  const std::size_t n = only.empty() ? agents.size() : only.size();
+  for (const std::uint32_t i : only)
+    if (i >= agents.size())
+      throw std::out_of_range("orca_step: index " + std::to_string(i) + " in `only` is past the " +
+                              std::to_string(agents.size()) + " agents");
   scratch.grid.build(
-      n, [agents](std::size_t i) { return agents[i].position; }, orca_grid_cell(settings));
+      agents.size(), [agents](std::size_t i) { return agents[i].position; }, orca_grid_cell(settings));
   // Chunks of agents, each with its own scratch: a few chunks per thread, so one
   // slow chunk (a dense spot) does not keep the others waiting.
   const unsigned threads = pool != nullptr ? pool->size() : 1;
@@ -404,8 +417,10 @@ void orca_step(std::span<const OrcaAgent> agents, std::span<glm::vec2> out, cons
   if (scratch.chunks.size() < std::max<std::size_t>(chunks, 1)) scratch.chunks.resize(std::max<std::size_t>(chunks, 1));
   auto run = [&](std::size_t begin, std::size_t end) {
     OrcaScratch& s = scratch.chunks[begin / grain];
-    for (std::size_t i = begin; i < end; ++i)
+    for (std::size_t k = begin; k < end; ++k) {
+      const std::size_t i = only.empty() ? k : only[k];
       out[i] = orca_velocity(i, agents, scratch.grid, obstacles, settings, dt, s);
+    }
   };
   if (chunks <= 1)
     run(0, n);

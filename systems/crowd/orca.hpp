@@ -62,6 +62,12 @@ struct OrcaAgent {
   glm::vec2 preferred{0.0f};  ///< m/s, where it wants to go and how fast
   float radius = 0.25f;       ///< m
   float max_speed = 1.6f;     ///< m/s
+  /// The agent's stable number (CrowdMember::id): its keep-right angle and its way
+  /// out of a jam are functions of it, so neither changes when others leave and the
+  /// snapshot's order shifts, nor on a rank that holds only part of the crowd.
+  /// kIndexId: its index in the snapshot.
+  std::uint32_t id = kIndexId;
+  static constexpr std::uint32_t kIndexId = 0xFFFFFFFFu;
 };
 
 /// Parameters of the avoidance (the paper's symbols in brackets). Defaults: the
@@ -157,7 +163,7 @@ float orca_local_density(std::size_t i, std::span<const OrcaAgent> agents, const
 /// as it is (its speed first capped at max_speed times weidmann_fraction of the
 /// local density). Otherwise the linear program aims at the preferred velocity turned
 /// clockwise (to the walker's right, x right and y up) by 0.2–0.3 rad, the angle a
-/// fixed function of i, so that even identical encounters differ a little; a stuck
+/// fixed function of the agent's id (its index when it has none), so that even identical encounters differ a little; a stuck
 /// agent aims elsewhere (see the file's head).
 glm::vec2 orca_velocity(std::size_t i, std::span<const OrcaAgent> agents, const SpatialGrid& grid,
                         const ObstacleSet& obstacles, const OrcaSettings& settings, float dt, OrcaScratch& scratch);
@@ -174,10 +180,13 @@ float orca_grid_cell(const OrcaSettings& settings);
 
 /// Every agent's new velocity into out[0, agents.size()): builds the grid over the
 /// agents' positions, then orca_velocity for each, over `pool` when given (chunks of
-/// agents in parallel; identical results for any pool size). The kernel allocates
-/// nothing once `scratch` is warm; a pool's parallel_for itself allocates a little
-/// bookkeeping per call.
+/// agents in parallel; identical results for any pool size). With `only`, just the
+/// agents of those indices (the others are neighbours only: a rank's ghosts), their
+/// out entries written and the rest left alone. The kernel allocates nothing once
+/// `scratch` is warm; a pool's parallel_for itself allocates a little bookkeeping
+/// per call.
 void orca_step(std::span<const OrcaAgent> agents, std::span<glm::vec2> out, const ObstacleSet& obstacles,
-               const OrcaSettings& settings, float dt, OrcaStepScratch& scratch, ecs::ThreadPool* pool = nullptr);
+               const OrcaSettings& settings, float dt, OrcaStepScratch& scratch, ecs::ThreadPool* pool = nullptr,
+               std::span<const std::uint32_t> only = {});
 
 }  // namespace simhuman::crowd

@@ -307,8 +307,12 @@ float initial_heading(const FloorPlan& plan, const PlanRegion& reg, std::uint16_
 std::vector<ecs::Entity> spawn_people(ecs::World& w, const FloorPlan& plan, std::span<const BodyTemplate> templates,
                                       std::span<const Placement> people, const SpawnOptions& options) {
   std::vector<ecs::Entity> out;
-  out.reserve(people.size());
-  for (std::size_t i = 0; i < people.size(); ++i) {
+  const std::size_t count = options.only.empty() ? people.size() : options.only.size();
+  out.reserve(count);
+  for (std::size_t k = 0; k < count; ++k) {
+    const std::size_t i = options.only.empty() ? k : options.only[k];
+    if (i >= people.size())
+      throw CrowdError("crowd: person " + std::to_string(i) + " asked for, of " + std::to_string(people.size()));
     const Placement& pl = people[i];
     if (pl.body >= templates.size() || pl.region >= plan.regions.size())
       throw CrowdError("crowd: person " + std::to_string(i) + " names body " + std::to_string(pl.body) + " or region " +

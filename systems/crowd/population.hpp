@@ -93,11 +93,15 @@ struct SpawnOptions {
   /// Full humans on the walk machine (true), or PointMovers (the behaviour level of
   /// detail; bodies are still there, standing in the rest pose).
   bool walkers = true;
+  /// Only these people (indices into `people`, each its CrowdMember::id), in this
+  /// order; empty: everyone.
+  std::span<const std::uint32_t> only{};
 };
 /// Spawns the people: a person (spawn_person) with the template's body, a Walker
 /// (attach_walker, unless PointMover), and the crowd components (CrowdMember with
 /// id = index in `people`, CrowdMotion, PreferredVelocity, RequestedVelocity,
-/// NavPath, VelocityWalker or PointMover). Returns the entities in `people` order.
+/// NavPath, VelocityWalker or PointMover). Returns the entities in `people` order
+/// (in `only` order when given).
 std::vector<ecs::Entity> spawn_people(ecs::World& w, const FloorPlan& plan, std::span<const BodyTemplate> templates,
                                       std::span<const Placement> people, const SpawnOptions& options = {});
 

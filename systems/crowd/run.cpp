@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "components/joint.hpp"
+#include "ecs/hash.hpp"
 #include "systems/plugins.hpp"
 
 namespace simhuman::crowd {
@@ -68,7 +69,8 @@ CrowdRun::CrowdRun(const io::Scene& scene, const CrowdRunOptions& o)
     for (const io::SceneCrowd::Model& m : scene.crowd.models)
       templates_.push_back(template_from_file(m.file, m.female));
     const CrowdSettings settings = crowd_settings(scene.crowd);
-    const std::vector<Placement> placed = place_people(scene.plan, templates_, seed, settings.agent_radius);
+    placements_ = place_people(scene.plan, templates_, seed, settings.agent_radius);
+    const std::vector<Placement>& placed = placements_;
     auto plan = std::make_shared<const FloorPlan>(scene.plan);
     app_.add_plugin<systems::LocomotionPlugin>();
     app_.add_plugin<systems::PosingPlugin>();
@@ -76,8 +78,18 @@ CrowdRun::CrowdRun(const io::Scene& scene, const CrowdRunOptions& o)
     CrowdScene& cs = app_.world().emplace_resource<CrowdScene>(make_crowd_scene(plan, settings));
     check_reachable(cs, placed, warnings_);
     const bool walkers = o.walkers.value_or(scene.crowd.locomotion == io::SceneCrowd::Locomotion::walker);
-    people_ = spawn_people(app_.world(), *plan, templates_, placed, {.walkers = walkers});
-    app_.world().resource<CrowdStats>().people = static_cast<std::uint32_t>(people_.size());
+    std::vector<std::uint32_t> only;
+    if (o.select) {
+      only = o.select(placed);
+      for (const std::uint32_t id : only)
+        if (id >= placed.size())
+          throw CrowdError("the selection names person " + std::to_string(id) + " of " + std::to_string(placed.size()));
+    }
+    const std::vector<ecs::Entity> spawned = spawn_people(app_.world(), *plan, templates_, placed,
+                                                          {.walkers = walkers, .only = only});
+    people_.assign(placed.size(), ecs::null_entity);
+    for (std::size_t k = 0; k < spawned.size(); ++k) people_[o.select ? only[k] : k] = spawned[k];
+    app_.world().resource<CrowdStats>().people = static_cast<std::uint32_t>(spawned.size());
   } catch (const CrowdError& e) {
     throw CrowdError(name + ": " + e.what());
   } catch (const NavMeshError& e) {
@@ -113,6 +125,55 @@ std::size_t CrowdRun::moving() const {
     if (m.phase == CrowdPhase::moving || m.phase == CrowdPhase::waiting) ++n;
   });
   return n;
+}
+
+ecs::Entity CrowdRun::adopt(ByteReader& record) {
+  const ecs::Entity e = read_person(app_.world(), record, templates_);
+  const std::uint32_t id = app_.world().get<CrowdMember>(e).id;
+  if (id >= people_.size() || people_[id] != ecs::null_entity) {
+    app_.world().destroy(e);
+    record.fail("person " + std::to_string(id) + (id >= people_.size() ? " is not in this scene" : " is here already"));
+  }
+  people_[id] = e;
+  return e;
+}
+
+void CrowdRun::release(std::uint32_t id, ByteWriter& record) {
+  if (id >= people_.size() || people_[id] == ecs::null_entity)
+    throw CrowdError("release: person " + std::to_string(id) + " is not here");
+  write_person(app_.world(), people_[id], placements_[id].body, record);
+  app_.world().destroy(people_[id]);
+  people_[id] = ecs::null_entity;
+}
+
+std::vector<std::pair<std::uint32_t, std::uint64_t>> CrowdRun::person_hashes() const {
+  std::vector<std::pair<std::uint32_t, std::uint64_t>> out;
+  const ecs::World& w = app_.world();
+  for (std::uint32_t id = 0; id < people_.size(); ++id)
+    if (people_[id] != ecs::null_entity && w.alive(people_[id]))
+      out.emplace_back(id, person_state_hash(w, people_[id], placements_[id].body));
+  return out;
+}
+
+std::uint64_t people_hash(std::vector<std::pair<std::uint32_t, std::uint64_t>> hashes, const CrowdStats& st) {
+  std::sort(hashes.begin(), hashes.end());
+  ecs::Hasher h;
+  h.u64(hashes.size());
+  for (const auto& [id, v] : hashes) {
+    h.u64(id);
+    h.u64(v);
+  }
+  h.u64(st.left);
+  h.u64(st.arrived);
+  for (const ExitCount& e : st.exits) {
+    h.u64(e.count);
+    h.u64(std::bit_cast<std::uint64_t>(e.first));
+    h.u64(std::bit_cast<std::uint64_t>(e.last));
+  }
+  std::vector<double> travel = st.travel_times;
+  std::sort(travel.begin(), travel.end());
+  for (const double t : travel) h.u64(std::bit_cast<std::uint64_t>(t));
+  return h.value();
 }
 
 std::uint64_t CrowdRun::world_hash() const {

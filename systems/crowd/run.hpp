@@ -11,12 +11,14 @@
 #include <cstdint>
 #include <functional>
 #include <optional>
+#include <span>
 #include <string>
 #include <vector>
 
 #include "ecs/app.hpp"
 #include "io/scene.hpp"
 #include "systems/crowd/crowd.hpp"
+#include "systems/crowd/person_state.hpp"
 #include "systems/crowd/population.hpp"
 
 namespace simhuman::crowd {
@@ -28,6 +30,9 @@ struct CrowdRunOptions {
   /// Full humans on the walk machine, or PointMovers; none: as the scene says.
   std::optional<bool> walkers{};
   bool reduced_bodies = false;  ///< the generator's reduced (crowd) mesh for the templates
+  /// Which of the placed people to spawn here, by id (placement index), in the
+  /// order given; none: everyone. A rank of a distributed crowd spawns its share.
+  std::function<std::vector<std::uint32_t>(std::span<const Placement>)> select{};
 };
 
 class CrowdRun {
@@ -49,6 +54,7 @@ class CrowdRun {
 
   ecs::App& app() { return app_; }
   ecs::World& world() { return app_.world(); }
+  const ecs::World& world() const { return app_.world(); }
   const CrowdStats& stats() const;
   const CrowdScene& scene() const;
   const std::vector<BodyTemplate>& templates() const { return templates_; }
@@ -57,8 +63,18 @@ class CrowdRun {
   std::size_t remaining() const;
   /// People still to arrive or leave.
   std::size_t moving() const;
-  /// The entities spawned, by CrowdMember::id (null once the person has left).
+  /// The entities by CrowdMember::id (null once the person has left, and for
+  /// those another process moves).
   const std::vector<ecs::Entity>& people() const { return people_; }
+  /// Everyone the scene placed, by id (here or not).
+  const std::vector<Placement>& placements() const { return placements_; }
+  /// Takes in a person from another process (its record, person_state.hpp).
+  /// Throws PersonStateError for a bad record, or one whose person is here already.
+  ecs::Entity adopt(ByteReader& record);
+  /// Writes person `id`'s record and removes the person from this world.
+  void release(std::uint32_t id, ByteWriter& record);
+  /// Each person's state hash (person_state_hash), by id, of those here.
+  std::vector<std::pair<std::uint32_t, std::uint64_t>> person_hashes() const;
   /// Hash of every person's crowd state, root and joints, and of the run's record
   /// (CrowdStats: who left or arrived when and by which exit, the lines crossed,
   /// overlaps and walls entered, the ticks run): equal for equal runs on any thread
@@ -72,8 +88,14 @@ class CrowdRun {
   ecs::App app_;
   std::vector<BodyTemplate> templates_;
   std::vector<ecs::Entity> people_;
+  std::vector<Placement> placements_;
   std::vector<std::string> warnings_;
 };
+
+/// One hash of a crowd's people, from person_hashes (every process's, in any order)
+/// and the record of who left and arrived: equal for the same crowd in the same
+/// state however it was split over processes.
+std::uint64_t people_hash(std::vector<std::pair<std::uint32_t, std::uint64_t>> person_hashes, const CrowdStats& stats);
 
 /// The CrowdSettings a scene's "crowd" object asks for.
 CrowdSettings crowd_settings(const io::SceneCrowd& c);
