@@ -13,10 +13,13 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <functional>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <string>
+#include <thread>
 
 #include <nlohmann/json.hpp>
 
@@ -52,6 +55,29 @@ struct CrowdOptions {
   double video_seconds = 0;
   double mpi_timeout = 120;
   double rebalance_s = 10;
+  std::string checkpoint, resume;
+  double checkpoint_every = 0;
+};
+
+// Periodic checkpoints (--checkpoint FILE --checkpoint-every S) and the last one
+// written, for the message when a run fails.
+struct Checkpoints {
+  const CrowdOptions& o;
+  double next = 0;
+  double last_time = -1;
+  Checkpoints(const CrowdOptions& opt, double start) : o(opt), next(start + opt.checkpoint_every) {}
+  bool due(double t) const { return !o.checkpoint.empty() && o.checkpoint_every > 0 && t >= next - 1e-9; }
+  void written(double t, bool lead) {
+    last_time = t;
+    while (o.checkpoint_every > 0 && next <= t + 1e-9) next += o.checkpoint_every;
+    if (lead) std::fprintf(stderr, "\ncrowd: checkpoint %s at t = %.1f s\n", o.checkpoint.c_str(), t);
+  }
+  std::string describe() const {
+    if (last_time < 0) return "no checkpoint written";
+    char b[64];
+    std::snprintf(b, sizeof b, " at t = %.1f s", last_time);
+    return "last checkpoint " + o.checkpoint + b;
+  }
 };
 
 // The main run's ticks with the video filmed after each; the same ticks as
@@ -206,7 +232,12 @@ Outcome run(const io::Scene& scene, const CrowdOptions& o, unsigned threads, boo
   if (o.seed >= 0) ro.seed = static_cast<std::uint64_t>(o.seed);
   if (o.points) ro.walkers = false;
   const auto t0 = std::chrono::steady_clock::now();
+  std::optional<crowd::Checkpoint> resume;
+  if (!o.resume.empty()) resume = crowd::read_checkpoint(o.resume);
+  ro.resume = resume ? &*resume : nullptr;
   crowd::CrowdRun r(scene, ro);
+  Checkpoints ck(o, r.time());
+  const bool main_run = threads == o.threads;  // not the --verify replay
   RunFacts f;
   f.build_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (show_progress)
@@ -215,14 +246,24 @@ Outcome run(const io::Scene& scene, const CrowdOptions& o, unsigned threads, boo
   const std::size_t people = r.people().size();
   const auto t1 = std::chrono::steady_clock::now();
   const auto progress = [&](double t, std::size_t inside) {
+    if (main_run && ck.due(t)) {
+      crowd::write_checkpoint(o.checkpoint, r.checkpoint());
+      ck.written(t, show_progress);
+    }
     if (!show_progress) return;
     std::fprintf(stderr, "%scrowd: t = %6.1f s, %zu of %zu people still inside%s", tty ? "\r" : "", t, inside, people,
                  tty ? "" : "\n");
   };
+  // --seconds is the run's end, counted from its start: a resumed run goes on to it.
+  const double todo = std::max(0.0, o.seconds - r.time());
   if (!o.video.empty() && show_progress)
     run_filmed(r, scene, o, progress);
   else
-    r.run_for(o.seconds, progress);
+    r.run_for(todo, progress);
+  if (main_run && !o.checkpoint.empty()) {
+    crowd::write_checkpoint(o.checkpoint, r.checkpoint());
+    ck.written(r.time(), false);
+  }
   f.run_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
   if (show_progress && tty) std::fprintf(stderr, "\n");
 
@@ -284,11 +325,37 @@ void print_text(const json& j) {
 }
 
 #ifdef SIMHUMAN_WITH_MPI
+// For testing the fault handling (tests/mpi/faults.sh): SIMHUMAN_CROWD_FAULT=
+// RANK:SECONDS:hang|exit makes process RANK hang, or exit without a word, once the
+// run reaches SECONDS of simulated time.
+struct Fault {
+  double at = -1;
+  bool hang = false;
+  void maybe(double t) const {
+    if (at < 0 || t < at) return;
+    if (!hang) std::_Exit(9);
+    while (true) std::this_thread::sleep_for(std::chrono::hours(1));
+  }
+};
+Fault fault_for(int rank) {
+  Fault f;
+  const char* spec = std::getenv("SIMHUMAN_CROWD_FAULT");
+  int r = -1;
+  double at = 0;
+  char what[8] = {};
+  if (spec && std::sscanf(spec, "%d:%lf:%7s", &r, &at, what) == 3 && r == rank) {
+    f.at = at;
+    f.hang = std::string(what) == "hang";
+  }
+  return f;
+}
+
 // `mpirun -np N simhuman crowd SCENE`: this process's share of the crowd
 // (systems/crowd/distributed.hpp); process 0 prints the report of all of them.
 void run_distributed(const io::Scene& scene, const CrowdOptions& o) {
   crowd::MpiComm comm(nullptr, nullptr, {.timeout_s = o.mpi_timeout});
   const bool lead = comm.rank() == 0;
+  std::optional<Checkpoints> ck;
   try {
     crowd::DistributedOptions d;
     d.run.threads = o.threads;
@@ -296,7 +363,11 @@ void run_distributed(const io::Scene& scene, const CrowdOptions& o) {
     if (o.points) d.run.walkers = false;
     d.rebalance_interval = o.rebalance_s;
     const auto t0 = std::chrono::steady_clock::now();
+    std::optional<crowd::Checkpoint> resume;
+    if (!o.resume.empty()) resume = crowd::read_checkpoint(o.resume);
+    d.resume = resume ? &*resume : nullptr;
     crowd::DistributedCrowd dc(scene, comm, d);
+    ck.emplace(o, dc.local().time());
     RunFacts f;
     f.build_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     if (lead)
@@ -305,13 +376,23 @@ void run_distributed(const io::Scene& scene, const CrowdOptions& o) {
     const bool tty = isatty(STDERR_FILENO) != 0;
     const std::size_t people = dc.local().placements().size();
     const auto t1 = std::chrono::steady_clock::now();
-    dc.run_for(o.seconds, [&](double t, std::size_t inside) {
+    const Fault fault = fault_for(comm.rank());
+    dc.run_for(std::max(0.0, o.seconds - dc.local().time()), [&](double t, std::size_t inside) {
+      fault.maybe(t);
+      if (ck->due(t)) {
+        dc.save(o.checkpoint);
+        ck->written(t, lead);
+      }
       if (lead)
         std::fprintf(stderr, "%scrowd: t = %6.1f s, %zu of %zu people still inside (%d processes)%s", tty ? "\r" : "",
                      t, inside, people, comm.size(), tty ? "" : "\n");
     });
     f.run_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
     if (lead && tty) std::fprintf(stderr, "\n");
+    if (!o.checkpoint.empty()) {
+      dc.save(o.checkpoint);
+      ck->written(dc.local().time(), false);
+    }
     const crowd::CrowdStats st = dc.stats();
     const crowd::DistributedCounters c = dc.totals();
     f.people_hash = dc.people_hash();
@@ -371,7 +452,8 @@ void run_distributed(const io::Scene& scene, const CrowdOptions& o) {
     }
   } catch (const std::exception& e) {
     // One process's failure must end them all, not leave the others waiting.
-    std::fprintf(stderr, "simhuman crowd: process %d of %d: %s\n", comm.rank(), comm.size(), e.what());
+    std::fprintf(stderr, "simhuman crowd: process %d of %d: %s (%s)\n", comm.rank(), comm.size(), e.what(),
+                 ck ? ck->describe().c_str() : "no checkpoint written");
     std::fflush(stderr);
     if (comm.size() > 1) comm.abort(2);
     throw;
@@ -420,6 +502,14 @@ void setup(CLI::App& root) {
                   "Under mpirun: simulated seconds between checks of the people per process (0: never re-cut)")
       ->check(simhuman::app::FiniteRange(0.0, 36000.0))
       ->capture_default_str();
+  cmd->add_option("--checkpoint", o->checkpoint,
+                  "Save the run to this file at its end (and every --checkpoint-every S); --resume goes on from it");
+  cmd->add_option("--checkpoint-every", o->checkpoint_every,
+                  "Simulated seconds between checkpoints (whole seconds; 0: only at the end)")
+      ->check(simhuman::app::FiniteRange(0.0, 36000.0));
+  cmd->add_option("--resume", o->resume,
+                  "Go on from this checkpoint (of the same scene and seed; any number of processes) to --seconds")
+      ->check(CLI::ExistingFile);
   cmd->add_option("--video-seconds", o->video_seconds,
                   "Simulated seconds to film from the start (default: the whole run; the run goes on after it)")
       ->check(simhuman::app::FiniteRange(0.0, 36000.0));
@@ -430,6 +520,10 @@ void setup(CLI::App& root) {
     if (o->video.empty())
       for (const char* flag : {"--fps", "--width", "--height", "--follow", "--video-seconds"})
         if (cmd->count(flag) > 0) throw CLI::ValidationError(flag, "only with --video FILE");
+    if (!o->video.empty() && (!o->checkpoint.empty() || !o->resume.empty()))
+      throw CLI::ValidationError("--video", "not with --checkpoint or --resume (film a run from its start)");
+    if (cmd->count("--checkpoint-every") > 0 && o->checkpoint.empty())
+      throw CLI::ValidationError("--checkpoint-every", "only with --checkpoint FILE");
     const io::Scene scene = io::read_scene(o->scene);
 #ifdef SIMHUMAN_WITH_MPI
     if (crowd::MpiComm::launched()) {

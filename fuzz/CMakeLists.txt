@@ -1,7 +1,7 @@
 # libFuzzer targets (configure with CC=clang CXX=clang++ -DSIMHUMAN_BUILD_FUZZ=ON;
 # `make fuzz` does that in build-fuzz/ and runs each target for FUZZ_SECONDS).
 #
-# Every fuzz/<name>_fuzz.cpp is one target, linking simhuman::io, that defines
+# Every fuzz/<name>_fuzz.cpp is one target, linking simhuman::io and ::crowd, that defines
 #   extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size);
 # Other targets can call simhuman_fuzz(NAME <name> SOURCES ... DEPS ...) directly.
 # Inputs found are kept in fuzz/corpus-<name>/ (ignored by git); a committed seed
@@ -49,7 +49,7 @@ list(SORT _fuzz_sources)
 foreach(src IN LISTS _fuzz_sources)
   get_filename_component(_stem ${src} NAME_WE)
   string(REGEX REPLACE "_fuzz$" "" _name ${_stem})
-  simhuman_fuzz(NAME ${_name} SOURCES ${src} DEPS simhuman::io)
+  simhuman_fuzz(NAME ${_name} SOURCES ${src} DEPS simhuman::io simhuman::crowd)
 endforeach()
 
 # Written at generate time, after every simhuman_fuzz call in this directory.

@@ -126,9 +126,11 @@ CrowdScene make_crowd_scene(std::shared_ptr<const FloorPlan> plan, const CrowdSe
 // ---- crowd.events ------------------------------------------------------------------
 
 void crowd_events_system(ecs::Res<CrowdScene> scene, ecs::Res<const ecs::Time> time) {
-  CrowdScene& s = *scene;
+  advance_plan(*scene, time->sim_time);
+}
+
+void advance_plan(CrowdScene& s, double now) {
   const FloorPlan& plan = *s.plan;
-  const double now = time->sim_time;
   bool openings_changed = false;
   while (s.next_event < s.event_order.size()) {
     const PlanEvent& e = plan.events[s.event_order[s.next_event]];

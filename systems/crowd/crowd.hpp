@@ -195,6 +195,12 @@ struct HaloLink {
   std::function<void(std::span<const Ghost> mine, CrowdGhosts& ghosts)> exchange;
 };
 
+/// The plan's events due by `now` (s): doors and exits open and close, fires start
+/// and the navigation mesh is updated for them. A function of time alone (called
+/// for every tick in order, it leaves the same scene), which is how a resumed run
+/// (checkpoint.hpp) rebuilds the plan's state.
+void advance_plan(CrowdScene& scene, double now);
+
 /// The systems (see the table above). Each is a plain function over queries.
 void crowd_events_system(ecs::Res<CrowdScene> scene, ecs::Res<const ecs::Time> time);
 void crowd_navigate_system(ecs::Query<CrowdMember, const CrowdMotion, NavPath, PreferredVelocity> people,

@@ -48,6 +48,8 @@ DistributedCrowd::DistributedCrowd(const io::Scene& scene, Comm& comm, const Dis
     : comm_(&comm), options_(o) {
   const int me = comm.rank(), n = comm.size();
   CrowdRunOptions ro = o.run;
+  ro.resume = o.resume;
+  ro.resume_stats = me == 0;
   ro.select = [this, me, n](std::span<const Placement> placed) {
     std::vector<glm::vec2> at;
     at.reserve(placed.size());
@@ -70,7 +72,7 @@ DistributedCrowd::DistributedCrowd(const io::Scene& scene, Comm& comm, const Dis
   exchange_ghosts(ghosts_of(w), w.resource<CrowdGhosts>());
   const std::vector<std::uint64_t> counts = people_per_process();
   balance_.initial = balance_.worst = balance_.last = imbalance(counts);
-  next_balance_ = o.rebalance_interval;
+  next_balance_ = run_->time() + o.rebalance_interval;
 }
 
 DistributedCrowd::~DistributedCrowd() = default;
@@ -262,6 +264,61 @@ CrowdStats DistributedCrowd::stats() {
   return merge_stats(all);
 }
 
+Checkpoint DistributedCrowd::checkpoint() {
+  Checkpoint c = run_->checkpoint();
+  c.stats = stats();
+  // Every process's people to process 0, in one message each.
+  ByteWriter mine;
+  for (std::size_t k = 0; k < c.ids.size(); ++k) {
+    mine.put(c.ids[k]);
+    mine.put(c.positions[k]);
+    mine.put(static_cast<std::uint32_t>(c.records[k].size()));
+    mine.put_bytes(c.records[k]);
+  }
+  std::vector<Bytes> out(static_cast<std::size_t>(comm_->size()));
+  out[0] = std::move(mine.bytes());
+  const std::vector<Bytes> in = comm_->exchange(out, "gathering a checkpoint");
+  c.ids.clear();
+  c.positions.clear();
+  c.records.clear();
+  if (comm_->rank() != 0) return c;
+  for (std::size_t r = 0; r < in.size(); ++r) {
+    ByteReader b(in[r], "checkpoint people from process " + std::to_string(r));
+    while (!b.done()) {
+      c.ids.push_back(b.get<std::uint32_t>("an id"));
+      c.positions.push_back(b.get<glm::vec2>("a position"));
+      const auto size = b.get<std::uint32_t>("a record's length");
+      const auto rec = b.take(size, "a record");
+      c.records.emplace_back(rec.begin(), rec.end());
+    }
+  }
+  // By id, whatever the split: the same crowd gives the same file.
+  std::vector<std::size_t> order(c.ids.size());
+  for (std::size_t k = 0; k < order.size(); ++k) order[k] = k;
+  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return c.ids[a] < c.ids[b]; });
+  Checkpoint sorted = c;
+  for (std::size_t k = 0; k < order.size(); ++k) {
+    sorted.ids[k] = c.ids[order[k]];
+    sorted.positions[k] = c.positions[order[k]];
+    sorted.records[k] = std::move(c.records[order[k]]);
+  }
+  return sorted;
+}
+
+void DistributedCrowd::save(const std::filesystem::path& file) {
+  const Checkpoint c = checkpoint();
+  std::string error;
+  if (comm_->rank() == 0) try {
+      write_checkpoint(file, c);
+    } catch (const CheckpointError& e) {
+      error = e.what();
+    }
+  // Every process learns whether it worked, so all of them stop or none.
+  std::uint64_t failed[1] = {error.empty() ? 0u : 1u};
+  comm_->sum(failed, "confirming a checkpoint");
+  if (failed[0]) throw CheckpointError(error.empty() ? "process 0 could not write " + file.string() : error);
+}
+
 DistributedCounters DistributedCrowd::totals() {
   DistributedCounters t = counters_;
   std::uint64_t v[] = {t.ghosts, t.halo_bytes, t.migrations, t.migration_bytes};
@@ -278,107 +335,6 @@ DistributedCounters DistributedCrowd::totals() {
 }
 
 // ---- statistics ------------------------------------------------------------------
-
-void write_stats(const CrowdStats& s, ByteWriter& o) {
-  for (const std::uint32_t v : {s.people, s.left, s.arrived}) o.put(v);
-  o.put(static_cast<std::uint32_t>(s.exits.size()));
-  for (const ExitCount& e : s.exits) {
-    o.put(e.count);
-    o.put(e.first);
-    o.put(e.last);
-  }
-  o.put_vector(s.line_crossings);
-  o.put(static_cast<std::uint32_t>(s.areas.size()));
-  for (const auto& a : s.areas) {
-    o.put(static_cast<std::uint32_t>(a.size()));
-    for (const AreaSample& x : a) {
-      o.put(x.time);
-      o.put(x.people);
-      o.put(x.density);
-      o.put(x.speed);
-    }
-  }
-  o.put_vector(s.travel_times);
-  o.put(static_cast<std::uint32_t>(s.inside.size()));
-  for (const auto& [t, n] : s.inside) {
-    o.put(t);
-    o.put(n);
-  }
-  o.put(s.overlaps_deeper_than_1cm);
-  o.put(s.max_overlap);
-  o.put(s.inside_walls);
-  o.put(s.max_wall_depth);
-  o.put(s.max_foot_skate);
-  o.put(s.skate_steps);
-  o.put(s.density.origin);
-  o.put(s.density.cell);
-  o.put(static_cast<std::int32_t>(s.density.width));
-  o.put(static_cast<std::int32_t>(s.density.height));
-  o.put_vector(s.density.person_seconds);
-  o.put(s.density.seconds);
-  o.put(s.last_sample);
-  o.put(s.ticks);
-}
-
-CrowdStats read_stats(ByteReader& in) {
-  constexpr std::size_t big = std::size_t{1} << 28;
-  CrowdStats s;
-  s.people = in.get<std::uint32_t>("people");
-  s.left = in.get<std::uint32_t>("left");
-  s.arrived = in.get<std::uint32_t>("arrived");
-  const auto exits = in.get<std::uint32_t>("exit count");
-  if (exits > (1u << 16)) in.fail(std::to_string(exits) + " exits, expected at most 65536");
-  s.exits.resize(exits);
-  for (ExitCount& e : s.exits) {
-    e.count = in.get<std::uint32_t>("an exit's count");
-    e.first = in.get<double>("an exit's first");
-    e.last = in.get<double>("an exit's last");
-  }
-  s.line_crossings = in.get_vector<std::uint32_t>("line crossings", 1u << 16);
-  const auto areas = in.get<std::uint32_t>("area count");
-  if (areas > (1u << 16)) in.fail(std::to_string(areas) + " areas, expected at most 65536");
-  s.areas.resize(areas);
-  for (auto& a : s.areas) {
-    const auto k = in.get<std::uint32_t>("sample count");
-    if (k > in.left() / 20) in.fail(std::to_string(k) + " samples, more than the bytes left hold");
-    a.resize(k);
-    for (AreaSample& x : a) {
-      x.time = in.get<double>("a sample's time");
-      x.people = in.get<std::uint32_t>("a sample's people");
-      x.density = in.get<float>("a sample's density");
-      x.speed = in.get<float>("a sample's speed");
-    }
-  }
-  s.travel_times = in.get_vector<double>("travel times", big);
-  const auto inside = in.get<std::uint32_t>("inside count");
-  if (inside > in.left() / 12) in.fail(std::to_string(inside) + " samples inside, more than the bytes left hold");
-  s.inside.resize(inside);
-  for (auto& [t, n] : s.inside) {
-    t = in.get<double>("a time");
-    n = in.get<std::uint32_t>("people inside");
-  }
-  s.overlaps_deeper_than_1cm = in.get<std::uint64_t>("overlaps");
-  s.max_overlap = in.get<float>("max overlap");
-  s.inside_walls = in.get<std::uint64_t>("inside walls");
-  s.max_wall_depth = in.get<float>("max wall depth");
-  s.max_foot_skate = in.get<float>("max foot skate");
-  s.skate_steps = in.get<std::uint64_t>("skate steps");
-  s.density.origin = in.get<glm::vec2>("density origin");
-  s.density.cell = in.get<float>("density cell");
-  s.density.width = in.get<std::int32_t>("density width");
-  s.density.height = in.get<std::int32_t>("density height");
-  s.density.person_seconds = in.get_vector<float>("density map", big);
-  if (s.density.width < 0 || s.density.height < 0 ||
-      s.density.person_seconds.size() !=
-          static_cast<std::size_t>(s.density.width) * static_cast<std::size_t>(s.density.height))
-    in.fail("a density map of " + std::to_string(s.density.person_seconds.size()) + " cells, expected " +
-            std::to_string(s.density.width) + " x " + std::to_string(s.density.height));
-  s.density.seconds = in.get<double>("density seconds");
-  s.last_sample = in.get<double>("last sample");
-  s.ticks = in.get<std::uint64_t>("ticks");
-  if (!in.done()) in.fail(std::to_string(in.left()) + " bytes after the statistics");
-  return s;
-}
 
 CrowdStats merge_stats(std::span<const CrowdStats> parts) {
   CrowdStats m;

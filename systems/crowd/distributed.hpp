@@ -30,6 +30,7 @@
 #include <vector>
 
 #include "io/scene.hpp"
+#include "systems/crowd/checkpoint.hpp"
 #include "systems/crowd/comm.hpp"
 #include "systems/crowd/decomposition.hpp"
 #include "systems/crowd/run.hpp"
@@ -42,6 +43,9 @@ struct DistributedOptions {
   double rebalance_interval = 10.0;
   /// Re-cut when the most people on one process exceed the mean by this factor.
   double rebalance_threshold = 1.25;
+  /// Go on from this checkpoint (written by any number of processes): each
+  /// process takes the people now in its region; the first keeps the statistics.
+  const Checkpoint* resume = nullptr;
 };
 
 /// What the distribution cost (this process's share, or summed over all: totals()).
@@ -92,8 +96,13 @@ class DistributedCrowd {
   std::size_t remaining();  ///< people on the whole plan
   std::size_t moving();     ///< still to arrive or leave, everywhere
   std::vector<std::uint64_t> people_per_process();
-  std::uint64_t people_hash();   ///< as crowd::people_hash of the single-process run
-  CrowdStats stats();            ///< everyone's, merged (see merge_stats)
+  std::uint64_t people_hash();  ///< as crowd::people_hash of the single-process run
+  CrowdStats stats();           ///< everyone's, merged (see merge_stats)
+  /// The whole crowd as one checkpoint, on process 0 (the others get theirs
+  /// without people: the records travel to process 0 only).
+  Checkpoint checkpoint();
+  /// Writes checkpoint() to `file` from process 0 (FILE.tmp renamed over FILE).
+  void save(const std::filesystem::path& file);
   DistributedCounters totals();  ///< counters summed over processes (halo_s, migrate_s: the most)
   const DistributedCounters& counters() const { return counters_; }
   const Balance& balance() const { return balance_; }
@@ -123,8 +132,5 @@ float halo_width(const CrowdSettings& settings, float max_speed);
 /// The processes' statistics as one (counts summed, times and depths their
 /// extremes, area samples and density maps added up sample by sample).
 CrowdStats merge_stats(std::span<const CrowdStats> parts);
-/// CrowdStats as bytes and back (for gathering them; ByteReader errors name `where`).
-void write_stats(const CrowdStats& s, ByteWriter& out);
-CrowdStats read_stats(ByteReader& in);
 
 }  // namespace simhuman::crowd

@@ -21,7 +21,7 @@ namespace simhuman::crowd {
 namespace {
 
 constexpr std::uint8_t kWalker = 1, kPoint = 2;
-constexpr std::size_t kMaxJoints = 1024, kMaxCorners = 1u << 16;
+constexpr std::size_t kMaxCorners = 1u << 16;
 
 template <typename E>
 void put_enum(ByteWriter& o, E v) {

@@ -43,6 +43,47 @@ void check_reachable(const CrowdScene& s, const std::vector<Placement>& people, 
   }
 }
 
+// Everything a run's people are made from: the templates, every placement, the
+// seed. A checkpoint of another scene (or seed, or body set) differs here.
+std::uint64_t fingerprint_of(const std::vector<BodyTemplate>& templates, const std::vector<Placement>& placed,
+                             std::uint64_t seed) {
+  ecs::Hasher h;
+  h.u64(seed);
+  h.u64(templates.size());
+  for (const BodyTemplate& t : templates) {
+    h.u64(t.body->model.joints.size());
+    h.bytes(&t.stature, sizeof t.stature);
+    h.bytes(&t.radius, sizeof t.radius);
+  }
+  h.u64(placed.size());
+  for (const Placement& p : placed) {
+    h.bytes(&p.position, sizeof p.position);
+    h.u64((std::uint64_t{p.region} << 16) | p.body);
+    h.bytes(&p.free_speed, sizeof p.free_speed);
+    h.bytes(&p.start_time, sizeof p.start_time);
+  }
+  return h.value();
+}
+
+// Statistics shaped like `s` (the same exits, lines, areas and samples) with every
+// count, time and depth at zero: a process's share of a resumed run, whose first
+// process holds the totals so far.
+CrowdStats zeroed_like(const CrowdStats& s) {
+  CrowdStats z;
+  z.exits.resize(s.exits.size());
+  z.line_crossings.assign(s.line_crossings.size(), 0);
+  z.areas = s.areas;
+  for (auto& a : z.areas)
+    for (AreaSample& x : a) x = AreaSample{x.time, 0, 0, 0};
+  z.inside = s.inside;
+  for (auto& i : z.inside) i.second = 0;
+  z.density = s.density;
+  std::fill(z.density.person_seconds.begin(), z.density.person_seconds.end(), 0.0f);
+  z.last_sample = s.last_sample;
+  z.ticks = s.ticks;
+  return z;
+}
+
 }  // namespace
 
 CrowdSettings crowd_settings(const io::SceneCrowd& c) {
@@ -59,8 +100,11 @@ CrowdSettings crowd_settings(const io::SceneCrowd& c) {
 CrowdRun::CrowdRun(const io::Scene& scene, const CrowdRunOptions& o)
     : app_(ecs::Scheduler::Options{.threads = o.threads, .fixed_dt = o.fixed_dt}) {
   const std::string name = scene_name(scene);
+  name_ = name;
+  fixed_dt_ = o.fixed_dt;
   if (scene.plan.regions.empty()) throw CrowdError(name + ": no crowd: the plan has no regions to spawn people in");
   const std::uint64_t seed = o.seed.value_or(scene.crowd.seed);
+  seed_ = seed;
   try {
     templates_ = make_templates({.seed = seed,
                                  .templates = scene.crowd.body_templates,
@@ -78,18 +122,13 @@ CrowdRun::CrowdRun(const io::Scene& scene, const CrowdRunOptions& o)
     CrowdScene& cs = app_.world().emplace_resource<CrowdScene>(make_crowd_scene(plan, settings));
     check_reachable(cs, placed, warnings_);
     const bool walkers = o.walkers.value_or(scene.crowd.locomotion == io::SceneCrowd::Locomotion::walker);
-    std::vector<std::uint32_t> only;
-    if (o.select) {
-      only = o.select(placed);
-      for (const std::uint32_t id : only)
-        if (id >= placed.size())
-          throw CrowdError("the selection names person " + std::to_string(id) + " of " + std::to_string(placed.size()));
-    }
-    const std::vector<ecs::Entity> spawned = spawn_people(app_.world(), *plan, templates_, placed,
-                                                          {.walkers = walkers, .only = only});
+    fingerprint_ = fingerprint_of(templates_, placed, seed);
+    walkers_ = walkers;
     people_.assign(placed.size(), ecs::null_entity);
-    for (std::size_t k = 0; k < spawned.size(); ++k) people_[o.select ? only[k] : k] = spawned[k];
-    app_.world().resource<CrowdStats>().people = static_cast<std::uint32_t>(spawned.size());
+    if (o.resume)
+      resume_from(*o.resume, o);
+    else
+      spawn_selected(o);
   } catch (const CrowdError& e) {
     throw CrowdError(name + ": " + e.what());
   } catch (const NavMeshError& e) {
@@ -98,6 +137,99 @@ CrowdRun::CrowdRun(const io::Scene& scene, const CrowdRunOptions& o)
 }
 
 CrowdRun::~CrowdRun() = default;
+
+void CrowdRun::spawn_selected(const CrowdRunOptions& o) {
+  std::vector<std::uint32_t> only;
+  if (o.select) {
+    only = o.select(placements_);
+    for (const std::uint32_t id : only)
+      if (id >= placements_.size())
+        throw CrowdError("the selection names person " + std::to_string(id) + " of " +
+                         std::to_string(placements_.size()));
+  }
+  const std::vector<ecs::Entity> spawned = spawn_people(app_.world(), *scene().plan, templates_, placements_,
+                                                        {.walkers = walkers_, .only = only});
+  for (std::size_t k = 0; k < spawned.size(); ++k) people_[o.select ? only[k] : k] = spawned[k];
+  app_.world().resource<CrowdStats>().people = static_cast<std::uint32_t>(spawned.size());
+}
+
+void CrowdRun::resume_from(const Checkpoint& c, const CrowdRunOptions& o) {
+  const std::string what = name_ + ": the checkpoint of " + c.scene + " at " + std::to_string(c.time()) + " s";
+  if (c.fingerprint != fingerprint_)
+    throw CheckpointError(what + " was written for another scene, seed or set of bodies");
+  if (c.walkers != walkers_)
+    throw CheckpointError(what + " moves its people " + (c.walkers ? "as walkers" : "as points") + ", this run " +
+                          (walkers_ ? "as walkers" : "as points"));
+  const double dt = app_.scheduler().options().fixed_dt;
+  if (c.fixed_dt != dt)
+    throw CheckpointError(what + " ticks every " + std::to_string(c.fixed_dt) + " s, this run every " +
+                          std::to_string(dt) + " s");
+  // The plan as its events left it, tick by tick as the run went.
+  CrowdScene& cs = app_.world().resource<CrowdScene>();
+  for (std::uint64_t k = 0; k < c.fixed_tick; ++k) advance_plan(cs, static_cast<double>(k) * dt);
+  ecs::World& w = app_.world();
+  ecs::Time& t = w.has_resource<ecs::Time>() ? w.resource<ecs::Time>() : w.emplace_resource<ecs::Time>();
+  t.fixed_dt = dt;
+  t.fixed_tick = c.fixed_tick;
+  t.sim_time = c.time();
+  t.frame = c.frame;
+  t.elapsed = c.elapsed;
+  CrowdStats& st = w.resource<CrowdStats>();
+  st = o.resume_stats ? c.stats : zeroed_like(c.stats);
+  // Who is here: as spawning selects from the placements, but where people are now.
+  std::vector<Placement> now(c.ids.size());
+  for (std::size_t k = 0; k < c.ids.size(); ++k) {
+    if (c.ids[k] >= placements_.size())
+      throw CheckpointError(what + " holds person " + std::to_string(c.ids[k]) + " of " +
+                            std::to_string(placements_.size()));
+    now[k] = placements_[c.ids[k]];
+    now[k].position = c.positions[k];
+  }
+  std::vector<std::uint32_t> pick;
+  if (o.select)
+    pick = o.select(now);
+  else
+    for (std::uint32_t k = 0; k < now.size(); ++k) pick.push_back(k);
+  for (const std::uint32_t k : pick) {
+    if (k >= c.records.size()) throw CrowdError("the selection names checkpoint person " + std::to_string(k));
+    ByteReader in(c.records[k], what + ", person " + std::to_string(c.ids[k]));
+    try {
+      const ecs::Entity e = adopt(in);
+      if (!in.done()) in.fail(std::to_string(in.left()) + " bytes after the person's state");
+      if (w.get<CrowdMember>(e).id != c.ids[k])
+        in.fail("the record is of person " + std::to_string(w.get<CrowdMember>(e).id));
+    } catch (const PersonStateError& e) {
+      throw CheckpointError(e.what());
+    }
+  }
+}
+
+Checkpoint CrowdRun::checkpoint() const {
+  Checkpoint c;
+  c.scene = name_;
+  c.fingerprint = fingerprint_;
+  c.seed = seed_;
+  c.walkers = walkers_;
+  c.fixed_dt = fixed_dt_;
+  const ecs::World& w = app_.world();
+  if (w.has_resource<ecs::Time>()) {
+    const ecs::Time& t = w.resource<ecs::Time>();
+    c.fixed_tick = t.fixed_tick;
+    c.frame = t.frame;
+    c.elapsed = t.elapsed;
+  }
+  c.stats = stats();
+  for (std::uint32_t id = 0; id < people_.size(); ++id) {
+    const ecs::Entity e = people_[id];
+    if (e == ecs::null_entity || !w.alive(e)) continue;
+    ByteWriter rec;
+    write_person(w, e, placements_[id].body, rec);
+    c.ids.push_back(id);
+    c.positions.push_back(w.get<CrowdMotion>(e).position);
+    c.records.push_back(std::move(rec.bytes()));
+  }
+  return c;
+}
 
 void CrowdRun::step() { app_.run_for(app_.scheduler().options().fixed_dt); }
 

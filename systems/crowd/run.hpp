@@ -17,6 +17,7 @@
 
 #include "ecs/app.hpp"
 #include "io/scene.hpp"
+#include "systems/crowd/checkpoint.hpp"
 #include "systems/crowd/crowd.hpp"
 #include "systems/crowd/person_state.hpp"
 #include "systems/crowd/population.hpp"
@@ -33,6 +34,15 @@ struct CrowdRunOptions {
   /// Which of the placed people to spawn here, by id (placement index), in the
   /// order given; none: everyone. A rank of a distributed crowd spawns its share.
   std::function<std::vector<std::uint32_t>(std::span<const Placement>)> select{};
+  /// Go on from this checkpoint (checkpoint.hpp) instead of the start: the plan's
+  /// events replayed to its tick, its people (those `select` picks, by where they
+  /// are now: the Placements it is given hold their present positions) restored.
+  /// Throws CheckpointError when it was written for another scene, seed,
+  /// locomotion or tick length.
+  const Checkpoint* resume = nullptr;
+  /// With `resume`: take the checkpoint's statistics (false: start them from zero,
+  /// as the other processes of a distributed crowd do; the first keeps them).
+  bool resume_stats = true;
 };
 
 class CrowdRun {
@@ -73,6 +83,11 @@ class CrowdRun {
   ecs::Entity adopt(ByteReader& record);
   /// Writes person `id`'s record and removes the person from this world.
   void release(std::uint32_t id, ByteWriter& record);
+  /// This run as a checkpoint: its tick, its statistics, its people's records.
+  Checkpoint checkpoint() const;
+  /// The scene as this run placed it (its placements, templates and seed): a
+  /// checkpoint must have been written for the same one.
+  std::uint64_t fingerprint() const { return fingerprint_; }
   /// Each person's state hash (person_state_hash), by id, of those here.
   std::vector<std::pair<std::uint32_t, std::uint64_t>> person_hashes() const;
   /// Hash of every person's crowd state, root and joints, and of the run's record
@@ -85,11 +100,18 @@ class CrowdRun {
   const std::vector<std::string>& warnings() const { return warnings_; }
 
  private:
+  void spawn_selected(const CrowdRunOptions& o);
+  void resume_from(const Checkpoint& c, const CrowdRunOptions& o);
+
   ecs::App app_;
   std::vector<BodyTemplate> templates_;
   std::vector<ecs::Entity> people_;
   std::vector<Placement> placements_;
   std::vector<std::string> warnings_;
+  std::string name_;
+  std::uint64_t seed_ = 0, fingerprint_ = 0;
+  double fixed_dt_ = 1.0 / 60;
+  bool walkers_ = true;
 };
 
 /// One hash of a crowd's people, from person_hashes (every process's, in any order)

@@ -9,6 +9,13 @@ if(SIMHUMAN_WITH_MPI AND SIMHUMAN_MPIRUN)
   add_test(NAME Mpi.HallwayPointsOn3ProcessesEndAsOne
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/same_crowd_on_ranks.sh $<TARGET_FILE:simhuman>
                    ${PROJECT_SOURCE_DIR}/data/scenes/crowd/hallway_200.json 30 --points -- 3)
+  add_test(NAME Mpi.CheckpointOn2ProcessesResumedOn4EndsAsOne
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/checkpoint_across_ranks.sh $<TARGET_FILE:simhuman>
+                   ${PROJECT_SOURCE_DIR}/data/scenes/evacuation.json 40 2 4)
+  add_test(NAME Mpi.AProcessThatHangsOrDiesStopsTheRunNamingIt
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/faults.sh $<TARGET_FILE:simhuman>
+                   ${PROJECT_SOURCE_DIR}/data/scenes/crowd/crossing_90.json)
   set_tests_properties(Mpi.EvacuationWalkersOn1And2And4ProcessesEndAsOne Mpi.HallwayPointsOn3ProcessesEndAsOne
+                       Mpi.CheckpointOn2ProcessesResumedOn4EndsAsOne Mpi.AProcessThatHangsOrDiesStopsTheRunNamingIt
                        PROPERTIES LABELS mpi TIMEOUT 600)
 endif()

@@ -12,6 +12,7 @@
 
 #include "components/crowd.hpp"
 #include "io/scene.hpp"
+#include "systems/crowd/checkpoint.hpp"
 #include "systems/crowd/decomposition.hpp"
 #include "systems/crowd/distributed.hpp"
 #include "systems/crowd/person_state.hpp"
@@ -174,6 +175,7 @@ struct RankResult {
   CrowdStats stats;
   DistributedCounters totals;
   Balance balance;
+  Checkpoint checkpoint;  ///< rank 0's: the whole crowd at the end
   std::string error;
 };
 
@@ -194,6 +196,10 @@ std::vector<RankResult> run_ranks(const io::Scene& s, int ranks, double seconds,
         res.stats = c.stats();
         res.totals = c.totals();
         res.balance = c.balance();
+        if (r == 0)
+          res.checkpoint = c.checkpoint();
+        else
+          (void)c.checkpoint();  // a collective
       } catch (const std::exception& e) {
         res.error = e.what();
       }
@@ -290,4 +296,93 @@ TEST(Distributed, TheHaloCoversEveryNeighbourhoodTheSystemsRead) {
   EXPECT_GE(halo_width(s, 1.6f), 2.0f + s.brake_time * 1.6f);
   s.orca.neighbour_distance = 2;
   EXPECT_GE(halo_width(s, 3.0f), 2.0f + s.brake_time * 3.0f);
+}
+
+// A run saved part-way and resumed ends as the uninterrupted one, whatever the
+// number of processes that wrote the checkpoint and that read it.
+TEST(Checkpoint, ResumedRunsEndAsTheUninterruptedOnAnyNumberOfProcesses) {
+  const io::Scene s = scene("evacuation.json");
+  CrowdRunOptions one;
+  one.threads = 1;
+  CrowdRun whole(s, one);
+  whole.run_for(36);
+  const std::uint64_t expected = hash_of(whole);
+
+  CrowdRun first(s, one);
+  first.run_for(18);
+  const Checkpoint c = parse_checkpoint(checkpoint_bytes(first.checkpoint()), "one process at 18 s");
+  EXPECT_EQ(c.ids.size(), first.remaining());
+  EXPECT_DOUBLE_EQ(c.time(), 18.0);
+  // One process resumes it.
+  CrowdRunOptions ro = one;
+  ro.resume = &c;
+  CrowdRun again(s, ro);
+  EXPECT_EQ(hash_of(again), hash_of(first)) << "resumed, before a tick";
+  again.run_for(18);
+  EXPECT_EQ(hash_of(again), expected);
+  expect_same_counts(again.stats(), whole.stats());
+  // Two processes resume it; three write one that one process resumes.
+  DistributedOptions d;
+  d.run.threads = 1;
+  d.resume = &c;
+  const std::vector<RankResult> two = run_ranks(s, 2, 18, d);
+  for (const RankResult& r : two) EXPECT_EQ(r.hash, expected) << r.error;
+  expect_same_counts(two[0].stats, whole.stats());
+  d.resume = nullptr;
+  const std::vector<RankResult> three = run_ranks(s, 3, 18, d);
+  ASSERT_EQ(three[0].error, "");
+  const Checkpoint c3 = parse_checkpoint(checkpoint_bytes(three[0].checkpoint), "three processes at 18 s");
+  EXPECT_EQ(checkpoint_bytes(c3), checkpoint_bytes(c)) << "the same crowd gives the same file, however it was split";
+  ro.resume = &c3;
+  CrowdRun after_three(s, ro);
+  after_three.run_for(18);
+  EXPECT_EQ(hash_of(after_three), expected);
+}
+
+TEST(Checkpoint, DamagedTruncatedForeignOrMismatchedFilesAreRefused) {
+  const io::Scene s = scene("crowd/head_on.json");
+  CrowdRunOptions o;
+  o.threads = 1;
+  CrowdRun r(s, o);
+  r.run_for(3);
+  const Bytes good = checkpoint_bytes(r.checkpoint());
+  auto refused = [&](const Bytes& b, const std::string& want) {
+    try {
+      (void)parse_checkpoint(b, "test.ckpt");
+      ADD_FAILURE() << "accepted; expected an error with '" << want << "'";
+    } catch (const CheckpointError& e) {
+      EXPECT_NE(std::string(e.what()).find("test.ckpt"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find(want), std::string::npos) << e.what();
+    }
+  };
+  for (const std::size_t keep : {std::size_t{0}, std::size_t{5}, std::size_t{12}, good.size() / 3, good.size() - 1})
+    refused(Bytes(good.begin(), good.begin() + static_cast<std::ptrdiff_t>(keep)),
+            keep < 8 ? "truncated" : (keep < 20 ? "truncated" : "damaged or truncated"));
+  Bytes flipped = good;
+  flipped[good.size() / 2] ^= std::byte{1};
+  refused(flipped, "damaged");
+  Bytes magic = good;
+  magic[0] = std::byte{'X'};
+  refused(magic, "not a simhuman crowd checkpoint");
+  Bytes version = good;
+  version[8] = std::byte{9};
+  refused(version, "version 9");
+  // Well formed, but of another scene, or moving its people otherwise.
+  const Checkpoint c = parse_checkpoint(good, "head_on.ckpt");
+  CrowdRunOptions other = o;
+  other.resume = &c;
+  try {
+    CrowdRun wrong(scene("crowd/crossing_90.json"), other);
+    ADD_FAILURE() << "a checkpoint of head_on resumed the crossing";
+  } catch (const CheckpointError& e) {
+    EXPECT_NE(std::string(e.what()).find("another scene"), std::string::npos) << e.what();
+  }
+  other.walkers = false;
+  try {
+    CrowdRun points(s, other);
+    ADD_FAILURE() << "a checkpoint of walkers resumed as points";
+  } catch (const CheckpointError& e) {
+    EXPECT_NE(std::string(e.what()).find("as walkers"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(read_checkpoint("/nonexistent/x.ckpt"), CheckpointError);
 }

@@ -1,0 +1,35 @@
+#!/usr/bin/env bash
+# A process of an MPI crowd that hangs or dies stops the whole run with an error
+# naming it (and the last checkpoint), instead of leaving the others waiting for
+# ever (docs/crowds.md §9). SIMHUMAN_CROWD_FAULT=RANK:SECONDS:hang|exit makes that
+# process hang or exit when the run reaches SECONDS of simulated time.
+#   tests/mpi/faults.sh SIMHUMAN SCENE
+set -uo pipefail
+simhuman=$1 scene=$2
+mpi=(mpirun --oversubscribe)
+[[ $(id -u) -eq 0 ]] && mpi+=(--allow-run-as-root)
+out=$(mktemp -d)
+trap 'rm -rf "$out"' EXIT
+status=0
+for fault in hang exit; do
+  start=$SECONDS
+  timeout 240 "${mpi[@]}" -np 3 -x SIMHUMAN_CROWD_FAULT="1:6:$fault" "$simhuman" crowd "$scene" --seconds 30 \
+    --threads 1 --points --mpi-timeout 5 --checkpoint "$out/run.ckpt" --checkpoint-every 3 --json \
+    >"$out/$fault.out" 2>"$out/$fault.err"
+  rc=$?
+  took=$((SECONDS - start))
+  echo "process 1 told to $fault at 6 s: mpirun exit $rc after $took s; its messages:"
+  grep -E "process|Process name|checkpoint" "$out/$fault.err" | head -5
+  if [[ $rc -eq 0 || $rc -eq 124 ]]; then echo "FAIL: the run did not stop with an error ($rc)"; status=1; fi
+  # A hang: the others' deadline names it. A death: mpirun ends the job at once and
+  # names it itself ("Process name: [[job,1],1]"), after the checkpoint lines.
+  if ! grep -qE "no answer from process 1 |Process name: \[\[[0-9]+,[0-9]+\],1\]" "$out/$fault.err"; then
+    echo "FAIL: process 1 is not named"; status=1
+  fi
+  grep -q "checkpoint .* at t = 3.0 s" "$out/$fault.err" || { echo "FAIL: no checkpoint at 3 s reported"; status=1; }
+  if [[ $fault == hang ]] && ! grep -q "last checkpoint .*at t = 3.0 s" "$out/$fault.err"; then
+    echo "FAIL: the last checkpoint (3 s) is not named"; status=1
+  fi
+  [[ -s $out/run.ckpt ]] || { echo "FAIL: no checkpoint survived"; status=1; }
+done
+exit $status
