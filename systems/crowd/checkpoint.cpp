@@ -196,7 +196,7 @@ Checkpoint parse_checkpoint(std::span<const std::byte> bytes, const std::string&
     const auto walkers = body.get<std::uint8_t>("the locomotion");
     if (walkers > 1) body.fail("the locomotion " + std::to_string(walkers) + ", expected 0 (points) or 1 (walkers)");
     c.walkers = walkers != 0;
-    c.fixed_dt = body.get<double>("the fixed dt");
+    c.fixed_dt = body.get_finite<double>("the fixed dt");
     if (!(c.fixed_dt > 0 && c.fixed_dt <= 1))
       body.fail("a fixed dt of " + std::to_string(c.fixed_dt) + " s, expected (0, 1]");
     c.fixed_tick = body.get<std::uint64_t>("the ticks done");
@@ -215,7 +215,7 @@ Checkpoint parse_checkpoint(std::span<const std::byte> bytes, const std::string&
     c.records.reserve(people);
     for (std::uint32_t k = 0; k < people; ++k) {
       c.ids.push_back(body.get<std::uint32_t>("a person's id"));
-      c.positions.push_back(body.get<glm::vec2>("a person's position"));
+      c.positions.push_back(body.get_finite<glm::vec2>("a person's position"));
       const auto size = body.get<std::uint32_t>("a record's length");
       if (size > kMaxRecord) body.fail("a record of " + std::to_string(size) + " bytes");
       const auto r = body.take(size, "a person's record");

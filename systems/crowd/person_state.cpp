@@ -60,11 +60,11 @@ CrowdMember get_member(ByteReader& in) {
   m.goal = in.get<std::uint16_t>("CrowdMember.goal");
   m.waypoint = in.get<std::uint16_t>("CrowdMember.waypoint");
   m.phase = get_enum(in, "CrowdMember.phase", CrowdPhase::left);
-  m.radius = in.get<float>("CrowdMember.radius");
-  m.free_speed = in.get<float>("CrowdMember.free_speed");
-  m.start_time = in.get<double>("CrowdMember.start_time");
-  m.end_time = in.get<double>("CrowdMember.end_time");
-  m.start = in.get<glm::vec2>("CrowdMember.start");
+  m.radius = in.get_finite<float>("CrowdMember.radius");
+  m.free_speed = in.get_finite<float>("CrowdMember.free_speed");
+  m.start_time = in.get_finite<double>("CrowdMember.start_time");
+  m.end_time = in.get_finite<double>("CrowdMember.end_time");
+  m.start = in.get_finite<glm::vec2>("CrowdMember.start");
   if (!(m.radius > 0 && m.radius < 2) || !std::isfinite(m.free_speed))
     in.fail("CrowdMember of person " + std::to_string(m.id) + ": radius " + std::to_string(m.radius) +
             " m, expected 0..2 m, and a finite speed");
@@ -82,16 +82,18 @@ void put_requested(ByteWriter& o, const RequestedVelocity& r) {
 }
 RequestedVelocity get_requested(ByteReader& in) {
   RequestedVelocity r;
-  r.value = in.get<glm::vec2>("RequestedVelocity.value");
+  r.value = in.get_finite<glm::vec2>("RequestedVelocity.value");
   r.brake = get_bool(in, "RequestedVelocity.brake");
   r.room = in.get<float>("RequestedVelocity.room");
   r.ahead = in.get<float>("RequestedVelocity.ahead");
-  for (glm::vec3& n : r.nearby) n = in.get<glm::vec3>("RequestedVelocity.nearby");
+  if (std::isnan(r.room) || std::isnan(r.ahead) || r.room < 0 || r.ahead < 0)
+    in.fail("RequestedVelocity.room/ahead: expected distances (m, or infinity), got NaN or a negative");
+  for (glm::vec3& n : r.nearby) n = in.get_finite<glm::vec3>("RequestedVelocity.nearby");
   r.nearby_count = in.get<std::uint8_t>("RequestedVelocity.nearby_count");
   if (r.nearby_count > RequestedVelocity::kNearby)
     in.fail("RequestedVelocity.nearby_count " + std::to_string(r.nearby_count) + ", expected at most " +
             std::to_string(RequestedVelocity::kNearby));
-  r.preferred = in.get<glm::vec2>("RequestedVelocity.preferred");
+  r.preferred = in.get_finite<glm::vec2>("RequestedVelocity.preferred");
   return r;
 }
 
@@ -106,13 +108,13 @@ void put_path(ByteWriter& o, const NavPath& p) {
 }
 NavPath get_path(ByteReader& in) {
   NavPath p;
-  p.corners = in.get_vector<glm::vec2>("NavPath.corners", kMaxCorners);
+  p.corners = in.get_finite_vector<glm::vec2>("NavPath.corners", kMaxCorners);
   p.next = in.get<std::uint32_t>("NavPath.next");
   p.mesh_version = in.get<std::uint32_t>("NavPath.mesh_version");
-  p.target = in.get<glm::vec2>("NavPath.target");
+  p.target = in.get_finite<glm::vec2>("NavPath.target");
   p.valid = get_bool(in, "NavPath.valid");
   p.reaches = get_bool(in, "NavPath.reaches");
-  p.replan_in = in.get<float>("NavPath.replan_in");
+  p.replan_in = in.get_finite<float>("NavPath.replan_in");
   if (p.next > p.corners.size())
     in.fail("NavPath.next " + std::to_string(p.next) + ", expected at most its " + std::to_string(p.corners.size()) +
             " corners");
@@ -133,14 +135,14 @@ void put_step(ByteWriter& o, const WalkStep& s) {
 WalkStep get_step(ByteReader& in, std::size_t joints) {
   WalkStep s;
   s.kind = get_enum(in, "WalkStep.kind", WalkStep::Kind::pivot);
-  s.duration = in.get<float>("WalkStep.duration");
-  s.from = in.get_vector<glm::vec3>("WalkStep.from", joints);
+  s.duration = in.get_finite<float>("WalkStep.duration");
+  s.from = in.get_finite_vector<glm::vec3>("WalkStep.from", joints);
   s.mid = get_enum(in, "WalkStep.mid", WalkStep::Key::side2_right);
   s.to = get_enum(in, "WalkStep.to", WalkStep::Key::side2_right);
   s.stance = get_enum(in, "WalkStep.stance", Easing::ease_out);
   for (float* f : {&s.swing_slope0, &s.swing_slope1, &s.twist_slope0, &s.twist_slope1, &s.lift, &s.heading0, &s.pivot})
-    *f = in.get<float>("WalkStep");
-  s.twist0 = in.get<glm::vec2>("WalkStep.twist0");
+    *f = in.get_finite<float>("WalkStep");
+  s.twist0 = in.get_finite<glm::vec2>("WalkStep.twist0");
   return s;
 }
 
@@ -172,14 +174,14 @@ void put_walker(ByteWriter& o, const Walker& wk) {
 }
 void get_walker(ByteReader& in, Walker& wk, std::size_t joints) {
   wk.command = get_enum(in, "Walker.command", WalkCommand::side_right);
-  wk.turn_request = in.get<float>("Walker.turn_request");
+  wk.turn_request = in.get_finite<float>("Walker.turn_request");
   wk.drive_arms = get_bool(in, "Walker.drive_arms");
   wk.halt = get_bool(in, "Walker.halt");
-  wk.step_length = in.get<float>("Walker.step_length");
-  wk.cadence = in.get<float>("Walker.cadence");
-  wk.backward_step = in.get<float>("Walker.backward_step");
+  wk.step_length = in.get_finite<float>("Walker.step_length");
+  wk.cadence = in.get_finite<float>("Walker.cadence");
+  wk.backward_step = in.get_finite<float>("Walker.backward_step");
   wk.state = get_enum(in, "Walker.state", WalkState::side_right);
-  wk.phase = in.get<float>("Walker.phase");
+  wk.phase = in.get_finite<float>("Walker.phase");
   wk.planted = get_enum(in, "Walker.planted", Foot::right);
   wk.steps = in.get<std::uint32_t>("Walker.steps");
   wk.steps_announced = in.get<std::uint32_t>("Walker.steps_announced");
@@ -198,13 +200,13 @@ void get_walker(ByteReader& in, Walker& wk, std::size_t joints) {
   const auto dir = in.get<std::int8_t>("Walker.direction");
   if (dir != 1 && dir != -1) in.fail("Walker.direction " + std::to_string(dir) + ", expected 1 or -1");
   wk.direction = dir;
-  wk.twist = in.get<glm::vec2>("Walker.twist");
-  wk.base = in.get_vector<glm::vec3>("Walker.base", joints);
+  wk.twist = in.get_finite<glm::vec2>("Walker.twist");
+  wk.base = in.get_finite_vector<glm::vec3>("Walker.base", joints);
   if (wk.base.size() != joints)
     in.fail("Walker.base: " + std::to_string(wk.base.size()) + " joints, expected " + std::to_string(joints));
   for (int leg = 0; leg < 2; ++leg) {
-    wk.feet.matrix[leg] = in.get<glm::mat4>("Walker.feet.matrix");
-    for (glm::vec3& a : wk.feet.angles[leg]) a = in.get<glm::vec3>("Walker.feet.angles");
+    wk.feet.matrix[leg] = in.get_finite<glm::mat4>("Walker.feet.matrix");
+    for (glm::vec3& a : wk.feet.angles[leg]) a = in.get_finite<glm::vec3>("Walker.feet.angles");
     wk.feet.valid[leg] = in.get<std::uint8_t>("Walker.feet.valid");
   }
 }
@@ -223,15 +225,15 @@ void put_skate(ByteWriter& o, const FootSkate& f) {
 }
 FootSkate get_skate(ByteReader& in) {
   FootSkate f;
-  f.threshold = in.get<float>("FootSkate.threshold");
-  f.current = in.get<float>("FootSkate.current");
-  f.max = in.get<float>("FootSkate.max");
+  f.threshold = in.get_finite<float>("FootSkate.threshold");
+  f.current = in.get_finite<float>("FootSkate.current");
+  f.max = in.get_finite<float>("FootSkate.max");
   f.steps = in.get<std::uint32_t>("FootSkate.steps");
   f.seen_steps = in.get<std::uint32_t>("FootSkate.seen_steps");
   f.foot = get_enum(in, "FootSkate.foot", Foot::right);
-  for (float& t : f.travel) t = in.get<float>("FootSkate.travel");
+  for (float& t : f.travel) t = in.get_finite<float>("FootSkate.travel");
   for (auto& leg : f.last)
-    for (glm::vec3& p : leg) p = in.get<glm::vec3>("FootSkate.last");
+    for (glm::vec3& p : leg) p = in.get_finite<glm::vec3>("FootSkate.last");
   for (bool& b : f.have_last) b = get_bool(in, "FootSkate.have_last");
   return f;
 }
@@ -245,7 +247,7 @@ VelocityWalker get_velocity_walker(ByteReader& in) {
   VelocityWalker v;
   for (float* f : {&v.step0, &v.cadence0, &v.stop_speed, &v.start_speed, &v.turn_on_spot, &v.stop_to_turn,
                    &v.heading_tolerance, &v.patience, &v.held_speed, &v.held})
-    *f = in.get<float>("VelocityWalker");
+    *f = in.get_finite<float>("VelocityWalker");
   return v;
 }
 
@@ -297,15 +299,15 @@ ecs::Entity read_person(ecs::World& w, ByteReader& in, std::span<const BodyTempl
     in.fail("locomotion " + std::to_string(kind) + ", expected 1 (walker) or 2 (point)");
   const CrowdMember m = get_member(in);
   CrowdMotion mo;
-  mo.position = in.get<glm::vec2>("CrowdMotion.position");
-  mo.velocity = in.get<glm::vec2>("CrowdMotion.velocity");
-  mo.previous = in.get<glm::vec2>("CrowdMotion.previous");
-  const PreferredVelocity pv{in.get<glm::vec2>("PreferredVelocity")};
+  mo.position = in.get_finite<glm::vec2>("CrowdMotion.position");
+  mo.velocity = in.get_finite<glm::vec2>("CrowdMotion.velocity");
+  mo.previous = in.get_finite<glm::vec2>("CrowdMotion.previous");
+  const PreferredVelocity pv{in.get_finite<glm::vec2>("PreferredVelocity")};
   const RequestedVelocity rv = get_requested(in);
   NavPath path = get_path(in);
   RootTransform root;
-  root.translation = in.get<glm::vec3>("RootTransform.translation");
-  root.heading = in.get<float>("RootTransform.heading");
+  root.translation = in.get_finite<glm::vec3>("RootTransform.translation");
+  root.heading = in.get_finite<float>("RootTransform.heading");
   const auto lod = in.get<std::int32_t>("Person.joint_lod");
   const BodyTemplate& t = templates[body];
   const std::size_t joints = t.body->model.joints.size();
@@ -316,7 +318,7 @@ ecs::Entity read_person(ecs::World& w, ByteReader& in, std::span<const BodyTempl
   std::vector<glm::vec3> angles(joints);
   std::vector<std::uint8_t> fixed(joints);
   for (std::size_t j = 0; j < joints; ++j) {
-    angles[j] = in.get<glm::vec3>("joint angles");
+    angles[j] = in.get_finite<glm::vec3>("joint angles");
     fixed[j] = get_bool(in, "joint fixed") ? 1 : 0;
   }
   // Everything read and checked up to the walker; the person is made only now, so
@@ -331,8 +333,8 @@ ecs::Entity read_person(ecs::World& w, ByteReader& in, std::span<const BodyTempl
     skate = get_skate(in);
     vw = get_velocity_walker(in);
   } else {
-    pm.max_acceleration = in.get<float>("PointMover.max_acceleration");
-    pm.velocity = in.get<glm::vec2>("PointMover.velocity");
+    pm.max_acceleration = in.get_finite<float>("PointMover.max_acceleration");
+    pm.velocity = in.get_finite<glm::vec2>("PointMover.velocity");
   }
   const ecs::Entity e = systems::spawn_person(w, t.body, root);
   Person& p = w.get<Person>(e);

@@ -15,6 +15,7 @@
 // template or joint count that does not match, or a value out of range throws
 // PersonStateError naming where it was reading and what it expected.
 #pragma once
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
@@ -73,6 +74,23 @@ class ByteReader {
     at_ += sizeof(T);
     return v;
   }
+  /// A value whose every number must be finite and of a sane size, |x| <= 1e7 (a
+  /// float, double, or glm vector or matrix of floats): NaN, infinity or a huge
+  /// number (which would overflow the angle kernels' integer range reduction) is
+  /// refused naming `what`.
+  template <typename T>
+  T get_finite(const char* what) {
+    const T v = get<T>(what);
+    if (!all_finite(v)) fail(std::string(what) + ": not a finite number of at most 1e7");
+    return v;
+  }
+  template <typename T>
+  std::vector<T> get_finite_vector(const char* what, std::size_t max) {
+    std::vector<T> v = get_vector<T>(what, max);
+    for (const T& x : v)
+      if (!all_finite(x)) fail(std::string(what) + ": not a finite number of at most 1e7");
+    return v;
+  }
   /// A vector of at most `max` elements.
   template <typename T>
   std::vector<T> get_vector(const char* what, std::size_t max) {
@@ -99,6 +117,19 @@ class ByteReader {
   }
 
  private:
+  template <typename T>
+  static bool all_finite(const T& v) {
+    if constexpr (std::is_floating_point_v<T>) {
+      return std::isfinite(v) && std::abs(v) <= 1e7;
+    } else {
+      static_assert(sizeof(T) % sizeof(float) == 0, "get_finite: a float, a double, or floats");
+      float f[sizeof(T) / sizeof(float)];
+      std::memcpy(f, &v, sizeof(T));
+      for (const float x : f)
+        if (!std::isfinite(x) || std::abs(x) > 1e7f) return false;
+      return true;
+    }
+  }
   void need(std::size_t n, const char* what) const {
     if (bytes_.size() - at_ < n)
       fail(std::string("truncated: expected ") + what + " (" + std::to_string(n) + " bytes), " +

@@ -6,6 +6,8 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cstring>
+#include <limits>
 #include <filesystem>
 #include <random>
 #include <thread>
@@ -156,6 +158,19 @@ TEST(PersonState, TruncatedOrForeignRecordsAreRefusedAndChangeNothing) {
     }
     EXPECT_EQ(r.world().size(), entities);
   }
+  // A NaN where the person stands (CrowdMotion.position, after the template,
+  // the locomotion and the crowd member's 43 bytes).
+  Bytes nan = good;
+  const float bad_x = std::numeric_limits<float>::quiet_NaN();
+  std::memcpy(nan.data() + 46, &bad_x, sizeof bad_x);
+  ByteReader with_nan(nan, "record with a NaN");
+  try {
+    r.adopt(with_nan);
+    ADD_FAILURE() << "a NaN position was read";
+  } catch (const PersonStateError& e) {
+    EXPECT_NE(std::string(e.what()).find("CrowdMotion.position: not a finite number"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(r.world().size(), entities);
   Bytes foreign = good;
   foreign[0] = std::byte{200};  // a body template the run does not have
   ByteReader bad(foreign, "foreign record");
