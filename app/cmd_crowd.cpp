@@ -12,8 +12,10 @@
 #include <unistd.h>
 #include <chrono>
 #include <cmath>
+#include <csignal>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <functional>
 #include <iostream>
 #include <memory>
@@ -80,12 +82,7 @@ struct Checkpoints {
   }
 };
 
-// The main run's ticks with the video filmed after each; the same ticks as
-// CrowdRun::run_for, so the crowd does what it does without a video.
-void run_filmed(crowd::CrowdRun& r, const io::Scene& scene, const CrowdOptions& o,
-                const std::function<void(double, std::size_t)>& progress) {
-  render::HeadlessContext gl;
-  render::Renderer renderer;
+app::CrowdVideoOptions video_options(const CrowdOptions& o) {
   app::CrowdVideoOptions vo;
   vo.file = o.video;
   vo.width = o.width;
@@ -93,7 +90,16 @@ void run_filmed(crowd::CrowdRun& r, const io::Scene& scene, const CrowdOptions& 
   vo.fps = o.fps;
   vo.follow = o.follow;
   vo.seconds = o.video_seconds > 0 ? std::min(o.video_seconds, o.seconds) : o.seconds;
-  app::CrowdVideo video(r, scene, renderer, vo);
+  return vo;
+}
+
+// The main run's ticks with the video filmed after each; the same ticks as
+// CrowdRun::run_for, so the crowd does what it does without a video.
+void run_filmed(crowd::CrowdRun& r, const io::Scene& scene, const CrowdOptions& o,
+                const std::function<void(double, std::size_t)>& progress) {
+  render::HeadlessContext gl;
+  render::Renderer renderer;
+  app::CrowdVideo video(r, scene, renderer, video_options(o));
   const double dt = r.app().scheduler().options().fixed_dt;
   const auto ticks = static_cast<long>(std::llround(o.seconds / dt));
   const long per_second = std::max(1L, std::lround(1.0 / dt));
@@ -325,6 +331,24 @@ void print_text(const json& j) {
 }
 
 #ifdef SIMHUMAN_WITH_MPI
+// When another process dies, mpirun ends this one with SIGTERM: it says so, with
+// the last checkpoint, before it goes (the message is made ahead, as a signal
+// handler may only write).
+char g_terminated[512] = "";
+extern "C" void on_terminate(int) {
+  if (g_terminated[0] != 0) {
+    const ssize_t n = write(STDERR_FILENO, g_terminated, std::strlen(g_terminated));
+    (void)n;
+  }
+  std::_Exit(143);
+}
+void set_terminated_message(int rank, int size, const std::string& checkpoint) {
+  std::snprintf(g_terminated, sizeof g_terminated,
+                "simhuman crowd: process %d of %d: stopped by mpirun (another process died or failed; its number is "
+                "in mpirun's message); %s\n",
+                rank, size, checkpoint.c_str());
+}
+
 // For testing the fault handling (tests/mpi/faults.sh): SIMHUMAN_CROWD_FAULT=
 // RANK:SECONDS:hang|exit makes process RANK hang, or exit without a word, once the
 // run reaches SECONDS of simulated time.
@@ -356,6 +380,8 @@ void run_distributed(const io::Scene& scene, const CrowdOptions& o) {
   crowd::MpiComm comm(nullptr, nullptr, {.timeout_s = o.mpi_timeout});
   const bool lead = comm.rank() == 0;
   std::optional<Checkpoints> ck;
+  set_terminated_message(comm.rank(), comm.size(), "no checkpoint written");
+  std::signal(SIGTERM, on_terminate);
   try {
     crowd::DistributedOptions d;
     d.run.threads = o.threads;
@@ -377,16 +403,56 @@ void run_distributed(const io::Scene& scene, const CrowdOptions& o) {
     const std::size_t people = dc.local().placements().size();
     const auto t1 = std::chrono::steady_clock::now();
     const Fault fault = fault_for(comm.rank());
-    dc.run_for(std::max(0.0, o.seconds - dc.local().time()), [&](double t, std::size_t inside) {
-      fault.maybe(t);
-      if (ck->due(t)) {
-        dc.save(o.checkpoint);
-        ck->written(t, lead);
+    // Filming: process 0 draws a replica of the crowd (CrowdRun::show) from the
+    // poses every process sends it at each frame's time (every 1/fps simulated
+    // seconds, which every process's FrameClock agrees on).
+    std::unique_ptr<render::HeadlessContext> gl;
+    std::unique_ptr<render::Renderer> renderer;
+    std::unique_ptr<crowd::CrowdRun> replica;
+    std::unique_ptr<app::CrowdVideo> video;
+    const app::CrowdVideoOptions vo = video_options(o);
+    app::FrameClock clock;
+    const bool filming = !o.video.empty();
+    if (filming) {
+      clock = app::frame_clock(vo, dc.local().time());
+      if (lead) {
+        gl = std::make_unique<render::HeadlessContext>();
+        renderer = std::make_unique<render::Renderer>();
+        crowd::CrowdRunOptions ro = d.run;
+        ro.threads = 1;
+        ro.select = [](std::span<const crowd::Placement>) { return std::vector<std::uint32_t>{}; };
+        replica = std::make_unique<crowd::CrowdRun>(scene, ro);
+        video = std::make_unique<app::CrowdVideo>(*replica, scene, *renderer, vo);
       }
-      if (lead)
-        std::fprintf(stderr, "%scrowd: t = %6.1f s, %zu of %zu people still inside (%d processes)%s", tty ? "\r" : "",
-                     t, inside, people, comm.size(), tty ? "" : "\n");
-    });
+    }
+    const auto film = [&] {
+      if (!filming || !clock.due(dc.local().time())) return;
+      const std::vector<crowd::PersonPose> poses = dc.gather_poses();
+      if (lead) {
+        replica->show(poses, dc.local().world().resource<ecs::Time>().fixed_tick);
+        video->after_tick();
+      }
+      clock.taken();
+    };
+    dc.run_for(
+        std::max(0.0, o.seconds - dc.local().time()),
+        [&](double t, std::size_t inside) {
+          fault.maybe(t);
+          if (ck->due(t)) {
+            dc.save(o.checkpoint);
+            ck->written(t, lead);
+            set_terminated_message(comm.rank(), comm.size(), ck->describe());
+          }
+          if (lead && (!video || video->done()))
+            std::fprintf(stderr, "%scrowd: t = %6.1f s, %zu of %zu people still inside (%d processes)%s",
+                         tty ? "\r" : "", t, inside, people, comm.size(), tty ? "" : "\n");
+        },
+        film);
+    if (video) {
+      const int frames = video->finish();
+      std::fprintf(stderr, "\n%s: %d frames at %g fps, %dx%d, drawn by process 0 from the poses of %d processes (%s)\n",
+                   o.video.c_str(), frames, o.fps, o.width, o.height, comm.size(), gl->description().c_str());
+    }
     f.run_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
     if (lead && tty) std::fprintf(stderr, "\n");
     if (!o.checkpoint.empty()) {
@@ -439,6 +505,8 @@ void run_distributed(const io::Scene& scene, const CrowdOptions& o) {
     report["migrations"] = c.migrations;
     report["migration_bytes"] = c.migration_bytes;
     report["imbalance"] = {{"initial", b.initial}, {"worst", b.worst}, {"last", b.last}, {"recuts", recuts}};
+    if (c.draw_gathers)
+      report["draw_bytes_per_frame"] = static_cast<double>(c.draw_bytes) / static_cast<double>(c.draw_gathers);
     if (o.json)
       std::cout << report.dump(2) << '\n';
     else {
@@ -527,9 +595,7 @@ void setup(CLI::App& root) {
     const io::Scene scene = io::read_scene(o->scene);
 #ifdef SIMHUMAN_WITH_MPI
     if (crowd::MpiComm::launched()) {
-      if (!o->video.empty() || o->verify)
-        throw CLI::ValidationError(o->video.empty() ? "--verify" : "--video",
-                                   "not under mpirun (run one process for it)");
+      if (o->verify) throw CLI::ValidationError("--verify", "not under mpirun (run one process for it)");
       run_distributed(scene, *o);
       return;
     }

@@ -145,30 +145,34 @@ CrowdVideo::CrowdVideo(crowd::CrowdRun& run, const io::Scene& scene, render::Ren
       o_(std::move(options)),
       stage_(crowd_stage(scene, run.scene().plan)),
       camera_(crowd_trace_camera(scene), plan_overview(*run.scene().plan, stage_, aspect_of(o_)), aspect_of(o_)) {
-  const int follow = checked_follow(run, scene, o_.follow);  // before ffmpeg makes an empty file
-  if (follow >= 0) person_ = run.people()[static_cast<std::size_t>(follow)];
+  follow_ = checked_follow(run, scene, o_.follow);  // before ffmpeg makes an empty file
   pipe_ = std::make_unique<VideoPipe>(o_.file, o_.width, o_.height, o_.fps);
-  // The length known ahead only when it is given; else the bar counts up to the
-  // scene's longest plausible run and ends early with it.
-  total_ = o_.seconds > 0 ? std::max(1, static_cast<int>(std::lround(o_.seconds * o_.fps))) : 0;
-  next_ = run.time();
+  clock_ = frame_clock(o_, run.time());
 }
 
-bool CrowdVideo::done() const { return total_ > 0 && frames_ >= total_; }
+FrameClock frame_clock(const CrowdVideoOptions& o, double start) {
+  FrameClock c;
+  c.next = start;
+  c.step = 1.0 / o.fps;
+  // The length known ahead only when it is given; else the bar counts up to the
+  // scene's longest plausible run and ends early with it.
+  c.total = o.seconds > 0 ? std::max(1, static_cast<int>(std::lround(o.seconds * o.fps))) : 0;
+  return c;
+}
 
 void CrowdVideo::after_tick() {
-  if (done() || run_.time() + 1e-9 < next_) return;
+  if (!clock_.due(run_.time())) return;
   update_crowd_stage(stage_, run_.scene(), run_.time());
-  const render::View v = camera_.view(run_.world(), person_, frames_ ? 1.0 / o_.fps : 0.0);
+  const ecs::Entity person = follow_ >= 0 ? run_.people()[static_cast<std::size_t>(follow_)] : ecs::null_entity;
+  const render::View v = camera_.view(run_.world(), person, clock_.frames ? clock_.step : 0.0);
   pipe_->write(renderer_.render(run_.world(), stage_, v, o_.frame, o_.width, o_.height));
-  ++frames_;
-  next_ += 1.0 / o_.fps;
-  if (total_ > 0) progress_bar("video", frames_, total_);
+  clock_.taken();
+  if (clock_.total > 0) progress_bar("video", clock_.frames, clock_.total);
 }
 
 int CrowdVideo::finish() {
   pipe_->close();
-  return frames_;
+  return clock_.frames;
 }
 
 }  // namespace simhuman::app

@@ -85,6 +85,22 @@ struct CrowdVideoOptions {
   render::FrameOptions frame;
 };
 
+/// When a video's frames fall: every 1/fps simulated seconds from its start, until
+/// it has `total` of them (0: no end). Every process of a distributed crowd keeps
+/// one, so they agree on when to gather the poses for a frame.
+struct FrameClock {
+  double next = 0, step = 0.04;
+  int frames = 0, total = 0;
+  bool done() const { return total > 0 && frames >= total; }
+  bool due(double t) const { return !done() && t + 1e-9 >= next; }
+  void taken() {
+    ++frames;
+    next += step;
+  }
+};
+/// The clock of a video with these options starting at `start` s.
+FrameClock frame_clock(const CrowdVideoOptions& o, double start);
+
 /// A crowd run filmed while it simulates: after each tick, a frame when one is due
 /// (every 1/fps simulated seconds), drawn through `renderer` (a current context) and
 /// piped to ffmpeg, with a progress bar.
@@ -96,10 +112,10 @@ class CrowdVideo {
   /// Call after each CrowdRun::step().
   void after_tick();
   /// Whether the video has all its frames (the run may go on without it).
-  bool done() const;
+  bool done() const { return clock_.done(); }
   /// Closes the video (ffmpeg's exit checked); returns the frames written.
   int finish();
-  int frames() const { return frames_; }
+  int frames() const { return clock_.frames; }
 
  private:
   crowd::CrowdRun& run_;
@@ -107,10 +123,9 @@ class CrowdVideo {
   CrowdVideoOptions o_;
   render::Stage stage_;
   CrowdCamera camera_;
-  ecs::Entity person_ = ecs::null_entity;
+  int follow_ = -1;  ///< the followed person's id (its entity looked up per frame: a replica's come and go)
   std::unique_ptr<VideoPipe> pipe_;
-  int frames_ = 0, total_ = 0;
-  double next_ = 0;
+  FrameClock clock_;
 };
 
 }  // namespace simhuman::app

@@ -201,12 +201,14 @@ void DistributedCrowd::step() {
   }
 }
 
-void DistributedCrowd::run_for(double seconds, const std::function<void(double, std::size_t)>& progress) {
+void DistributedCrowd::run_for(double seconds, const std::function<void(double, std::size_t)>& progress,
+                               const std::function<void()>& after_tick) {
   const double dt = run_->app().scheduler().options().fixed_dt;
   const auto ticks = static_cast<long>(std::llround(seconds / dt));
   const long per_second = std::max(1L, std::lround(1.0 / dt));
   for (long i = 0; i < ticks; ++i) {
     step();
+    if (after_tick) after_tick();
     if (progress && (i + 1) % per_second == 0) progress(run_->time(), remaining());
     if (moving() == 0) break;
   }
@@ -305,6 +307,36 @@ Checkpoint DistributedCrowd::checkpoint() {
   return sorted;
 }
 
+std::vector<PersonPose> DistributedCrowd::gather_poses() {
+  ByteWriter mine;
+  for (const PersonPose& p : run_->poses()) {
+    mine.put(p.id);
+    mine.put(p.root.translation);
+    mine.put(p.root.heading);
+    mine.put_vector(p.angles);
+  }
+  ++counters_.draw_gathers;
+  if (comm_->rank() != 0) counters_.draw_bytes += mine.bytes().size();
+  std::vector<Bytes> out(static_cast<std::size_t>(comm_->size()));
+  out[0] = std::move(mine.bytes());
+  const std::vector<Bytes> in = comm_->exchange(out, "gathering the poses to draw");
+  std::vector<PersonPose> all;
+  if (comm_->rank() != 0) return all;
+  for (std::size_t r = 0; r < in.size(); ++r) {
+    ByteReader b(in[r], "poses from process " + std::to_string(r));
+    while (!b.done()) {
+      PersonPose p;
+      p.id = b.get<std::uint32_t>("an id");
+      p.root.translation = b.get_finite<glm::vec3>("a root");
+      p.root.heading = b.get_finite<float>("a heading");
+      p.angles = b.get_finite_vector<glm::vec3>("joint angles", 1024);
+      all.push_back(std::move(p));
+    }
+  }
+  std::sort(all.begin(), all.end(), [](const PersonPose& a, const PersonPose& b) { return a.id < b.id; });
+  return all;
+}
+
 void DistributedCrowd::save(const std::filesystem::path& file) {
   const Checkpoint c = checkpoint();
   std::string error;
@@ -321,7 +353,7 @@ void DistributedCrowd::save(const std::filesystem::path& file) {
 
 DistributedCounters DistributedCrowd::totals() {
   DistributedCounters t = counters_;
-  std::uint64_t v[] = {t.ghosts, t.halo_bytes, t.migrations, t.migration_bytes};
+  std::uint64_t v[] = {t.ghosts, t.halo_bytes, t.migrations, t.migration_bytes, t.draw_bytes};
   comm_->sum(v, "summing the counters");
   double s[] = {t.halo_s, t.migrate_s};
   comm_->max(s, "the slowest exchange");
@@ -329,6 +361,7 @@ DistributedCounters DistributedCrowd::totals() {
   t.halo_bytes = v[1];
   t.migrations = v[2];
   t.migration_bytes = v[3];
+  t.draw_bytes = v[4];
   t.halo_s = s[0];
   t.migrate_s = s[1];
   return t;

@@ -56,6 +56,8 @@ struct DistributedCounters {
   std::uint64_t migrations = 0;       ///< people handed to another process
   std::uint64_t migration_bytes = 0;  ///< their records' bytes
   std::uint64_t rebalances = 0;       ///< re-cuts of the regions
+  std::uint64_t draw_gathers = 0;     ///< gather_poses calls
+  std::uint64_t draw_bytes = 0;       ///< bytes of poses sent to process 0
   double halo_s = 0, migrate_s = 0;   ///< wall seconds in the exchange and the migration (this process)
 };
 
@@ -83,7 +85,9 @@ class DistributedCrowd {
   /// Ticks until `seconds` have passed or nobody anywhere is left to move, as
   /// CrowdRun::run_for (the same ticks: the runs end in the same state).
   /// `progress` as there, with the people on the whole plan. A collective.
-  void run_for(double seconds, const std::function<void(double, std::size_t)>& progress = {});
+  /// `after_tick`, when given, is called after every tick (on every process).
+  void run_for(double seconds, const std::function<void(double, std::size_t)>& progress = {},
+               const std::function<void()>& after_tick = {});
 
   CrowdRun& local() { return *run_; }
   const CrowdRun& local() const { return *run_; }
@@ -101,6 +105,9 @@ class DistributedCrowd {
   /// The whole crowd as one checkpoint, on process 0 (the others get theirs
   /// without people: the records travel to process 0 only).
   Checkpoint checkpoint();
+  /// Every process's people's poses on process 0, by id (the others get none):
+  /// what it needs to draw them (CrowdRun::show). Counts draw_bytes.
+  std::vector<PersonPose> gather_poses();
   /// Writes checkpoint() to `file` from process 0 (FILE.tmp renamed over FILE).
   void save(const std::filesystem::path& file);
   DistributedCounters totals();  ///< counters summed over processes (halo_s, migrate_s: the most)

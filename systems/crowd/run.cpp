@@ -8,6 +8,8 @@
 #include "components/joint.hpp"
 #include "ecs/hash.hpp"
 #include "systems/plugins.hpp"
+#include "systems/skeleton.hpp"
+#include "systems/spawn.hpp"
 
 namespace simhuman::crowd {
 
@@ -147,8 +149,11 @@ void CrowdRun::spawn_selected(const CrowdRunOptions& o) {
         throw CrowdError("the selection names person " + std::to_string(id) + " of " +
                          std::to_string(placements_.size()));
   }
-  const std::vector<ecs::Entity> spawned = spawn_people(app_.world(), *scene().plan, templates_, placements_,
-                                                        {.walkers = walkers_, .only = only});
+  // A selection of nobody spawns nobody (spawn_people's empty `only` means everyone).
+  const std::vector<ecs::Entity> spawned = o.select && only.empty()
+                                               ? std::vector<ecs::Entity>{}
+                                               : spawn_people(app_.world(), *scene().plan, templates_, placements_,
+                                                              {.walkers = walkers_, .only = only});
   for (std::size_t k = 0; k < spawned.size(); ++k) people_[o.select ? only[k] : k] = spawned[k];
   app_.world().resource<CrowdStats>().people = static_cast<std::uint32_t>(spawned.size());
 }
@@ -202,6 +207,53 @@ void CrowdRun::resume_from(const Checkpoint& c, const CrowdRunOptions& o) {
       throw CheckpointError(e.what());
     }
   }
+}
+
+std::vector<PersonPose> CrowdRun::poses() const {
+  std::vector<PersonPose> out;
+  const ecs::World& w = app_.world();
+  for (std::uint32_t id = 0; id < people_.size(); ++id) {
+    const ecs::Entity e = people_[id];
+    if (e == ecs::null_entity || !w.alive(e)) continue;
+    if (w.get<CrowdMember>(e).phase == CrowdPhase::left) continue;
+    PersonPose p{id, w.get<RootTransform>(e), {}};
+    for (const ecs::Entity j : w.get<Person>(e).joints) p.angles.push_back(w.get<Joint>(j).angles);
+    out.push_back(std::move(p));
+  }
+  return out;
+}
+
+void CrowdRun::show(std::span<const PersonPose> poses, std::uint64_t tick) {
+  ecs::World& w = app_.world();
+  CrowdScene& cs = w.resource<CrowdScene>();
+  for (; shown_tick_ < tick; ++shown_tick_) advance_plan(cs, static_cast<double>(shown_tick_) * fixed_dt_);
+  ecs::Time& t = w.has_resource<ecs::Time>() ? w.resource<ecs::Time>() : w.emplace_resource<ecs::Time>();
+  t.fixed_tick = tick;
+  t.sim_time = static_cast<double>(tick) * fixed_dt_;
+  std::vector<char> seen(people_.size(), 0);
+  for (const PersonPose& p : poses) {
+    if (p.id >= people_.size())
+      throw CrowdError("show: person " + std::to_string(p.id) + " of " + std::to_string(people_.size()));
+    const BodyTemplate& tp = templates_[placements_[p.id].body];
+    if (p.angles.size() != tp.body->model.joints.size())
+      throw CrowdError("show: person " + std::to_string(p.id) + " posed with " + std::to_string(p.angles.size()) +
+                       " joints, its body has " + std::to_string(tp.body->model.joints.size()));
+    seen[p.id] = 1;
+    ecs::Entity& e = people_[p.id];
+    if (e == ecs::null_entity || !w.alive(e)) {
+      e = systems::spawn_person(w, tp.body, p.root);
+      systems::attach_skeleton(w, e);
+    }
+    w.get<RootTransform>(e) = p.root;
+    const Person& person = w.get<Person>(e);
+    for (std::size_t j = 0; j < p.angles.size(); ++j) w.get<Joint>(person.joints[j]).angles = p.angles[j];
+    systems::update_skeleton(w, e);
+  }
+  for (std::uint32_t id = 0; id < people_.size(); ++id)
+    if (!seen[id] && people_[id] != ecs::null_entity) {
+      if (w.alive(people_[id])) w.destroy(people_[id]);
+      people_[id] = ecs::null_entity;
+    }
 }
 
 Checkpoint CrowdRun::checkpoint() const {

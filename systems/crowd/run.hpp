@@ -15,6 +15,9 @@
 #include <string>
 #include <vector>
 
+#include <glm/vec3.hpp>
+
+#include "components/person.hpp"
 #include "ecs/app.hpp"
 #include "io/scene.hpp"
 #include "systems/crowd/checkpoint.hpp"
@@ -43,6 +46,14 @@ struct CrowdRunOptions {
   /// With `resume`: take the checkpoint's statistics (false: start them from zero,
   /// as the other processes of a distributed crowd do; the first keeps them).
   bool resume_stats = true;
+};
+
+/// What drawing needs of a person (a distributed crowd's first process films the
+/// people the others move): its id, root and joint angles. About 250 bytes.
+struct PersonPose {
+  std::uint32_t id = 0;
+  RootTransform root;
+  std::vector<glm::vec3> angles;  ///< radians, per joint (BodyModel order)
 };
 
 class CrowdRun {
@@ -83,6 +94,13 @@ class CrowdRun {
   ecs::Entity adopt(ByteReader& record);
   /// Writes person `id`'s record and removes the person from this world.
   void release(std::uint32_t id, ByteWriter& record);
+  /// The poses of the people here (for drawing elsewhere), by id.
+  std::vector<PersonPose> poses() const;
+  /// Makes this run a replica for drawing, never stepped: its people become the
+  /// ones posed (spawned from their templates, posed, those not listed removed),
+  /// its time and plan (doors, exits, fires) those after `tick` ticks. Throws
+  /// CrowdError for an unknown id or a pose of the wrong joint count.
+  void show(std::span<const PersonPose> poses, std::uint64_t tick);
   /// This run as a checkpoint: its tick, its statistics, its people's records.
   Checkpoint checkpoint() const;
   /// The scene as this run placed it (its placements, templates and seed): a
@@ -111,6 +129,7 @@ class CrowdRun {
   std::string name_;
   std::uint64_t seed_ = 0, fingerprint_ = 0;
   double fixed_dt_ = 1.0 / 60;
+  std::uint64_t shown_tick_ = 0;  ///< a replica's plan replayed this far (show)
   bool walkers_ = true;
 };
 

@@ -15,6 +15,10 @@ if(SIMHUMAN_WITH_MPI AND SIMHUMAN_MPIRUN)
   add_test(NAME Mpi.AProcessThatHangsOrDiesStopsTheRunNamingIt
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/faults.sh $<TARGET_FILE:simhuman>
                    ${PROJECT_SOURCE_DIR}/data/scenes/crowd/crossing_90.json)
+  add_test(NAME Mpi.TheFirstProcessFilmsEveryProcesssPeople
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/video_from_ranks.sh $<TARGET_FILE:simhuman>
+                   ${PROJECT_SOURCE_DIR}/data/scenes/evacuation.json)
+  set_tests_properties(Mpi.TheFirstProcessFilmsEveryProcesssPeople PROPERTIES LABELS mpi TIMEOUT 600)
   set_tests_properties(Mpi.EvacuationWalkersOn1And2And4ProcessesEndAsOne Mpi.HallwayPointsOn3ProcessesEndAsOne
                        Mpi.CheckpointOn2ProcessesResumedOn4EndsAsOne Mpi.AProcessThatHangsOrDiesStopsTheRunNamingIt
                        PROPERTIES LABELS mpi TIMEOUT 600)

@@ -118,10 +118,13 @@ std::vector<Bytes> MpiComm::exchange(const std::vector<Bytes>& out, const char* 
     }
     // Spin briefly, then sleep: on an oversubscribed machine a waiting process
     // must not take the core from one still computing.
+    // The longer it has waited, the longer it sleeps (up to half a millisecond):
+    // the others may be drawing a frame or writing a checkpoint.
     if (progress || now < spin_until)
       std::this_thread::yield();
     else
-      std::this_thread::sleep_for(std::chrono::microseconds(20));
+      std::this_thread::sleep_for(now < spin_until + std::chrono::milliseconds(5) ? std::chrono::microseconds(20)
+                                                                                  : std::chrono::microseconds(500));
   }
   return in;
 }

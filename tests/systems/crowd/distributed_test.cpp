@@ -7,12 +7,14 @@
 
 #include <algorithm>
 #include <cstring>
-#include <limits>
 #include <filesystem>
+#include <limits>
 #include <random>
 #include <thread>
 
 #include "components/crowd.hpp"
+#include "components/joint.hpp"
+#include "components/transform.hpp"
 #include "io/scene.hpp"
 #include "systems/crowd/checkpoint.hpp"
 #include "systems/crowd/decomposition.hpp"
@@ -400,4 +402,44 @@ TEST(Checkpoint, DamagedTruncatedForeignOrMismatchedFilesAreRefused) {
     EXPECT_NE(std::string(e.what()).find("as walkers"), std::string::npos) << e.what();
   }
   EXPECT_THROW(read_checkpoint("/nonexistent/x.ckpt"), CheckpointError);
+}
+
+// A replica that only draws (the first process of a distributed crowd filming)
+// shows the people where and as they are: the same joint transforms as the run's,
+// the people who left gone, the plan at the same time.
+TEST(Replica, ShowsThePeopleAsTheRunPosedThem) {
+  const io::Scene s = scene("evacuation.json");
+  CrowdRunOptions o;
+  o.threads = 1;
+  CrowdRun run(s, o);
+  o.select = [](std::span<const Placement>) { return std::vector<std::uint32_t>{}; };
+  CrowdRun replica(s, o);
+  EXPECT_EQ(replica.remaining(), 0u) << "a selection of nobody spawns nobody";
+  for (const double until : {2.0, 30.0}) {
+    run.run_for(until - run.time());
+    const std::vector<PersonPose> poses = run.poses();
+    replica.show(poses, run.world().resource<ecs::Time>().fixed_tick);
+    EXPECT_DOUBLE_EQ(replica.time(), run.time());
+    EXPECT_EQ(replica.scene().fires.size(), run.scene().fires.size());
+    std::size_t shown = 0;
+    for (const PersonPose& p : poses) {
+      const ecs::Entity a = run.people()[p.id], b = replica.people()[p.id];
+      ASSERT_NE(b, ecs::null_entity);
+      const Person& pa = run.world().get<Person>(a);
+      const Person& pb = replica.world().get<Person>(b);
+      for (std::size_t j = 0; j < pa.joints.size(); ++j)
+        ASSERT_EQ(run.world().get<JointTransform>(pa.joints[j]).world,
+                  replica.world().get<JointTransform>(pb.joints[j]).world)
+            << "person " << p.id << " joint " << j;
+      ++shown;
+    }
+    EXPECT_EQ(shown, run.remaining());
+    std::size_t drawn = 0;
+    for (const ecs::Entity e : replica.people()) drawn += e != ecs::null_entity ? 1 : 0;
+    EXPECT_EQ(drawn, run.remaining()) << "the people who left are gone from the replica too";
+  }
+  EXPECT_GT(run.stats().left, 0u);
+  std::vector<PersonPose> bad = run.poses();
+  bad[0].angles.pop_back();
+  EXPECT_THROW(replica.show(bad, 1800), CrowdError);
 }
