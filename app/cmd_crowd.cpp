@@ -374,6 +374,113 @@ Fault fault_for(int rank) {
   return f;
 }
 
+// Filming a distributed crowd: process 0 draws a replica of the crowd
+// (CrowdRun::show) from the poses every process sends it at each frame's time
+// (every 1/fps simulated seconds, which every process's FrameClock agrees on).
+class DistributedFilm {
+ public:
+  DistributedFilm(const io::Scene& scene, const CrowdOptions& o, crowd::DistributedCrowd& dc,
+                  const crowd::CrowdRunOptions& run, bool lead)
+      : o_(o), dc_(dc), lead_(lead), filming_(!o.video.empty()) {
+    if (!filming_) return;
+    const app::CrowdVideoOptions vo = video_options(o);
+    clock_ = app::frame_clock(vo, dc.local().time());
+    if (!lead) return;
+    gl_ = std::make_unique<render::HeadlessContext>();
+    renderer_ = std::make_unique<render::Renderer>();
+    crowd::CrowdRunOptions ro = run;
+    ro.threads = 1;
+    ro.resume = nullptr;
+    ro.select = [](std::span<const crowd::Placement>) { return std::vector<std::uint32_t>{}; };
+    replica_ = std::make_unique<crowd::CrowdRun>(scene, ro);
+    video_ = std::make_unique<app::CrowdVideo>(*replica_, scene, *renderer_, vo);
+  }
+  /// After every tick, on every process (a frame is a collective).
+  void after_tick() {
+    if (!filming_ || !clock_.due(dc_.local().time())) return;
+    const std::vector<crowd::PersonPose> poses = dc_.gather_poses();
+    if (lead_) {
+      replica_->show(poses, dc_.local().world().resource<ecs::Time>().fixed_tick);
+      video_->after_tick();
+    }
+    clock_.taken();
+  }
+  /// Whether the video's bar is on the terminal.
+  bool busy() const { return video_ && !video_->done(); }
+  void finish(int processes) {
+    if (!video_) return;
+    const int frames = video_->finish();
+    std::fprintf(stderr, "\n%s: %d frames at %g fps, %dx%d, drawn by process 0 from the poses of %d processes (%s)\n",
+                 o_.video.c_str(), frames, o_.fps, o_.width, o_.height, processes, gl_->description().c_str());
+  }
+
+ private:
+  const CrowdOptions& o_;
+  crowd::DistributedCrowd& dc_;
+  bool lead_, filming_;
+  app::FrameClock clock_;
+  std::unique_ptr<render::HeadlessContext> gl_;
+  std::unique_ptr<render::Renderer> renderer_;
+  std::unique_ptr<crowd::CrowdRun> replica_;
+  std::unique_ptr<app::CrowdVideo> video_;
+};
+
+// The report of a distributed run: the statistics merged, each system's cost on
+// the slowest process (the others wait for it), the distribution's counters. A
+// collective; the report is process 0's (null on the others).
+json distributed_report(const io::Scene& scene, const CrowdOptions& o, crowd::DistributedCrowd& dc, RunFacts f) {
+  const std::size_t people = dc.local().placements().size();
+  const crowd::CrowdStats st = dc.stats();
+  const crowd::DistributedCounters c = dc.totals();
+  f.people_hash = dc.people_hash();
+  f.world_hash = f.people_hash;  // no world spans the processes: the people's hash stands for it
+  f.still_inside = dc.remaining();
+  const std::vector<std::uint64_t> per = dc.people_per_process();
+  // Each system's cost on the slowest process (the others wait for it).
+  ecs::Scheduler& sched = dc.local().app().scheduler();
+  std::vector<double> us;
+  for (const std::string& name : sched.systems()) us.push_back(sched.stats(name).mean_us());
+  dc.comm().max(us, "the systems' costs");
+  if (dc.comm().rank() != 0) return nullptr;
+  f.humans = people;
+  f.seconds = dc.local().time();
+  f.threads = sched.pool().size();
+  double total = 0;
+  std::size_t k = 0;
+  for (const std::string& name : sched.systems()) {
+    const double v = us[k++];
+    if (v <= 0) continue;
+    f.ms[name] = v / 1000.0;
+    total += v;
+  }
+  const double ticks = static_cast<double>(std::max<std::uint64_t>(c.ticks, 1));
+  // The halo exchange runs inside crowd.halo (already above); the migration after the tick.
+  f.ms["halo"] = 1000.0 * c.halo_s / ticks;
+  f.ms["migration"] = 1000.0 * c.migrate_s / ticks;
+  f.ms["total"] = total / 1000.0 + 1000.0 * c.migrate_s / ticks;
+  f.warnings = dc.local().warnings();
+  if (!o.plots.empty())
+    for (const auto& p : crowd::write_crowd_plots(o.plots, *dc.local().scene().plan, st, scene.file.stem().string()))
+      f.plots.push_back(p.string());
+  json report = make_report(scene, o, *dc.local().scene().plan, st, f);
+  const crowd::Balance& b = dc.balance();
+  json recuts = json::array();
+  for (const auto& r : b.recuts) recuts.push_back({{"time_s", r[0]}, {"before", r[1]}, {"after", r[2]}});
+  report["ranks"] = dc.comm().size();
+  report["people_per_rank"] = per;
+  report["ghosts_per_step"] = static_cast<double>(c.ghosts) / ticks;
+  report["bytes_per_step"] = static_cast<double>(c.halo_bytes + c.migration_bytes) / ticks;
+  report["halo_bytes_per_step"] = static_cast<double>(c.halo_bytes) / ticks;
+  report["bytes_per_ghost"] = sizeof(crowd::Ghost);
+  report["halo_m"] = dc.halo();
+  report["migrations"] = c.migrations;
+  report["migration_bytes"] = c.migration_bytes;
+  report["imbalance"] = {{"initial", b.initial}, {"worst", b.worst}, {"last", b.last}, {"recuts", recuts}};
+  if (c.draw_gathers)
+    report["draw_bytes_per_frame"] = static_cast<double>(c.draw_bytes) / static_cast<double>(c.draw_gathers);
+  return report;
+}
+
 // `mpirun -np N simhuman crowd SCENE`: this process's share of the crowd
 // (systems/crowd/distributed.hpp); process 0 prints the report of all of them.
 void run_distributed(const io::Scene& scene, const CrowdOptions& o) {
@@ -403,37 +510,7 @@ void run_distributed(const io::Scene& scene, const CrowdOptions& o) {
     const std::size_t people = dc.local().placements().size();
     const auto t1 = std::chrono::steady_clock::now();
     const Fault fault = fault_for(comm.rank());
-    // Filming: process 0 draws a replica of the crowd (CrowdRun::show) from the
-    // poses every process sends it at each frame's time (every 1/fps simulated
-    // seconds, which every process's FrameClock agrees on).
-    std::unique_ptr<render::HeadlessContext> gl;
-    std::unique_ptr<render::Renderer> renderer;
-    std::unique_ptr<crowd::CrowdRun> replica;
-    std::unique_ptr<app::CrowdVideo> video;
-    const app::CrowdVideoOptions vo = video_options(o);
-    app::FrameClock clock;
-    const bool filming = !o.video.empty();
-    if (filming) {
-      clock = app::frame_clock(vo, dc.local().time());
-      if (lead) {
-        gl = std::make_unique<render::HeadlessContext>();
-        renderer = std::make_unique<render::Renderer>();
-        crowd::CrowdRunOptions ro = d.run;
-        ro.threads = 1;
-        ro.select = [](std::span<const crowd::Placement>) { return std::vector<std::uint32_t>{}; };
-        replica = std::make_unique<crowd::CrowdRun>(scene, ro);
-        video = std::make_unique<app::CrowdVideo>(*replica, scene, *renderer, vo);
-      }
-    }
-    const auto film = [&] {
-      if (!filming || !clock.due(dc.local().time())) return;
-      const std::vector<crowd::PersonPose> poses = dc.gather_poses();
-      if (lead) {
-        replica->show(poses, dc.local().world().resource<ecs::Time>().fixed_tick);
-        video->after_tick();
-      }
-      clock.taken();
-    };
+    DistributedFilm film(scene, o, dc, d.run, lead);
     dc.run_for(
         std::max(0.0, o.seconds - dc.local().time()),
         [&](double t, std::size_t inside) {
@@ -443,70 +520,21 @@ void run_distributed(const io::Scene& scene, const CrowdOptions& o) {
             ck->written(t, lead);
             set_terminated_message(comm.rank(), comm.size(), ck->describe());
           }
-          if (lead && (!video || video->done()))
+          if (lead && !film.busy())
             std::fprintf(stderr, "%scrowd: t = %6.1f s, %zu of %zu people still inside (%d processes)%s",
                          tty ? "\r" : "", t, inside, people, comm.size(), tty ? "" : "\n");
         },
-        film);
-    if (video) {
-      const int frames = video->finish();
-      std::fprintf(stderr, "\n%s: %d frames at %g fps, %dx%d, drawn by process 0 from the poses of %d processes (%s)\n",
-                   o.video.c_str(), frames, o.fps, o.width, o.height, comm.size(), gl->description().c_str());
-    }
+        [&] { film.after_tick(); });
+    film.finish(comm.size());
     f.run_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
     if (lead && tty) std::fprintf(stderr, "\n");
     if (!o.checkpoint.empty()) {
       dc.save(o.checkpoint);
       ck->written(dc.local().time(), false);
     }
-    const crowd::CrowdStats st = dc.stats();
-    const crowd::DistributedCounters c = dc.totals();
-    f.people_hash = dc.people_hash();
-    f.world_hash = f.people_hash;  // no world spans the processes: the people's hash stands for it
-    f.still_inside = dc.remaining();
-    const std::vector<std::uint64_t> per = dc.people_per_process();
-    // Each system's cost on the slowest process (the others wait for it).
-    ecs::Scheduler& sched = dc.local().app().scheduler();
-    std::vector<double> us;
-    for (const std::string& name : sched.systems()) us.push_back(sched.stats(name).mean_us());
-    comm.max(us, "the systems' costs");
+    const json report = distributed_report(scene, o, dc, f);
     if (!lead) return;
-    f.humans = people;
-    f.seconds = dc.local().time();
-    f.threads = sched.pool().size();
-    double total = 0;
-    std::size_t k = 0;
-    for (const std::string& name : sched.systems()) {
-      const double v = us[k++];
-      if (v <= 0) continue;
-      f.ms[name] = v / 1000.0;
-      total += v;
-    }
-    const double ticks = static_cast<double>(std::max<std::uint64_t>(c.ticks, 1));
-    // The halo exchange runs inside crowd.halo (already above); the migration after the tick.
-    f.ms["halo"] = 1000.0 * c.halo_s / ticks;
-    f.ms["migration"] = 1000.0 * c.migrate_s / ticks;
-    f.ms["total"] = total / 1000.0 + 1000.0 * c.migrate_s / ticks;
-    f.warnings = dc.local().warnings();
-    if (!o.plots.empty())
-      for (const auto& p : crowd::write_crowd_plots(o.plots, *dc.local().scene().plan, st, scene.file.stem().string()))
-        f.plots.push_back(p.string());
-    json report = make_report(scene, o, *dc.local().scene().plan, st, f);
     const crowd::Balance& b = dc.balance();
-    json recuts = json::array();
-    for (const auto& r : b.recuts) recuts.push_back({{"time_s", r[0]}, {"before", r[1]}, {"after", r[2]}});
-    report["ranks"] = comm.size();
-    report["people_per_rank"] = per;
-    report["ghosts_per_step"] = static_cast<double>(c.ghosts) / ticks;
-    report["bytes_per_step"] = static_cast<double>(c.halo_bytes + c.migration_bytes) / ticks;
-    report["halo_bytes_per_step"] = static_cast<double>(c.halo_bytes) / ticks;
-    report["bytes_per_ghost"] = sizeof(crowd::Ghost);
-    report["halo_m"] = dc.halo();
-    report["migrations"] = c.migrations;
-    report["migration_bytes"] = c.migration_bytes;
-    report["imbalance"] = {{"initial", b.initial}, {"worst", b.worst}, {"last", b.last}, {"recuts", recuts}};
-    if (c.draw_gathers)
-      report["draw_bytes_per_frame"] = static_cast<double>(c.draw_bytes) / static_cast<double>(c.draw_gathers);
     if (o.json)
       std::cout << report.dump(2) << '\n';
     else {
@@ -515,8 +543,8 @@ void run_distributed(const io::Scene& scene, const CrowdOptions& o) {
           "%d processes: %.0f ghosts and %.0f bytes per step (%zu bytes a ghost), %llu migrations, "
           "imbalance %.2f at the start, %.2f at worst, %.2f at the end (%zu re-cuts)\n",
           comm.size(), report["ghosts_per_step"].get<double>(), report["bytes_per_step"].get<double>(),
-          sizeof(crowd::Ghost), static_cast<unsigned long long>(c.migrations), b.initial, b.worst, b.last,
-          b.recuts.size());
+          sizeof(crowd::Ghost), static_cast<unsigned long long>(report["migrations"].get<std::uint64_t>()), b.initial,
+          b.worst, b.last, b.recuts.size());
     }
   } catch (const std::exception& e) {
     // One process's failure must end them all, not leave the others waiting.

@@ -199,7 +199,7 @@ void get_walker(ByteReader& in, Walker& wk, std::size_t joints) {
   wk.step = get_step(in, joints);
   const auto dir = in.get<std::int8_t>("Walker.direction");
   if (dir != 1 && dir != -1) in.fail("Walker.direction " + std::to_string(dir) + ", expected 1 or -1");
-  wk.direction = dir;
+  wk.direction = dir > 0 ? 1 : -1;
   wk.twist = in.get_finite<glm::vec2>("Walker.twist");
   wk.base = in.get_finite_vector<glm::vec3>("Walker.base", joints);
   if (wk.base.size() != joints)
