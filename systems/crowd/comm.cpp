@@ -2,6 +2,7 @@
 #include "systems/crowd/comm.hpp"
 
 #include <algorithm>
+#include <cstdio>
 #include <cstring>
 
 namespace simhuman::crowd {
@@ -29,6 +30,12 @@ void reduce(Comm& c, std::span<T> v, const char* what, F f) {
 }
 
 }  // namespace
+
+std::string seconds_text(double s) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%g", s);
+  return b;
+}
 
 void Comm::sum(std::span<std::uint64_t> v, const char* what) {
   reduce(*this, v, what, [](std::uint64_t a, std::uint64_t b) { return a + b; });

@@ -37,6 +37,9 @@ class Comm {
   virtual void max(std::span<double> v, const char* what);
 };
 
+/// Seconds as a message gives them ("0.3", "120").
+std::string seconds_text(double s);
+
 /// One process: every collective returns what it was given.
 class SoloComm final : public Comm {
  public:

@@ -9,14 +9,6 @@
 
 namespace simhuman::crowd {
 
-namespace {
-std::string seconds_text(double s) {
-  char b[32];
-  std::snprintf(b, sizeof b, "%g", s);
-  return b;
-}
-}  // namespace
-
 class ThreadCommGroup::Endpoint final : public Comm {
  public:
   Endpoint(std::shared_ptr<Shared> s, int rank, int size) : s_(std::move(s)), rank_(rank), size_(size) {}

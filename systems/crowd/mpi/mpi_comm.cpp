@@ -14,11 +14,6 @@
 namespace simhuman::crowd {
 
 namespace {
-std::string seconds_text(double s) {
-  char b[32];
-  std::snprintf(b, sizeof b, "%g", s);
-  return b;
-}
 
 constexpr int kDataTag = 7102;
 
