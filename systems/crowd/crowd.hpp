@@ -10,6 +10,7 @@
 //   crowd.points      Locomotion   PointMover people follow RequestedVelocity
 //   crowd.sense       Measure      RootTransform -> CrowdMotion (parallel)
 //   crowd.exits       Interact     crossing an exit: PersonLeft, the person is removed
+//   crowd.halo        Record       a distributed crowd's ghosts swapped (HaloLink; only on its ranks)
 //   crowd.measure     Record       overlaps, walls, areas, lines, the density map (CrowdStats)
 //
 // Every per-person step is a typed system over a query, computed from the tick's
