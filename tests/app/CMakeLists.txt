@@ -1,6 +1,6 @@
 # Tests for app/: run the built simhuman executable and check its output and exit codes.
 simhuman_test(NAME simhuman_app_tests SOURCES cli_test.cpp sim_test.cpp bodygen_cli_test.cpp demo_test.cpp gait_test.cpp render_cli_test.cpp
-  crowd_video_cli_test.cpp mocap_cli_test.cpp gltf_import_cli_test.cpp DEPS nlohmann_json::nlohmann_json)
+  crowd_video_cli_test.cpp crowd_checkpoint_cli_test.cpp mocap_cli_test.cpp gltf_import_cli_test.cpp DEPS nlohmann_json::nlohmann_json)
 
 # The facade (app/sim/simulation.hpp), linked as a library.
 simhuman_test(NAME simhuman_simulation_tests SOURCES simulation_test.cpp DEPS simhuman::simulation)
