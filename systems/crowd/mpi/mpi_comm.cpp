@@ -3,6 +3,7 @@
 
 #include <mpi.h>
 
+#include <algorithm>
 #include <chrono>
 #include <climits>
 #include <cstdio>
@@ -16,6 +17,7 @@ namespace simhuman::crowd {
 namespace {
 
 constexpr int kDataTag = 7102;
+constexpr double kFirstCallTimeout = 300;  // s
 
 }  // namespace
 
@@ -75,7 +77,11 @@ std::vector<Bytes> MpiComm::exchange(const std::vector<Bytes>& out, const char* 
   std::vector<char> received(n, 0);
   received[static_cast<std::size_t>(rank_)] = 1;
   std::size_t left = n - 1;
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(options_.timeout_s);
+  // The first call also waits for the others to finish building their share (the
+  // scene, the bodies, the navigation mesh), which takes longer than a tick.
+  const double timeout = first_ ? std::max(options_.timeout_s, kFirstCallTimeout) : options_.timeout_s;
+  first_ = false;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout);
   const auto spin_until = std::chrono::steady_clock::now() + std::chrono::microseconds(500);
   bool sent = false;
   while (left > 0 || !sent) {
@@ -109,7 +115,7 @@ std::vector<Bytes> MpiComm::exchange(const std::vector<Bytes>& out, const char* 
         if (!received[static_cast<std::size_t>(r)]) missing += (missing.empty() ? " " : ", ") + std::to_string(r);
       throw CommError("process " + std::to_string(rank_) + ": no answer from process" +
                       (missing.empty() ? std::string(" (its receipt of this one's messages)") : missing) + " within " +
-                      seconds_text(options_.timeout_s) + " s in " + what + ": it died or hangs");
+                      seconds_text(timeout) + " s in " + what + ": it died or hangs");
     }
     // Spin briefly, then sleep: on an oversubscribed machine a waiting process
     // must not take the core from one still computing.

@@ -17,7 +17,9 @@
 namespace simhuman::crowd {
 
 struct MpiOptions {
-  double timeout_s = 120;  ///< s a call waits for the others before it gives up
+  /// s a call waits for the others before it gives up (the first call at least
+  /// 300 s: it also waits for them to build their share of the crowd).
+  double timeout_s = 120;
 };
 
 class MpiComm final : public Comm {
@@ -44,6 +46,7 @@ class MpiComm final : public Comm {
  private:
   int rank_ = 0, size_ = 1;
   bool owns_ = false;
+  bool first_ = true;
   MpiOptions options_;
 };
 
