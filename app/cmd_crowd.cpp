@@ -436,6 +436,7 @@ json distributed_report(const io::Scene& scene, const CrowdOptions& o, crowd::Di
   f.world_hash = f.people_hash;  // no world spans the processes: the people's hash stands for it
   f.still_inside = dc.remaining();
   const std::vector<std::uint64_t> per = dc.people_per_process();
+  const std::vector<std::uint64_t> neighbours = dc.neighbours_per_process();
   // Each system's cost on the slowest process (the others wait for it).
   ecs::Scheduler& sched = dc.local().app().scheduler();
   std::vector<double> us;
@@ -468,6 +469,7 @@ json distributed_report(const io::Scene& scene, const CrowdOptions& o, crowd::Di
   for (const auto& r : b.recuts) recuts.push_back({{"time_s", r[0]}, {"before", r[1]}, {"after", r[2]}});
   report["ranks"] = dc.comm().size();
   report["people_per_rank"] = per;
+  report["neighbours_per_rank"] = neighbours;
   report["ghosts_per_step"] = static_cast<double>(c.ghosts) / ticks;
   report["bytes_per_step"] = static_cast<double>(c.halo_bytes + c.migration_bytes) / ticks;
   report["halo_bytes_per_step"] = static_cast<double>(c.halo_bytes) / ticks;

@@ -28,7 +28,13 @@ class Comm {
   /// out[r] goes to process r (out.size() == size(); out[rank()] is delivered to
   /// itself); returns what each process sent this one, by process. `what` names
   /// the call in errors.
-  virtual std::vector<Bytes> exchange(const std::vector<Bytes>& out, const char* what) = 0;
+  std::vector<Bytes> exchange(const std::vector<Bytes>& out, const char* what) { return exchange_among(out, what, {}); }
+  /// The same among `peers` only (ascending, this process not among them; empty:
+  /// every process): messages go to and come from them alone, the others' out
+  /// entries must be empty and their in entries stay so. Every process must name
+  /// the others that name it (a symmetric relation, such as regions' nearness).
+  virtual std::vector<Bytes> exchange_among(const std::vector<Bytes>& out, const char* what,
+                                            std::span<const int> peers) = 0;
   /// Every process's bytes on every process, by process.
   virtual std::vector<Bytes> all_gather(std::span<const std::byte> mine, const char* what) = 0;
   /// Element-wise sums and maxima over the processes, in place. By default
@@ -45,7 +51,9 @@ class SoloComm final : public Comm {
  public:
   int rank() const override { return 0; }
   int size() const override { return 1; }
-  std::vector<Bytes> exchange(const std::vector<Bytes>& out, const char*) override { return out; }
+  std::vector<Bytes> exchange_among(const std::vector<Bytes>& out, const char*, std::span<const int>) override {
+    return out;
+  }
   std::vector<Bytes> all_gather(std::span<const std::byte> mine, const char*) override {
     return {Bytes(mine.begin(), mine.end())};
   }

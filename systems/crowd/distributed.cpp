@@ -64,6 +64,7 @@ DistributedCrowd::DistributedCrowd(const io::Scene& scene, Comm& comm, const Dis
   float fastest = 0;
   for (const Placement& p : run_->placements()) fastest = std::max(fastest, p.free_speed);
   halo_ = halo_width(run_->scene().settings, fastest);
+  find_neighbours();
   ecs::World& w = run_->world();
   w.emplace_resource<CrowdGhosts>();
   w.emplace_resource<HaloLink>(
@@ -77,22 +78,37 @@ DistributedCrowd::DistributedCrowd(const io::Scene& scene, Comm& comm, const Dis
 
 DistributedCrowd::~DistributedCrowd() = default;
 
+void DistributedCrowd::find_neighbours() {
+  // A metre beyond the halo: people cross a border a few centimetres a tick, and
+  // the ghosts of one who has just crossed (it moves at the end of the tick) must
+  // still reach every process within the halo of it.
+  const int me = comm_->rank();
+  const Region& mine = decomposition_.regions()[static_cast<std::size_t>(me)];
+  neighbours_.clear();
+  for (int r = 0; r < comm_->size(); ++r) {
+    if (r == me) continue;
+    const Region& g = decomposition_.regions()[static_cast<std::size_t>(r)];
+    const float dx = std::max({g.lo.x - mine.hi.x, mine.lo.x - g.hi.x, 0.0f});
+    const float dz = std::max({g.lo.y - mine.hi.y, mine.lo.y - g.hi.y, 0.0f});
+    if (dx * dx + dz * dz < (halo_ + 1.0f) * (halo_ + 1.0f)) neighbours_.push_back(r);
+  }
+}
+
 void DistributedCrowd::exchange_ghosts(std::span<const Ghost> mine, CrowdGhosts& ghosts) {
   const auto t0 = std::chrono::steady_clock::now();
-  const int me = comm_->rank(), n = comm_->size();
+  const int n = comm_->size();
   out_.assign(static_cast<std::size_t>(n), {});
   for (const Ghost& g : mine)
-    for (int r = 0; r < n; ++r) {
-      if (r == me || !(decomposition_.distance(r, g.position) < halo_)) continue;
+    for (const int r : neighbours_) {
+      if (!(decomposition_.distance(r, g.position) < halo_)) continue;
       Bytes& b = out_[static_cast<std::size_t>(r)];
       const auto* p = reinterpret_cast<const std::byte*>(&g);
       b.insert(b.end(), p, p + sizeof(Ghost));
     }
   for (const Bytes& b : out_) counters_.halo_bytes += b.size();
-  const std::vector<Bytes> in = comm_->exchange(out_, "the halo exchange");
+  const std::vector<Bytes> in = comm_->exchange_among(out_, "the halo exchange", neighbours_);
   ghosts.people.clear();
-  for (int r = 0; r < n; ++r) {
-    if (r == me) continue;
+  for (const int r : neighbours_) {
     const Bytes& b = in[static_cast<std::size_t>(r)];
     if (b.size() % sizeof(Ghost) != 0)
       throw CommError("halo exchange: process " + std::to_string(r) + " sent " + std::to_string(b.size()) +
@@ -105,7 +121,7 @@ void DistributedCrowd::exchange_ghosts(std::span<const Ghost> mine, CrowdGhosts&
   counters_.halo_s += seconds_since(t0);
 }
 
-void DistributedCrowd::migrate() {
+void DistributedCrowd::migrate(bool anywhere) {
   const auto t0 = std::chrono::steady_clock::now();
   const int me = comm_->rank(), n = comm_->size();
   ecs::World& w = run_->world();
@@ -116,6 +132,10 @@ void DistributedCrowd::migrate() {
     if (m.phase == CrowdPhase::left) return;
     const int r = decomposition_.owner(mo.position);
     if (r == me) return;
+    if (!anywhere && !std::binary_search(neighbours_.begin(), neighbours_.end(), r))
+      throw CommError("migration: person " + std::to_string(m.id) + " went from process " + std::to_string(me) +
+                      "'s region straight into process " + std::to_string(r) +
+                      "'s, which is not a neighbour (it moved more than a metre in a tick)");
     leaving.emplace_back(m.id, r);
     // It stays a neighbour of the people here: a ghost from now on.
     if (decomposition_.distance(me, mo.position) < halo_)
@@ -136,7 +156,8 @@ void DistributedCrowd::migrate() {
   }
   counters_.migrations += leaving.size();
   ghosts.people.insert(ghosts.people.end(), as_ghosts.begin(), as_ghosts.end());
-  const std::vector<Bytes> in = comm_->exchange(out_, "the migration");
+  const std::vector<Bytes> in = anywhere ? comm_->exchange(out_, "the migration")
+                                         : comm_->exchange_among(out_, "the migration", neighbours_);
   std::unordered_set<std::uint32_t> arrived;
   for (int r = 0; r < n; ++r) {
     if (r == me) continue;
@@ -182,7 +203,8 @@ void DistributedCrowd::rebalance() {
   at.reserve(everyone.size());
   for (const auto& e : everyone) at.push_back(e.second);
   decomposition_ = Decomposition::bisect(at, comm_->size());
-  migrate();
+  find_neighbours();
+  migrate(true);
   ecs::World& w = run_->world();
   exchange_ghosts(ghosts_of(w), w.resource<CrowdGhosts>());
   const double after = imbalance(people_per_process());
@@ -230,6 +252,13 @@ std::vector<std::uint64_t> DistributedCrowd::people_per_process() {
   std::vector<std::uint64_t> v(static_cast<std::size_t>(comm_->size()), 0);
   v[static_cast<std::size_t>(comm_->rank())] = run_->remaining();
   comm_->sum(v, "counting the people per process");
+  return v;
+}
+
+std::vector<std::uint64_t> DistributedCrowd::neighbours_per_process() {
+  std::vector<std::uint64_t> v(static_cast<std::size_t>(comm_->size()), 0);
+  v[static_cast<std::size_t>(comm_->rank())] = neighbours_.size();
+  comm_->sum(v, "counting the neighbours per process");
   return v;
 }
 

@@ -7,7 +7,8 @@
 //   tick   CrowdRun::step on this process's people; inside it, crowd.halo (after
 //          crowd.exits, before crowd.measure) swaps ghosts: each person on the
 //          plan goes to every other process whose region is nearer than the halo
-//          width (Ghost, 24 bytes: id, position, velocity, radius)
+//          width (Ghost, 24 bytes: id, position, velocity, radius); only the
+//          processes of neighbouring regions talk to each other
 //   then   migration: people now outside this region go, as their whole state
 //          (person_state.hpp), to their new process, which spawns them from the
 //          same body template; the ghost lists are patched so that each process
@@ -93,6 +94,8 @@ class DistributedCrowd {
   const CrowdRun& local() const { return *run_; }
   Comm& comm() { return *comm_; }
   const Decomposition& decomposition() const { return decomposition_; }
+  /// The processes this one swaps ghosts with (its region's neighbours).
+  const std::vector<int>& neighbours() const { return neighbours_; }
   /// m: how near another process's region a person must be to be its ghost.
   float halo() const { return halo_; }
 
@@ -100,8 +103,9 @@ class DistributedCrowd {
   std::size_t remaining();  ///< people on the whole plan
   std::size_t moving();     ///< still to arrive or leave, everywhere
   std::vector<std::uint64_t> people_per_process();
-  std::uint64_t people_hash();  ///< as crowd::people_hash of the single-process run
-  CrowdStats stats();           ///< everyone's, merged (see merge_stats)
+  std::vector<std::uint64_t> neighbours_per_process();  ///< how many processes each swaps ghosts with
+  std::uint64_t people_hash();                          ///< as crowd::people_hash of the single-process run
+  CrowdStats stats();                                   ///< everyone's, merged (see merge_stats)
   /// The whole crowd as one checkpoint, on process 0 (the others get theirs
   /// without people: the records travel to process 0 only).
   Checkpoint checkpoint();
@@ -116,13 +120,18 @@ class DistributedCrowd {
 
  private:
   void exchange_ghosts(std::span<const Ghost> mine, CrowdGhosts& ghosts);
-  void migrate();
+  /// `anywhere`: after a re-cut people may go to any process; else only to neighbours.
+  void migrate(bool anywhere = false);
+  void find_neighbours();
   void rebalance();
 
   Comm* comm_;
   DistributedOptions options_;
   Decomposition decomposition_;
   float halo_ = 0;
+  /// The processes whose regions lie within the halo (plus a metre) of this one's:
+  /// the only ones ghosts and tick-by-tick migrations go to and come from.
+  std::vector<int> neighbours_;
   std::unique_ptr<CrowdRun> run_;
   DistributedCounters counters_;
   Balance balance_;

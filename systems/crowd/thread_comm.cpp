@@ -15,20 +15,24 @@ class ThreadCommGroup::Endpoint final : public Comm {
   int rank() const override { return rank_; }
   int size() const override { return size_; }
 
-  std::vector<Bytes> exchange(const std::vector<Bytes>& out, const char* what) override {
+  std::vector<Bytes> exchange_among(const std::vector<Bytes>& out, const char* what,
+                                    std::span<const int> peers) override {
     const auto n = static_cast<std::size_t>(size_), me = static_cast<std::size_t>(rank_);
     if (out.size() != n)
       throw CommError(std::string(what) + ": " + std::to_string(out.size()) + " buffers for " + std::to_string(n) +
                       " endpoints");
+    std::vector<char> peer(n, peers.empty() ? 1 : 0);
+    for (const int r : peers) peer.at(static_cast<std::size_t>(r)) = 1;
+    peer[me] = 0;
     std::vector<Bytes> in(n);
     in[me] = out[me];
     std::unique_lock lock(s_->mutex);
     for (std::size_t to = 0; to < n; ++to)
-      if (to != me) s_->box[me * n + to].push_back(out[to]);
+      if (peer[to]) s_->box[me * n + to].push_back(out[to]);
     s_->changed.notify_all();
     auto all_here = [&] {
       for (std::size_t from = 0; from < n; ++from)
-        if (from != me && s_->box[from * n + me].empty()) return false;
+        if (peer[from] && s_->box[from * n + me].empty()) return false;
       return true;
     };
     if (!s_->changed.wait_for(lock, std::chrono::duration<double>(s_->timeout_s), all_here)) {
@@ -40,7 +44,7 @@ class ThreadCommGroup::Endpoint final : public Comm {
                       seconds_text(s_->timeout_s) + " s in " + what + ": it died or hangs");
     }
     for (std::size_t from = 0; from < n; ++from) {
-      if (from == me) continue;
+      if (!peer[from]) continue;
       std::deque<Bytes>& q = s_->box[from * n + me];
       in[from] = std::move(q.front());
       q.pop_front();

@@ -29,7 +29,8 @@ for n in "$@"; do
   echo "$n processes: people hash $got, $(field "$out/$n.json" "['left']") out," \
     "$(field "$out/$n.json" "['overlaps']['deeper_than_1cm']") overlaps," \
     "$(field "$out/$n.json" "['migrations']") migrations, $(field "$out/$n.json" "['ghosts_per_step']") ghosts" \
-    "and $(field "$out/$n.json" "['bytes_per_step']") bytes per step, imbalance $(field "$out/$n.json" "['imbalance']")"
+    "and $(field "$out/$n.json" "['bytes_per_step']") bytes per step, neighbours $(field "$out/$n.json" "['neighbours_per_rank']")," \
+    "imbalance $(field "$out/$n.json" "['imbalance']")"
   [[ $got == "$want" ]] || { echo "FAIL: $n processes end with other people than one"; status=1; }
   [[ $(field "$out/$n.json" "['ranks']") == "$n" ]] || { echo "FAIL: the report says another process count"; status=1; }
   [[ $(field "$out/$n.json" "['left']") == "$left" ]] || { echo "FAIL: other people left"; status=1; }

@@ -55,18 +55,22 @@ void MpiComm::abort(int code) {
   std::_Exit(code);
 }
 
-std::vector<Bytes> MpiComm::exchange(const std::vector<Bytes>& out, const char* what) {
+std::vector<Bytes> MpiComm::exchange_among(const std::vector<Bytes>& out, const char* what,
+                                           std::span<const int> peers) {
   const auto n = static_cast<std::size_t>(size_);
   if (out.size() != n)
     throw CommError(std::string(what) + ": " + std::to_string(out.size()) + " buffers for " + std::to_string(n) +
                     " processes");
+  std::vector<char> peer(n, peers.empty() ? 1 : 0);
+  for (const int r : peers) peer.at(static_cast<std::size_t>(r)) = 1;
+  peer[static_cast<std::size_t>(rank_)] = 0;
   std::vector<Bytes> in(n);
   in[static_cast<std::size_t>(rank_)] = out[static_cast<std::size_t>(rank_)];
   // One message to every other process (empty ones too: the receiver counts on
   // one from each); the receiver learns each one's size by probing for it.
   std::vector<MPI_Request> sends;
   for (int r = 0; r < size_; ++r) {
-    if (r == rank_) continue;
+    if (!peer[static_cast<std::size_t>(r)]) continue;
     const Bytes& b = out[static_cast<std::size_t>(r)];
     if (b.size() > static_cast<std::size_t>(INT_MAX))
       throw CommError(std::string(what) + ": " + std::to_string(b.size()) + " bytes for process " + std::to_string(r) +
@@ -74,9 +78,13 @@ std::vector<Bytes> MpiComm::exchange(const std::vector<Bytes>& out, const char* 
     sends.emplace_back();
     MPI_Isend(b.data(), static_cast<int>(b.size()), MPI_BYTE, r, kDataTag, MPI_COMM_WORLD, &sends.back());
   }
-  std::vector<char> received(n, 0);
-  received[static_cast<std::size_t>(rank_)] = 1;
-  std::size_t left = n - 1;
+  std::vector<char> received(n, 1);
+  std::size_t left = 0;
+  for (std::size_t r = 0; r < n; ++r)
+    if (peer[r]) {
+      received[r] = 0;
+      ++left;
+    }
   // The first call also waits for the others to finish building their share (the
   // scene, the bodies, the navigation mesh), which takes longer than a tick.
   const double timeout = first_ ? std::max(options_.timeout_s, kFirstCallTimeout) : options_.timeout_s;

@@ -34,7 +34,8 @@ class MpiComm final : public Comm {
 
   int rank() const override { return rank_; }
   int size() const override { return size_; }
-  std::vector<Bytes> exchange(const std::vector<Bytes>& out, const char* what) override;
+  std::vector<Bytes> exchange_among(const std::vector<Bytes>& out, const char* what,
+                                    std::span<const int> peers) override;
   std::vector<Bytes> all_gather(std::span<const std::byte> mine, const char* what) override;
 
   /// Ends every process of the job (MPI_Abort) with this exit code.

@@ -443,3 +443,42 @@ TEST(Replica, ShowsThePeopleAsTheRunPosedThem) {
   bad[0].angles.pop_back();
   EXPECT_THROW(replica.show(bad, 1800), CrowdError);
 }
+
+// Processes talk only to those whose regions lie near theirs: along a 50 m hallway
+// cut in three, the two ends do not swap ghosts, and the crowd still ends as one
+// process's.
+TEST(Distributed, OnlyNeighbouringRegionsSwapGhosts) {  // uses threads
+  const io::Scene s = scene("crowd/hallway_200.json");
+  ThreadCommGroup group(3);
+  std::vector<std::vector<int>> neighbours(3);
+  std::vector<std::uint64_t> hashes(3);
+  std::vector<std::string> errors(3);
+  std::vector<std::thread> threads;
+  for (int r = 0; r < 3; ++r)
+    threads.emplace_back([&, r] {
+      try {
+        DistributedOptions d;
+        d.run.threads = 1;
+        d.run.walkers = false;
+        d.rebalance_interval = 0;  // keep the first cut
+        DistributedCrowd c(s, group.at(r), d);
+        neighbours[static_cast<std::size_t>(r)] = c.neighbours();
+        c.run_for(10);
+        hashes[static_cast<std::size_t>(r)] = c.people_hash();
+      } catch (const std::exception& e) {
+        errors[static_cast<std::size_t>(r)] = e.what();
+      }
+    });
+  for (std::thread& t : threads) t.join();
+  for (const std::string& e : errors) ASSERT_EQ(e, "");
+  // The three regions lie along the hallway; the middle one touches both others.
+  std::size_t ends = 0;
+  for (const auto& n : neighbours) ends += n.size() == 1 ? 1 : 0;
+  EXPECT_EQ(ends, 2u) << "two end regions with one neighbour each";
+  CrowdRunOptions one;
+  one.threads = 1;
+  one.walkers = false;
+  CrowdRun single(s, one);
+  single.run_for(10);
+  for (const std::uint64_t h : hashes) EXPECT_EQ(h, hash_of(single));
+}
