@@ -165,9 +165,10 @@ void DistributedCrowd::migrate(bool anywhere) {
     ByteReader all(b, "migration from process " + std::to_string(r));
     while (!all.done()) {
       const auto size = all.get<std::uint32_t>("a record's length");
-      ByteReader one(all.take(size, "a person's record"), "migration from process " + std::to_string(r) +
-                                                              ", the record at byte " +
-                                                              std::to_string(all.offset() - size));
+      const std::size_t at = all.offset();  // before the take: argument order is unspecified
+      const auto record = all.take(size, "a person's record");
+      ByteReader one(record,
+                     "migration from process " + std::to_string(r) + ", the record at byte " + std::to_string(at));
       const ecs::Entity e = run_->adopt(one);
       if (!one.done()) one.fail(std::to_string(one.left()) + " bytes after the person's state");
       arrived.insert(w.get<CrowdMember>(e).id);

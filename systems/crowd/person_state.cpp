@@ -115,9 +115,10 @@ NavPath get_path(ByteReader& in) {
   p.valid = get_bool(in, "NavPath.valid");
   p.reaches = get_bool(in, "NavPath.reaches");
   p.replan_in = in.get_finite<float>("NavPath.replan_in");
-  if (p.next > p.corners.size())
-    in.fail("NavPath.next " + std::to_string(p.next) + ", expected at most its " + std::to_string(p.corners.size()) +
-            " corners");
+  // `next` may run past the corners: a failed re-plan clears them and leaves it
+  // (navigation clamps it); only a number no path could reach is refused.
+  if (p.next > kMaxCorners)
+    in.fail("NavPath.next " + std::to_string(p.next) + ", expected at most " + std::to_string(kMaxCorners));
   return p;
 }
 

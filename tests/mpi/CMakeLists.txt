@@ -6,6 +6,9 @@ if(SIMHUMAN_WITH_MPI AND SIMHUMAN_MPIRUN)
   add_test(NAME Mpi.EvacuationWalkersOn1And2And4ProcessesEndAsOne
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/same_crowd_on_ranks.sh $<TARGET_FILE:simhuman>
                    ${PROJECT_SOURCE_DIR}/data/scenes/evacuation.json 40 -- 1 2 4)
+  add_test(NAME Mpi.EvacuationPointsOn2ProcessesToTheEndEndAsOne
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/same_crowd_on_ranks.sh $<TARGET_FILE:simhuman>
+                   ${PROJECT_SOURCE_DIR}/data/scenes/evacuation.json 120 --points -- 2)
   add_test(NAME Mpi.HallwayPointsOn3ProcessesEndAsOne
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/same_crowd_on_ranks.sh $<TARGET_FILE:simhuman>
                    ${PROJECT_SOURCE_DIR}/data/scenes/crowd/hallway_200.json 30 --points -- 3)
@@ -20,6 +23,7 @@ if(SIMHUMAN_WITH_MPI AND SIMHUMAN_MPIRUN)
                    ${PROJECT_SOURCE_DIR}/data/scenes/evacuation.json)
   set_tests_properties(Mpi.TheFirstProcessFilmsEveryProcesssPeople PROPERTIES LABELS mpi TIMEOUT 600)
   set_tests_properties(Mpi.EvacuationWalkersOn1And2And4ProcessesEndAsOne Mpi.HallwayPointsOn3ProcessesEndAsOne
+                       Mpi.EvacuationPointsOn2ProcessesToTheEndEndAsOne
                        Mpi.CheckpointOn2ProcessesResumedOn4EndsAsOne Mpi.AProcessThatHangsOrDiesStopsTheRunNamingIt
                        PROPERTIES LABELS mpi TIMEOUT 600)
 endif()

@@ -173,6 +173,19 @@ TEST(PersonState, TruncatedOrForeignRecordsAreRefusedAndChangeNothing) {
     EXPECT_NE(std::string(e.what()).find("CrowdMotion.position: not a finite number"), std::string::npos) << e.what();
   }
   EXPECT_EQ(r.world().size(), entities);
+  // A path whose re-plan failed: its corners cleared, its next corner left past
+  // them (navigation clamps it). Found by a 120 s run over two processes.
+  {
+    NavPath& path = r.world().get<NavPath>(r.people()[1]);
+    path.corners.clear();
+    path.next = 3;
+    ByteWriter w1;
+    r.release(1, w1);
+    ByteReader in(w1.bytes(), "record of a failed re-plan");
+    const ecs::Entity e = r.adopt(in);
+    EXPECT_EQ(r.world().get<NavPath>(e).next, 3u);
+    EXPECT_TRUE(r.world().get<NavPath>(e).corners.empty());
+  }
   Bytes foreign = good;
   foreign[0] = std::byte{200};  // a body template the run does not have
   ByteReader bad(foreign, "foreign record");
