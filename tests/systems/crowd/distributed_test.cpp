@@ -205,7 +205,8 @@ struct RankResult {
   CrowdStats stats;
   DistributedCounters totals;
   Balance balance;
-  Checkpoint checkpoint;  ///< rank 0's: the whole crowd at the end
+  Checkpoint checkpoint;        ///< rank 0's: the whole crowd at the end
+  std::vector<int> neighbours;  ///< the processes it swapped ghosts with at the start
   std::string error;
 };
 
@@ -221,6 +222,7 @@ std::vector<RankResult> run_ranks(const io::Scene& s, int ranks, double seconds,
       RankResult& res = out[static_cast<std::size_t>(r)];
       try {
         DistributedCrowd c(s, group.at(r), d);
+        res.neighbours = c.neighbours();
         c.run_for(seconds);
         res.hash = c.people_hash();
         res.stats = c.stats();
@@ -462,36 +464,20 @@ TEST(Replica, ShowsThePeopleAsTheRunPosedThem) {
 // process's.
 TEST(Distributed, OnlyNeighbouringRegionsSwapGhosts) {  // uses threads
   const io::Scene s = scene("crowd/hallway_200.json");
-  ThreadCommGroup group(3);
-  std::vector<std::vector<int>> neighbours(3);
-  std::vector<std::uint64_t> hashes(3);
-  std::vector<std::string> errors(3);
-  std::vector<std::thread> threads;
-  for (int r = 0; r < 3; ++r)
-    threads.emplace_back([&, r] {
-      try {
-        DistributedOptions d;
-        d.run.threads = 1;
-        d.run.walkers = false;
-        d.rebalance_interval = 0;  // keep the first cut
-        DistributedCrowd c(s, group.at(r), d);
-        neighbours[static_cast<std::size_t>(r)] = c.neighbours();
-        c.run_for(10);
-        hashes[static_cast<std::size_t>(r)] = c.people_hash();
-      } catch (const std::exception& e) {
-        errors[static_cast<std::size_t>(r)] = e.what();
-      }
-    });
-  for (std::thread& t : threads) t.join();
-  for (const std::string& e : errors) ASSERT_EQ(e, "");
+  DistributedOptions d;
+  d.run.threads = 1;
+  d.run.walkers = false;
+  d.rebalance_interval = 0;  // keep the first cut
+  const std::vector<RankResult> res = run_ranks(s, 3, 10, d);
+  for (const RankResult& r : res) ASSERT_EQ(r.error, "");
   // The three regions lie along the hallway; the middle one touches both others.
   std::size_t ends = 0;
-  for (const auto& n : neighbours) ends += n.size() == 1 ? 1 : 0;
+  for (const RankResult& r : res) ends += r.neighbours.size() == 1 ? 1 : 0;
   EXPECT_EQ(ends, 2u) << "two end regions with one neighbour each";
   CrowdRunOptions one;
   one.threads = 1;
   one.walkers = false;
   CrowdRun single(s, one);
   single.run_for(10);
-  for (const std::uint64_t h : hashes) EXPECT_EQ(h, hash_of(single));
+  for (const RankResult& r : res) EXPECT_EQ(r.hash, hash_of(single));
 }
